@@ -1,0 +1,73 @@
+"""Box-constrained QP by projected Newton (Bertsekas 1982; Tassa, Mansard, Todorov, ICRA 2014).
+
+Solves ``min_du 0.5 du' H du + g' du  s.t.  lb <= du <= ub`` for the control step of
+control-limited DDP and returns the free set, whose factor gives the feedback gains.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve, LinAlgError
+
+
+@dataclass
+class BoxQPResult:
+    du: np.ndarray  # (n,) minimiser
+    free: np.ndarray  # (n,) bool, True where du is strictly inside its bounds
+    chol: tuple | None  # Cholesky factor of H[free][:, free] (scipy cho_factor)
+    iterations: int
+
+
+def solve_box_qp(H, g, lb, ub, du0=None, max_iterations=100, tol=1e-12) -> BoxQPResult:
+    """Projected-Newton box QP. ``H`` (n, n) must be positive definite.
+
+    Raises ``numpy.linalg.LinAlgError`` when the free Hessian is not positive definite.
+    """
+    n = g.shape[0]
+    if n == 0:
+        return BoxQPResult(np.zeros(0), np.zeros(0, bool), None, 0)
+    lb = np.minimum(lb, 0.0)  # the current control is feasible up to round-off
+    ub = np.maximum(ub, 0.0)
+    # Unconstrained Newton step first: most stages never reach their bounds.
+    chol = cho_factor(H, lower=True)
+    du = -cho_solve(chol, g)
+    if np.all(du >= lb) and np.all(du <= ub):
+        return BoxQPResult(du, np.ones(n, bool), chol, 0)
+    du = np.clip(du if du0 is None else du0, lb, ub)
+    free = np.ones(n, bool)
+    value = 0.5 * du @ H @ du + g @ du
+    for it in range(1, max_iterations + 1):
+        grad = g + H @ du
+        clamped = ((du <= lb) & (grad > 0)) | ((du >= ub) & (grad < 0))
+        free = ~clamped
+        if not free.any():
+            return BoxQPResult(du, free, None, it)
+        Hff = H[np.ix_(free, free)]
+        chol = cho_factor(Hff, lower=True)
+        if np.linalg.norm(grad[free]) < tol:
+            break
+        step = np.zeros(n)
+        step[free] = -cho_solve(chol, grad[free])
+        # projected Armijo line search
+        alpha, accepted = 1.0, False
+        while alpha > 1e-10:
+            cand = np.clip(du + alpha * step, lb, ub)
+            cand_value = 0.5 * cand @ H @ cand + g @ cand
+            if cand_value - value <= 0.1 * grad @ (cand - du):
+                accepted = True
+                break
+            alpha *= 0.5
+        if not accepted:
+            break
+        improvement = value - cand_value
+        du, value = cand, cand_value
+        if improvement < tol * (1.0 + abs(value)):
+            break
+    grad = g + H @ du
+    free = ~(((du <= lb) & (grad > 0)) | ((du >= ub) & (grad < 0)) | (du <= lb) | (du >= ub))
+    chol = cho_factor(H[np.ix_(free, free)], lower=True) if free.any() else None
+    return BoxQPResult(du, free, chol, it)
+
+
+__all__ = ["BoxQPResult", "solve_box_qp", "LinAlgError"]

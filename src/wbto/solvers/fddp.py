@@ -1,0 +1,327 @@
+"""Box-constrained feasibility-driven DDP (mode ``penalty``).
+
+The algorithm follows Mastalli et al., "Crocoddyl: An Efficient and Versatile Framework for
+Multi-Contact Optimal Control" (ICRA 2020) for the multiple-shooting treatment of the dynamics
+gaps, and Tassa, Mansard and Todorov, "Control-Limited Differential Dynamic Programming"
+(ICRA 2014) and Mastalli et al., "A Feasibility-Driven Approach to Control-Limited DDP"
+(Autonomous Robots 2022) for the control box:
+
+- the gaps ``f_{k+1} = f(x_k, u_k) ⊖ x_{k+1}`` enter the Riccati recursion through
+  ``V'_x + V'_xx f``;
+- the control step is the solution of a box QP (projected Newton) at each stage; the feedback
+  gains act only on the free controls;
+- the nonlinear rollout contracts the gaps by ``(1 - alpha)`` and clamps the controls; a full
+  step closes every gap, after which the trajectory stays dynamically feasible;
+- a step is accepted by the FDDP acceptance test on the expected improvement; the
+  regularisation ``mu`` of ``Quu`` and ``Vxx`` grows when a step is small or a factorisation
+  fails, and shrinks after a large step.
+
+Stopping criterion (``stop_criterion`` in the results): the trajectory is feasible (every gap
+below ``gap_tolerance``) and ``sum_k |P(Qu_k)|^2 < stop_tolerance``, where ``P`` removes the
+components of the gradient that push a control against an active bound (the projected gradient
+of the box QP at ``du = 0``). At the optimum of the control-limited problem this vanishes.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.linalg import LinAlgError
+from scipy.linalg import cho_solve
+
+from .box_qp import solve_box_qp
+from .problem import ShootingProblem
+
+STOP_CRITERION = ("feasible (all gaps < gap_tolerance) and sum_k |projected Qu_k|^2 < "
+                  "stop_tolerance")
+
+
+@dataclass
+class SolverSettings:
+    max_iterations: int = 300
+    stop_tolerance: float = 1e-9
+    gap_tolerance: float = 1e-9
+    reg_initial: float = 1e-9
+    reg_min: float = 1e-9
+    reg_max: float = 1e9
+    reg_increase: float = 10.0
+    reg_decrease: float = 10.0
+    step_factor: float = 0.5
+    min_step: float = 1e-3
+    accept_step: float = 0.01  # accept when actual reduction > accept_step * expected
+    accept_neg_step: float = 2.0  # accept a cost increase that closes gaps, up to this factor
+    step_increase_reg: float = 0.01  # steps at or below this raise the regularisation
+    step_decrease_reg: float = 0.5  # steps at or above this lower it
+    verbose: bool = True
+
+    @classmethod
+    def from_config(cls, cfg: dict) -> "SolverSettings":
+        reg = cfg.get("regularization", {})
+        ls = cfg.get("line_search", {})
+        return cls(
+            max_iterations=int(cfg.get("max_iterations", cls.max_iterations)),
+            stop_tolerance=float(cfg.get("stop_tolerance", cls.stop_tolerance)),
+            gap_tolerance=float(cfg.get("gap_tolerance", cls.gap_tolerance)),
+            reg_initial=float(reg.get("initial", cls.reg_initial)),
+            reg_min=float(reg.get("min", cls.reg_min)),
+            reg_max=float(reg.get("max", cls.reg_max)),
+            reg_increase=float(reg.get("increase", cls.reg_increase)),
+            reg_decrease=float(reg.get("decrease", cls.reg_decrease)),
+            step_factor=float(ls.get("step_factor", cls.step_factor)),
+            min_step=float(ls.get("min_step", cls.min_step)),
+            accept_step=float(ls.get("armijo", [cls.accept_step, cls.accept_neg_step])[0]),
+            accept_neg_step=float(ls.get("armijo", [cls.accept_step, cls.accept_neg_step])[1]),
+            verbose=bool(cfg.get("verbose", True)))
+
+
+@dataclass
+class SolverResult:
+    """Outcome of a solve. ``status`` is ``converged``, ``max_iterations`` or ``diverged``."""
+
+    status: str
+    xs: list
+    us: list
+    K: list  # (nu, ndx) feedback gains per stage
+    k: list  # (nu,) feed-forward steps of the last backward pass
+    iterations: int
+    cost: float
+    stop: float
+    max_gap: float
+    timings: dict  # seconds, summed over the solve: calc, calc_diff, backward, forward
+    history: list = field(default_factory=list)
+    message: str = ""
+
+
+class BoxFDDP:
+    """Solver of a :class:`ShootingProblem` with box-bounded controls."""
+
+    def __init__(self, problem: ShootingProblem, settings: SolverSettings | None = None):
+        self.problem = problem
+        self.settings = settings or SolverSettings()
+        self.datas = [stage.create_data() for stage in problem.stages]
+        self.terminal_data = problem.terminal.create_data()
+        self.lower = [np.asarray(s.u_lower, float) for s in problem.stages]
+        self.upper = [np.asarray(s.u_upper, float) for s in problem.stages]
+        self.timings = dict(calc=0.0, calc_diff=0.0, backward=0.0, forward=0.0)
+
+    # ----- problem evaluation ------------------------------------------------------------------
+    def _calc(self, xs, us, datas, terminal_data) -> float:
+        t0 = time.perf_counter()
+        cost = 0.0
+        for stage, data, x, u in zip(self.problem.stages, datas, xs, us):
+            stage.calc(data, x, u)
+            cost += data.cost
+        self.problem.terminal.calc(terminal_data, xs[-1])
+        cost += terminal_data.cost
+        self.timings["calc"] += time.perf_counter() - t0
+        return cost
+
+    def _gaps(self, xs) -> list:
+        state = self.problem.state
+        fs = [state.difference(xs[0], self.problem.x0)]
+        for data, x_next in zip(self.datas, xs[1:]):
+            fs.append(state.difference(x_next, data.xnext))
+        return fs
+
+    def _calc_diff(self, xs, us) -> None:
+        t0 = time.perf_counter()
+        for stage, data, x, u in zip(self.problem.stages, self.datas, xs, us):
+            stage.calc_diff(data, x, u)
+        self.problem.terminal.calc_diff(self.terminal_data, xs[-1])
+        self.timings["calc_diff"] += time.perf_counter() - t0
+
+    # ----- backward pass -----------------------------------------------------------------------
+    def _backward(self, us, fs, reg, feasible):
+        """Riccati recursion with gaps and box-QP control steps.
+
+        Returns (Vx, Vxx, k, K, dg, dq, stop) or raises LinAlgError when a factorisation fails.
+        """
+        t0 = time.perf_counter()
+        N = self.problem.horizon
+        Vx = [None] * (N + 1)
+        Vxx = [None] * (N + 1)
+        k = [None] * N
+        K = [None] * N
+        td = self.terminal_data
+        Vxx[N] = td.Lxx.copy()
+        Vx[N] = td.Lx.copy()
+        if not feasible:
+            Vx[N] = Vx[N] + Vxx[N] @ fs[N]
+        dg = dq = stop = 0.0
+        for t in range(N - 1, -1, -1):
+            d = self.datas[t]
+            Vxx_reg = Vxx[t + 1] + reg * np.eye(Vxx[t + 1].shape[0]) if reg > 0 else Vxx[t + 1]
+            FxTV = d.Fx.T @ Vxx_reg
+            Qx = d.Lx + d.Fx.T @ Vx[t + 1]
+            Qxx = d.Lxx + FxTV @ d.Fx
+            nu = d.Lu.shape[0]
+            if nu == 0:
+                Vx[t], Vxx[t] = Qx, 0.5 * (Qxx + Qxx.T)
+                k[t] = np.zeros(0)
+                K[t] = np.zeros((0, Qx.shape[0]))
+            else:
+                Qu = d.Lu + d.Fu.T @ Vx[t + 1]
+                Quu = d.Luu + d.Fu.T @ Vxx_reg @ d.Fu + reg * np.eye(nu)
+                Qux = d.Lxu.T + d.Fu.T @ Vxx_reg @ d.Fx
+                qp = solve_box_qp(Quu, Qu, self.lower[t] - us[t], self.upper[t] - us[t])
+                kt = qp.du
+                Kt = np.zeros((nu, Qx.shape[0]))
+                if qp.free.any():
+                    Kt[qp.free] = -cho_solve(qp.chol, Qux[qp.free])
+                k[t], K[t] = kt, Kt
+                QuuK = Quu @ Kt
+                Vx[t] = Qx + Kt.T @ Qu + Qux.T @ kt + Kt.T @ (Quu @ kt)
+                Vxx_t = Qxx + Kt.T @ QuuK + Kt.T @ Qux + Qux.T @ Kt
+                Vxx[t] = 0.5 * (Vxx_t + Vxx_t.T)
+                dg += Qu @ kt
+                dq += kt @ Quu @ kt
+                # projected gradient: drop components pushing against an active bound
+                at_lower = us[t] <= self.lower[t] + 1e-10
+                at_upper = us[t] >= self.upper[t] - 1e-10
+                g = np.where((at_lower & (Qu > 0)) | (at_upper & (Qu < 0)), 0.0, Qu)
+                stop += g @ g
+            if not np.all(np.isfinite(Vx[t])):
+                raise LinAlgError("non-finite value function")
+            if not feasible:
+                Vx[t] = Vx[t] + Vxx[t] @ fs[t]
+        self.timings["backward"] += time.perf_counter() - t0
+        return Vx, Vxx, k, K, dg, dq, stop
+
+    # ----- forward pass ------------------------------------------------------------------------
+    def _forward(self, xs, us, fs, k, K, alpha):
+        t0 = time.perf_counter()
+        state = self.problem.state
+        datas = self.try_datas
+        xs_try = [state.integrate(self.problem.x0, (alpha - 1.0) * fs[0])]
+        us_try = []
+        cost = 0.0
+        for t, (stage, data) in enumerate(zip(self.problem.stages, datas)):
+            dx = state.difference(xs[t], xs_try[t])
+            u = us[t] + alpha * k[t] + K[t] @ dx
+            u = np.clip(u, self.lower[t], self.upper[t])
+            us_try.append(u)
+            stage.calc(data, xs_try[t], u)
+            cost += data.cost
+            xnext = data.xnext
+            if alpha != 1.0:
+                xnext = state.integrate(xnext, (alpha - 1.0) * fs[t + 1])
+            if not np.all(np.isfinite(xnext)):
+                self.timings["forward"] += time.perf_counter() - t0
+                return None, None, np.inf
+            xs_try.append(np.array(xnext))
+        self.problem.terminal.calc(self.try_terminal, xs_try[-1])
+        cost += self.try_terminal.cost
+        self.timings["forward"] += time.perf_counter() - t0
+        return xs_try, us_try, cost
+
+    # ----- main loop ---------------------------------------------------------------------------
+    def solve(self, xs_init=None, us_init=None, callback=None) -> SolverResult:
+        s = self.settings
+        prob = self.problem
+        N = prob.horizon
+        us = [np.clip(np.asarray(u, float), lo, hi) for u, lo, hi in
+              zip(us_init if us_init is not None else [np.zeros(st.nu) for st in prob.stages],
+                  self.lower, self.upper)]
+        xs = [np.asarray(x, float).copy() for x in xs_init] if xs_init is not None \
+            else prob.rollout(us)
+        self.try_datas = [stage.create_data() for stage in prob.stages]
+        self.try_terminal = prob.terminal.create_data()
+        reg = s.reg_initial
+        cost = self._calc(xs, us, self.datas, self.terminal_data)
+        fs = self._gaps(xs)
+        max_gap = max(float(np.max(np.abs(f))) for f in fs)
+        feasible = max_gap < s.gap_tolerance
+        history = []
+        status, message, stop = "max_iterations", "", np.inf
+        k = [np.zeros(st.nu) for st in prob.stages]
+        K = [np.zeros((st.nu, st.ndx)) for st in prob.stages]
+        start = time.perf_counter()
+        it = 0
+        need_diff = True
+        for it in range(1, s.max_iterations + 1):
+            if need_diff:
+                self._calc_diff(xs, us)
+            while True:
+                try:
+                    Vx, Vxx, k, K, dg_u, dq_u, stop = self._backward(us, fs, reg, feasible)
+                    break
+                except LinAlgError:
+                    reg = max(reg * s.reg_increase, s.reg_min)
+                    if reg > s.reg_max:
+                        status, message = "diverged", "regularisation exceeded its maximum"
+                        break
+            if status == "diverged":
+                break
+            if feasible and stop < s.stop_tolerance:
+                status = "converged"
+                it -= 1  # this iteration only verified the criterion
+                break
+            # expected-improvement model (Crocoddyl's FDDP, signs for u = u + alpha k + K dx)
+            d0_base = -dg_u
+            d1_base = -dq_u
+            if not feasible:
+                for t in range(N + 1):
+                    d0_base -= Vx[t] @ fs[t]
+                    d1_base += fs[t] @ Vxx[t] @ fs[t]
+            alpha = 1.0
+            accepted = False
+            while alpha >= s.min_step:
+                xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha)
+                if xs_try is not None and np.isfinite(cost_try):
+                    dv = 0.0
+                    if not feasible:
+                        for t in range(N + 1):
+                            dx = prob.state.difference(xs[t], xs_try[t])
+                            dv -= fs[t] @ (Vxx[t] @ dx)
+                    d0, d1 = d0_base + dv, d1_base - 2.0 * dv
+                    expected = alpha * (d0 + 0.5 * alpha * d1)
+                    actual = cost - cost_try
+                    if expected >= 0:
+                        ok = d0 < 1e-12 or actual > s.accept_step * expected
+                    else:
+                        ok = actual > s.accept_neg_step * expected
+                    if ok:
+                        accepted = True
+                        break
+                alpha *= s.step_factor
+            if accepted:
+                was_feasible = feasible
+                xs, us = xs_try, us_try
+                self.datas, self.try_datas = self.try_datas, self.datas
+                self.terminal_data, self.try_terminal = self.try_terminal, self.terminal_data
+                cost = cost_try
+                fs = self._gaps(xs)
+                max_gap = max(float(np.max(np.abs(f))) for f in fs)
+                feasible = was_feasible or alpha == 1.0 or max_gap < s.gap_tolerance
+                if feasible:
+                    fs = [np.zeros_like(f) for f in fs] if max_gap < s.gap_tolerance else fs
+                need_diff = True
+            else:
+                need_diff = False
+            if alpha <= s.step_increase_reg or not accepted:
+                reg = min(max(reg * s.reg_increase, s.reg_min), s.reg_max * 10)
+            elif alpha >= s.step_decrease_reg:
+                reg = max(reg / s.reg_decrease, s.reg_min)
+            entry = dict(iteration=it, cost=float(cost), stop=float(stop),
+                         step=float(alpha if accepted else 0.0), reg=float(reg),
+                         max_gap=float(max_gap))
+            history.append(entry)
+            if s.verbose:
+                print(f"[fddp] iter {it:4d} cost {cost:.6e} stop {stop:.3e} "
+                      f"step {entry['step']:.4f} reg {reg:.1e} gap {max_gap:.1e}",
+                      file=sys.stderr, flush=True)
+            if callback is not None:
+                callback(entry)
+            if reg > s.reg_max:
+                status, message = "diverged", "regularisation exceeded its maximum"
+                break
+        else:
+            message = f"no convergence within {s.max_iterations} iterations"
+        if status == "converged":
+            message = STOP_CRITERION
+        self.timings["total"] = time.perf_counter() - start
+        return SolverResult(status=status, xs=xs, us=us, K=K, k=k, iterations=it,
+                            cost=float(cost), stop=float(stop), max_gap=float(max_gap),
+                            timings=dict(self.timings), history=history, message=message)

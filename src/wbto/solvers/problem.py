@@ -1,0 +1,133 @@
+"""The abstract multi-stage optimal-control problem that the solvers know.
+
+A problem is an initial state ``x0``, a state space (``integrate``/``difference`` on a manifold),
+``N`` running stages and a terminal stage. The solvers see nothing else: no robot, no contact,
+no experiment. A stage model is immutable; its data (``create_data``) holds the work buffers.
+
+Running stage ``k`` maps ``(x_k, u_k)`` to ``x_{k+1} = f_k(x_k, u_k)`` and costs ``l_k(x_k, u_k)``;
+``calc_diff`` provides the derivatives in tangent coordinates:
+
+- ``Fx`` (ndx, ndx), ``Fu`` (ndx, nu): ``f(x ⊕ dx, u + du) ≈ f(x, u) ⊕ (Fx dx + Fu du)``;
+- ``Lx`` (ndx,), ``Lu`` (nu,), ``Lxx`` (ndx, ndx), ``Lxu`` (ndx, nu), ``Luu`` (nu, nu).
+
+Stages with ``nu == 0`` (for example an impact) have no control. ``u_lower``/``u_upper``
+(nu,) are box bounds on the controls (``-inf``/``+inf`` where unbounded).
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class StateSpace(ABC):
+    """A state manifold of dimension ``nx`` with tangent dimension ``ndx``."""
+
+    nx: int
+    ndx: int
+
+    @abstractmethod
+    def integrate(self, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+        """``x ⊕ dx``: (nx,), (ndx,) -> (nx,)."""
+
+    @abstractmethod
+    def difference(self, x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
+        """``x1 ⊖ x0``: the (ndx,) tangent vector with ``x0 ⊕ (x1 ⊖ x0) = x1``."""
+
+
+class EuclideanSpace(StateSpace):
+    """R^n with ordinary addition; used by small reference problems."""
+
+    def __init__(self, n: int):
+        self.nx = self.ndx = n
+
+    def integrate(self, x, dx):
+        return x + dx
+
+    def difference(self, x0, x1):
+        return x1 - x0
+
+
+class StageData:
+    """Work buffers of one running stage, allocated once by ``StageModel.create_data``."""
+
+    def __init__(self, ndx: int, nu: int, nx: int):
+        self.xnext = np.zeros(nx)
+        self.cost = 0.0
+        self.Fx = np.zeros((ndx, ndx))
+        self.Fu = np.zeros((ndx, nu))
+        self.Lx = np.zeros(ndx)
+        self.Lu = np.zeros(nu)
+        self.Lxx = np.zeros((ndx, ndx))
+        self.Lxu = np.zeros((ndx, nu))
+        self.Luu = np.zeros((nu, nu))
+
+
+class StageModel(ABC):
+    """One running stage: discrete dynamics and cost with derivatives."""
+
+    nx: int
+    ndx: int
+    nu: int
+
+    @property
+    def u_lower(self) -> np.ndarray:
+        return np.full(self.nu, -np.inf)
+
+    @property
+    def u_upper(self) -> np.ndarray:
+        return np.full(self.nu, np.inf)
+
+    def create_data(self) -> StageData:
+        return StageData(self.ndx, self.nu, self.nx)
+
+    @abstractmethod
+    def calc(self, data: StageData, x: np.ndarray, u: np.ndarray) -> None:
+        """Fill ``data.xnext`` (nx,) and ``data.cost``."""
+
+    @abstractmethod
+    def calc_diff(self, data: StageData, x: np.ndarray, u: np.ndarray) -> None:
+        """Fill the derivatives; ``calc`` has been called at the same point."""
+
+
+class TerminalModel(ABC):
+    """Terminal cost ``l_N(x_N)``; its data uses ``cost``, ``Lx`` and ``Lxx``."""
+
+    nx: int
+    ndx: int
+    nu = 0
+
+    def create_data(self) -> StageData:
+        return StageData(self.ndx, 0, self.nx)
+
+    @abstractmethod
+    def calc(self, data: StageData, x: np.ndarray) -> None:
+        """Fill ``data.cost``."""
+
+    @abstractmethod
+    def calc_diff(self, data: StageData, x: np.ndarray) -> None:
+        """Fill ``data.Lx`` (ndx,) and ``data.Lxx`` (ndx, ndx)."""
+
+
+@dataclass(frozen=True)
+class ShootingProblem:
+    """``x0`` (nx,), running stages ``stages`` (N), ``terminal`` model and the state space."""
+
+    x0: np.ndarray
+    stages: tuple
+    terminal: TerminalModel
+    state: StateSpace
+
+    @property
+    def horizon(self) -> int:
+        return len(self.stages)
+
+    def rollout(self, us) -> list:
+        """States ``xs`` (N+1) of the nonlinear dynamics from ``x0`` under controls ``us``."""
+        xs = [np.array(self.x0, dtype=float)]
+        for stage, u in zip(self.stages, us):
+            data = stage.create_data()
+            stage.calc(data, xs[-1], u)
+            xs.append(data.xnext.copy())
+        return xs
