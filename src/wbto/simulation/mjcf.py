@@ -1,0 +1,289 @@
+"""Build the MuJoCo model of a reduced robot from the same URDF as the Pinocchio model.
+
+The URDF text is parsed by MuJoCo's URDF importer with a ``<mujoco><compiler .../></mujoco>``
+extension (static bodies are not fused, inertias are taken from the URDF only, mesh paths are
+absolute). Then, on the :class:`mujoco.MjSpec`:
+
+* a free joint is added to the root body (the Pinocchio free-flyer);
+* every joint that the reduction locks is removed and its locked angle is baked into the child
+  body's placement, so that MuJoCo's kinematic tree equals the reduced Pinocchio model;
+* joint damping / dry friction of the URDF are zeroed (the planner does not model them) and the
+  armature is set from ``robot.model.armature``;
+* all URDF geoms become visual only (no collisions); each foot gets a thin sole box (length x
+  width of the sole rectangle, bottom face on the sole frame plane) and a ground plane is added:
+  the only contacts are sole-vs-floor;
+* a motor on each actuated joint, in the order of ``robot.actuated_joints``, with
+  ctrlrange = forcerange = +- the torque limit.
+"""
+from __future__ import annotations
+
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+#: Mesh formats that MuJoCo loads.
+SUPPORTED_MESH_EXTENSIONS = (".stl", ".obj", ".msh")
+FREE_JOINT_NAME = "root_freejoint"
+FLOOR_NAME = "floor"
+
+# geom collision bits: soles collide with the floor only
+_SOLE_CONTYPE, _FLOOR_CONAFFINITY = 1, 1
+
+
+@dataclass
+class MujocoRobot:
+    """A compiled MuJoCo model of a reduced robot and the names needed to map states."""
+
+    model: mujoco.MjModel
+    spec: mujoco.MjSpec
+    root_body: str
+    sole_geoms: dict  # "left"/"right" -> geom id
+    floor_geom: int
+    dropped_meshes: tuple  # mesh files that were not loaded (unsupported or degenerate)
+
+
+# ------------------------------------------------------------------------------------------------
+# URDF text preparation
+
+def _resolve_mesh(filename: str, urdf_path: Path, mesh_root: Path) -> Path:
+    if filename.startswith("package://"):
+        return (Path(mesh_root) / filename[len("package://"):]).resolve()
+    if filename.startswith("file://"):
+        return Path(filename[len("file://"):]).resolve()
+    path = Path(filename)
+    return path if path.is_absolute() else (urdf_path.parent / path).resolve()
+
+
+def _mesh_is_loadable(path: Path) -> bool:
+    """True when ``path`` exists, has a supported format and (for STL) at least 4 vertices."""
+    if path.suffix.lower() not in SUPPORTED_MESH_EXTENSIONS or not path.is_file():
+        return False
+    if path.suffix.lower() != ".stl":
+        return True
+    raw = path.read_bytes()
+    if len(raw) < 84:
+        return False
+    ntri = int(np.frombuffer(raw[80:84], dtype="<u4")[0])
+    if len(raw) != 84 + 50 * ntri:  # ASCII STL or corrupt: MuJoCo reads binary STL only
+        return False
+    tris = np.frombuffer(raw[84:], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)),
+                                                   ("a", "<u2")]))
+    vertices = np.unique(tris["v"].reshape(-1, 3), axis=0)
+    return len(vertices) >= 4
+
+
+def prepare_urdf_text(urdf_path: Path, mesh_root: Path, meshes: bool = True) -> tuple:
+    """(URDF text ready for MuJoCo, tuple of dropped mesh files).
+
+    Mesh URIs (``package://`` against ``mesh_root``, relative against the URDF folder) become
+    absolute paths; unloadable meshes (unsupported format, missing, fewer than 4 vertices) are
+    removed together with their ``<visual>``/``<collision>`` element. With ``meshes=False`` every
+    visual and collision element is removed (fastest; the dynamics only need the inertias).
+    """
+    urdf_path = Path(urdf_path)
+    text = urdf_path.read_text()
+    dropped = []
+
+    def keep_element(match: re.Match) -> str:
+        element = match.group(0)
+        if not meshes:
+            return ""
+        found = re.search(r'filename\s*=\s*"([^"]*)"', element)
+        if found is None:  # primitive shape
+            return element
+        path = _resolve_mesh(found.group(1), urdf_path, mesh_root)
+        if not _mesh_is_loadable(path):
+            dropped.append(str(path))
+            return ""
+        return element[:found.start(1)] + str(path) + element[found.end(1):]
+
+    text = re.sub(r"<(visual|collision)\b.*?</\1\s*>", keep_element, text, flags=re.S)
+    extension = ('<mujoco><compiler fusestatic="false" discardvisual="false" strippath="false" '
+                 'inertiafromgeom="false" balanceinertia="false" boundmass="0" boundinertia="0" '
+                 'angle="radian"/></mujoco>')
+    text = re.sub(r"(<robot\b[^>]*>)", lambda m: m.group(1) + extension, text, count=1)
+    return text, tuple(sorted(set(dropped)))
+
+
+# ------------------------------------------------------------------------------------------------
+# model building
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, np.asarray(a, float), np.asarray(b, float))
+    return out
+
+
+def _lock_joint(spec: mujoco.MjSpec, name: str, angle: float) -> None:
+    """Remove hinge ``name`` and bake the rotation by ``angle`` into its body's placement."""
+    joint = spec.joint(name)
+    if joint is None:
+        raise ValueError(f"locked joint '{name}' is not a MuJoCo joint")
+    if joint.type != mujoco.mjtJoint.mjJNT_HINGE:
+        raise ValueError(f"locked joint '{name}': only hinge joints can be locked")
+    body = joint.parent
+    axis = np.asarray(joint.axis, float)
+    axis = axis / np.linalg.norm(axis)
+    p = np.asarray(joint.pos, float)
+    q_rot = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(q_rot, axis, angle - float(joint.ref))
+    r_rot = np.zeros(9)
+    mujoco.mju_quat2Mat(r_rot, q_rot)
+    q_body = np.asarray(body.quat, float) / np.linalg.norm(body.quat)
+    r_body = np.zeros(9)
+    mujoco.mju_quat2Mat(r_body, q_body)
+    # child placement: T_body * Trans(p) * Rot(axis, angle) * Trans(-p)
+    body.pos = np.asarray(body.pos, float) + r_body.reshape(3, 3) @ (p - r_rot.reshape(3, 3) @ p)
+    body.quat = _quat_mul(q_body, q_rot)
+    spec.delete(joint)
+
+
+def _sole_placement(robot, body_names: set, frame_name: str) -> tuple:
+    """(MuJoCo body name, pin.SE3 of the sole frame in that body) for a Pinocchio frame."""
+    model = robot.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, robot.q_nominal)
+    fid = model.getFrameId(frame_name)
+    cur = fid
+    while True:
+        frame = model.frames[cur]
+        if frame.type == pin.FrameType.BODY and frame.name in body_names:
+            break
+        if cur == frame.parentFrame or frame.parentFrame >= len(model.frames):
+            raise ValueError(f"sole frame '{frame_name}': no MuJoCo body among its parents")
+        cur = frame.parentFrame
+    body = model.frames[cur].name
+    return body, data.oMf[cur].actInv(data.oMf[fid])
+
+
+def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
+    """Compile the MuJoCo model of ``robot`` (a :class:`wbto.robots.Robot`).
+
+    ``sim_cfg`` is the ``configs/simulation.yaml`` mapping (keys used: ``dt``, ``integrator``,
+    ``meshes``, ``joint_limits``, ``contact``); missing keys take MuJoCo-neutral defaults.
+    """
+    cfg = dict(sim_cfg or {})
+    contact = dict(cfg.get("contact", {}))
+    text, dropped = prepare_urdf_text(robot.urdf_path, robot.mesh_root, cfg.get("meshes", True))
+    if dropped:
+        print(f"[wbto.simulation] {robot.name}: dropped {len(dropped)} unloadable meshes "
+              f"(visual only)", file=sys.stderr)
+    spec = mujoco.MjSpec.from_string(text)
+    spec.modelname = f"{robot.name}_{robot.reduction}"
+
+    roots = list(spec.worldbody.bodies)
+    if len(roots) != 1:
+        raise ValueError(f"expected one root link below the world, found {[b.name for b in roots]}")
+    root = roots[0]
+    root.add_freejoint(name=FREE_JOINT_NAME)
+
+    # joints: lock, zero URDF damping/friction, armature, limits
+    for name, angle in robot.locked_joints.items():
+        _lock_joint(spec, name, angle)
+    model = robot.model
+    if np.any(np.asarray(model.armature[:6]) != 0.0):
+        raise ValueError("free-flyer armature must be zero (MuJoCo free joint is world-aligned)")
+    spec_joints = {j.name: j for j in spec.joints}
+    for name in robot.actuated_joints:
+        if name not in spec_joints:
+            raise ValueError(f"actuated joint '{name}' missing in the MuJoCo model")
+    for joint in spec.joints:
+        if joint.name == FREE_JOINT_NAME:
+            continue
+        if joint.name not in robot.actuated_joints:
+            raise ValueError(f"MuJoCo joint '{joint.name}' is neither actuated nor locked")
+        joint.damping = np.zeros_like(np.asarray(joint.damping, float))
+        joint.stiffness = np.zeros_like(np.asarray(joint.stiffness, float))
+        joint.frictionloss = 0.0
+        joint.armature = float(model.armature[model.joints[model.getJointId(joint.name)].idx_v])
+        if not cfg.get("joint_limits", True):
+            joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+
+    # geoms: URDF geoms are visual only
+    for geom in spec.geoms:
+        geom.contype = 0
+        geom.conaffinity = 0
+        geom.group = 1
+        geom.density = 0.0
+
+    mu = float(robot.friction_coefficient)
+    friction = [mu, float(contact.get("torsional_friction", 0.005)),
+                float(contact.get("rolling_friction", 0.0001))]
+    solref = [float(x) for x in contact.get("solref", [0.02, 1.0])]
+    solimp = [float(x) for x in contact.get("solimp", [0.9, 0.95, 0.001, 0.5, 2.0])]
+    thickness = float(contact.get("sole_thickness", 0.01))
+    body_names = {b.name for b in spec.bodies}
+    sole_names = {}
+    for side, foot in robot.feet.items():
+        body_name, placement = _sole_placement(robot, body_names, foot.frame)
+        centre = placement.translation + placement.rotation @ np.array([0.0, 0.0, -thickness / 2])
+        quat = pin.Quaternion(placement.rotation).coeffs()  # x, y, z, w
+        geom = spec.body(body_name).add_geom(
+            name=f"sole_{side}", type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[foot.length / 2, foot.width / 2, thickness / 2], pos=centre,
+            quat=[quat[3], quat[0], quat[1], quat[2]])
+        geom.contype, geom.conaffinity = _SOLE_CONTYPE, 0
+        geom.condim = int(contact.get("condim", 3))
+        geom.friction = friction
+        geom.solref, geom.solimp = solref, solimp
+        geom.density = 0.0
+        geom.group = 2
+        geom.rgba = [0.8, 0.3, 0.2, 0.6]
+        sole_names[side] = f"sole_{side}"
+    floor = spec.worldbody.add_geom(name=FLOOR_NAME, type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                    size=[0.0, 0.0, 0.05])
+    floor.contype, floor.conaffinity = 0, _FLOOR_CONAFFINITY
+    floor.condim = int(contact.get("condim", 3))
+    floor.friction = friction
+    floor.solref, floor.solimp = solref, solimp
+    floor.rgba = [0.6, 0.6, 0.65, 1.0]
+
+    # motors in the order of robot.actuated_joints
+    limits = robot.torque_limits
+    for name, limit in zip(robot.actuated_joints, limits):
+        spec.add_actuator(name=f"motor_{name}", target=name,
+                          trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                          ctrlrange=[-float(limit), float(limit)],
+                          forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                          forcerange=[-float(limit), float(limit)])
+
+    # options
+    spec.option.timestep = float(cfg.get("dt", 0.001))
+    spec.option.gravity = np.asarray(model.gravity.linear, float)
+    integrator = str(cfg.get("integrator", "implicitfast")).upper()
+    spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator}")
+    spec.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{str(contact.get('cone', 'elliptic')).upper()}")
+    spec.option.impratio = float(contact.get("impratio", 1.0))
+
+    mj_model = spec.compile()
+    return MujocoRobot(
+        model=mj_model, spec=spec, root_body=root.name,
+        sole_geoms={side: mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_GEOM, name)
+                    for side, name in sole_names.items()},
+        floor_geom=mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_NAME),
+        dropped_meshes=dropped)
+
+
+def sole_contact_forces(mj: MujocoRobot, data: mujoco.MjData) -> dict:
+    """World-frame contact force (3,) exerted by the floor on each sole ("left"/"right")."""
+    out = {side: np.zeros(3) for side in mj.sole_geoms}
+    by_geom = {gid: side for side, gid in mj.sole_geoms.items()}
+    wrench = np.zeros(6)
+    for i in range(data.ncon):
+        con = data.contact[i]
+        side = by_geom.get(con.geom1, by_geom.get(con.geom2))
+        if side is None:
+            continue
+        mujoco.mj_contactForce(mj.model, data, i, wrench)
+        frame = np.asarray(con.frame).reshape(3, 3)  # rows: normal, tangent1, tangent2 (world)
+        # mj_contactForce: force in the contact frame whose normal points from geom1 to geom2;
+        # a positive normal force pushes geom2 away from geom1
+        force = frame.T @ wrench[:3]
+        out[side] += force if con.geom2 == mj.sole_geoms[side] else -force
+    return out
