@@ -1,0 +1,107 @@
+# wbto: the thesis pipeline. configs/*.yaml -> problems -> solutions -> MuJoCo validation ->
+# figures and tables -> thesis/build/thesis.pdf (see docs/data-format.md).
+#
+#   snakemake --cores 2                # everything, including the thesis PDF (needs latexmk)
+#   snakemake --cores 2 results        # every figure and table, no PDF
+#   snakemake --cores 2 chapter5       # one chapter's figures and tables
+#
+# The config is validated here, at parse time, so that a bad value stops the run before any
+# compute. Robots whose description is not on this machine (RH5) are skipped with one line.
+import sys
+
+from wbto.config import ConfigError, validate_all
+from wbto.robots import is_available
+
+
+configfile: "configs/config.yaml"
+
+
+PROJECT_CFG = "configs/config.yaml"
+try:
+    CFG = validate_all(PROJECT_CFG, config=config)
+except ConfigError as error:
+    sys.exit(f"wbto: invalid configuration, nothing was run.\n{error}")
+
+CONFIGS = config.get("paths", {}).get("configs", "configs")
+ALL_ROBOTS = list(CFG["robots"])
+ROBOTS = [name for name in ALL_ROBOTS if is_available(CFG["robots"][name])]
+for _name in ALL_ROBOTS:
+    if _name not in ROBOTS:
+        _cfg = CFG["robots"][_name]
+        print(
+            f"wbto: skipping every {_name} target: its description was not found "
+            f"(set {_cfg.get('dir_env', 'its directory variable')} to its folder, "
+            f"or place it at {_cfg.get('default_dir', '?')}).",
+            file=sys.stderr,
+        )
+EXPERIMENTS = list(CFG["experiments"])
+SOLVERS = list(CFG["solvers"])
+CONTROLLERS = list(CFG["controllers"])
+VALIDATION_SOLVER = config.get("validation_solver", SOLVERS[0])
+FIGURE_SOLVER = SOLVERS[0]  # figures without a solver suffix show this solver's solution
+FIG_CFG = config.get("figures", {})
+CHAPTER = {exp: f"chapter{cfg['chapter']}" for exp, cfg in CFG["experiments"].items()}
+
+
+wildcard_constraints:
+    robot="|".join(ALL_ROBOTS),
+    experiment="|".join(EXPERIMENTS),
+    solver="penalty|constrained",
+    controller="[a-z][a-z0-9_]*",
+    chapter="chapter[0-9]",
+    suffix="(_penalty|_constrained)?",
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/generate.smk"
+include: "workflow/rules/solve.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/figures.smk"
+include: "workflow/rules/tables.smk"
+include: "workflow/rules/thesis.smk"
+
+
+localrules:
+    all,
+    results,
+    chapter3,
+    chapter4,
+    chapter5,
+    chapter6,
+
+
+rule all:
+    input:
+        rules.thesis.output.pdf,
+        chapter_targets(3),
+        chapter_targets(4),
+        chapter_targets(5),
+        chapter_targets(6),
+
+
+rule results:
+    input:
+        chapter_targets(3),
+        chapter_targets(4),
+        chapter_targets(5),
+        chapter_targets(6),
+
+
+rule chapter3:
+    input:
+        chapter_targets(3),
+
+
+rule chapter4:
+    input:
+        chapter_targets(4),
+
+
+rule chapter5:
+    input:
+        chapter_targets(5),
+
+
+rule chapter6:
+    input:
+        chapter_targets(6),

@@ -1,0 +1,78 @@
+# Helpers shared by the rules: config paths and the target lists of each chapter.
+
+FIGURES_TRAJECTORY = ["joint_states", "joint_torques", "contact_wrenches", "stability"]
+FIGURES_VALIDATION = ["mujoco_tracking", "base_motion"]
+
+
+def cfg_path(kind, name):
+    """Path of a robot/experiment/solver/controller config."""
+    return f"{CONFIGS}/{kind}/{name}.yaml"
+
+
+def solver_of(suffix):
+    """'' -> the figure solver; '_constrained' -> 'constrained'."""
+    return suffix[1:] if suffix else FIGURE_SOLVER
+
+
+def suffixes():
+    return [""] + [f"_{s}" for s in SOLVERS if s != FIGURE_SOLVER]
+
+
+def experiments_of(chapter):
+    return [e for e in EXPERIMENTS if CFG["experiments"][e]["chapter"] == chapter]
+
+
+def chapter_targets(chapter):
+    """Every figure and table of a chapter (for the robots available on this machine)."""
+    targets = []
+    if chapter == 3:
+        targets += expand(
+            "figures/chapter3/{robot}/contact_stability/cop_region.pdf", robot=ROBOTS
+        )
+        if ROBOTS:
+            targets.append("thesis/generated/chapter3/contact_stability_table.tex")
+    exps = experiments_of(chapter)
+    if exps and ROBOTS:
+        targets += expand(
+            "figures/chapter{chapter}/{robot}/{experiment}/{name}{suffix}.pdf",
+            chapter=chapter,
+            robot=ROBOTS,
+            experiment=exps,
+            name=FIGURES_TRAJECTORY,
+            suffix=suffixes(),
+        )
+    if chapter == 5 and ROBOTS:
+        targets += expand(
+            "thesis/generated/chapter5/{experiment}_table.tex",
+            experiment=[e for e in exps if CFG["experiments"][e]["motion"] == "jump"],
+        )
+    if chapter == 6 and ROBOTS and CONTROLLERS:
+        targets += expand(
+            "figures/chapter6/{robot}/{experiment}/{name}.pdf",
+            robot=ROBOTS,
+            experiment=EXPERIMENTS,
+            name=FIGURES_VALIDATION,
+        )
+        targets.append("thesis/generated/chapter6/validation_table.tex")
+    return targets
+
+
+def solution(ext):
+    def inner(wildcards):
+        return f"data/solutions/{wildcards.robot}/{wildcards.experiment}/{solver_of(wildcards.suffix)}.{ext}"
+
+    return inner
+
+
+def validations(ext):
+    def inner(wildcards):
+        return expand(
+            "data/validation/{robot}/{experiment}/{solver}/{controller}.{ext}",
+            robot=wildcards.robot,
+            experiment=wildcards.experiment,
+            solver=VALIDATION_SOLVER,
+            controller=CONTROLLERS,
+            ext=ext,
+        )
+
+    return inner

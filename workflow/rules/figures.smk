@@ -1,0 +1,144 @@
+# One rule per figure. Scripts read only saved npz/json (and the validated configs via params).
+# Trajectory figures: figures/{chapter}/{robot}/{experiment}/{name}{suffix}.pdf where an empty
+# suffix means the first solver of config.yaml and `_constrained` etc. the other solvers.
+
+
+rule fig_cop_region:
+    """Chapter 3: admissible CoP region of each sole and the friction pyramid."""
+    input:
+        robot=cfg_path("robots", "{robot}"),
+    output:
+        pdf="figures/chapter3/{robot}/contact_stability/cop_region.pdf",
+    params:
+        fractions=[1.0, 0.5],
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/chapter3/{robot}/cop_region.log",
+    benchmark:
+        "logs/benchmarks/figures/chapter3/{robot}/cop_region.tsv"
+    script:
+        "../scripts/figures/cop_region.py"
+
+
+rule fig_joint_states:
+    """Joint angles and velocities of the actuated joints with their limits."""
+    input:
+        npz=solution("npz"),
+        json=solution("json"),
+    output:
+        pdf="figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.pdf",
+    params:
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.log",
+    benchmark:
+        "logs/benchmarks/figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.tsv"
+    script:
+        "../scripts/figures/joint_states.py"
+
+
+rule fig_joint_torques:
+    """Joint torques with their limits."""
+    input:
+        npz=solution("npz"),
+        json=solution("json"),
+    output:
+        pdf="figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.pdf",
+    params:
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.log",
+    benchmark:
+        "logs/benchmarks/figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.tsv"
+    script:
+        "../scripts/figures/joint_torques.py"
+
+
+rule fig_contact_wrenches:
+    """Contact wrenches (Fx..Tz) of both feet."""
+    input:
+        npz=solution("npz"),
+        json=solution("json"),
+    output:
+        pdf="figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.pdf",
+    params:
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.log",
+    benchmark:
+        "logs/benchmarks/figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.tsv"
+    script:
+        "../scripts/figures/contact_wrenches.py"
+
+
+rule fig_stability:
+    """Top view: soles, CoM path and CoP of each foot in world coordinates."""
+    input:
+        npz=solution("npz"),
+        json=solution("json"),
+    output:
+        pdf="figures/{chapter}/{robot}/{experiment}/stability{suffix}.pdf",
+    params:
+        sole=lambda wildcards: CFG["robots"][wildcards.robot]["sole"],
+        cop_fraction=lambda wildcards: CFG["experiments"][wildcards.experiment].get(
+            "cop_fraction", 1.0
+        ),
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/{chapter}/{robot}/{experiment}/stability{suffix}.log",
+    benchmark:
+        "logs/benchmarks/figures/{chapter}/{robot}/{experiment}/stability{suffix}.tsv"
+    script:
+        "../scripts/figures/stability.py"
+
+
+rule fig_mujoco_tracking:
+    """Chapter 6: reference vs simulated angles of a few key joints, for each controller."""
+    input:
+        npz=validations("npz"),
+        json=validations("json"),
+        solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
+    output:
+        pdf="figures/chapter6/{robot}/{experiment}/mujoco_tracking.pdf",
+    params:
+        controllers=CONTROLLERS,
+        joints=FIG_CFG.get("tracking_joints", 4),
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/chapter6/{robot}/{experiment}/mujoco_tracking.log",
+    benchmark:
+        "logs/benchmarks/figures/chapter6/{robot}/{experiment}/mujoco_tracking.tsv"
+    script:
+        "../scripts/figures/mujoco_tracking.py"
+
+
+rule fig_base_motion:
+    """Chapter 6: floating-base x, y, z deviation over time, for each controller."""
+    input:
+        npz=validations("npz"),
+        json=validations("json"),
+    output:
+        pdf="figures/chapter6/{robot}/{experiment}/base_motion.pdf",
+    params:
+        controllers=CONTROLLERS,
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/chapter6/{robot}/{experiment}/base_motion.log",
+    benchmark:
+        "logs/benchmarks/figures/chapter6/{robot}/{experiment}/base_motion.tsv"
+    script:
+        "../scripts/figures/base_motion.py"

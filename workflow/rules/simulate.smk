@@ -1,0 +1,20 @@
+rule simulate:
+    """Track one solution in MuJoCo with one controller."""
+    input:
+        npz="data/solutions/{robot}/{experiment}/{solver}.npz",
+        json="data/solutions/{robot}/{experiment}/{solver}.json",
+        robot=cfg_path("robots", "{robot}"),
+        controller=cfg_path("controllers", "{controller}"),
+        simulation=f"{CONFIGS}/simulation.yaml",
+    output:
+        npz="data/validation/{robot}/{experiment}/{solver}/{controller}.npz",
+        json="data/validation/{robot}/{experiment}/{solver}/{controller}.json",
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/simulate/{robot}/{experiment}/{solver}/{controller}.log",
+    benchmark:
+        "logs/benchmarks/simulate/{robot}/{experiment}/{solver}/{controller}.tsv"
+    threads: 1
+    script:
+        "../scripts/simulate.py"

@@ -1,0 +1,69 @@
+# Generated LaTeX tables, included by the thesis from thesis/generated/.
+
+
+rule table_contact_stability:
+    """Chapter 3: sole, CoP rectangle and friction of each robot."""
+    input:
+        robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
+    output:
+        tex="thesis/generated/chapter3/contact_stability_table.tex",
+    params:
+        robots=ROBOTS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter3/contact_stability_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter3/contact_stability_table.tsv"
+    script:
+        "../scripts/tables/contact_stability_table.py"
+
+
+rule table_jump:
+    """Chapter 5: jump characteristics, constraint set and solve statistics per robot/solver."""
+    input:
+        experiment=cfg_path("experiments", "{experiment}"),
+        problems=expand("data/problems/{robot}/{{experiment}}.json", robot=ROBOTS),
+        solutions=expand(
+            "data/solutions/{robot}/{{experiment}}/{solver}.json", robot=ROBOTS, solver=SOLVERS
+        ),
+    output:
+        tex="thesis/generated/chapter5/{experiment}_table.tex",
+    params:
+        robots=ROBOTS,
+        solvers=SOLVERS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter5/{experiment}_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter5/{experiment}_table.tsv"
+    script:
+        "../scripts/tables/jump_table.py"
+
+
+rule table_validation:
+    """Chapter 6: joint RMSE, maximum base deviation and upright flag per controller."""
+    input:
+        validations=expand(
+            "data/validation/{robot}/{experiment}/{solver}/{controller}.json",
+            robot=ROBOTS,
+            experiment=EXPERIMENTS,
+            solver=VALIDATION_SOLVER,
+            controller=CONTROLLERS,
+        ),
+    output:
+        tex="thesis/generated/chapter6/validation_table.tex",
+    params:
+        robots=ROBOTS,
+        experiments=EXPERIMENTS,
+        solver=VALIDATION_SOLVER,
+        controllers=CONTROLLERS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter6/validation_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter6/validation_table.tsv"
+    script:
+        "../scripts/tables/validation_table.py"

@@ -1,0 +1,33 @@
+"""Figure: q and qd of the actuated joints, limits as dashed lines."""
+import numpy as np
+
+from wbto.analysis import plotting
+from wbto.analysis.io import (actuated_joint_names, joint_positions, joint_velocities, load_solution,
+                              log_of, logged)
+
+with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
+    arrays, meta = load_solution(snakemake.input.npz, snakemake.input.json)
+    plotting.use_style()
+    t = arrays["t"]
+    q, v = joint_positions(arrays), joint_velocities(arrays)
+    names = actuated_joint_names(meta, q.shape[1])
+    fig, cells = plotting.joint_grid(len(names), ncols=4, rows_per_joint=2, height_per_row=0.8)
+    for j, (ax_q, ax_v) in enumerate(cells):
+        ax_q.plot(t, q[:, j], color="C0")
+        plotting.limit_lines(ax_q, arrays["q_lower"][j], arrays["q_upper"][j])
+        ax_q.set_title(names[j])
+        ax_v.plot(t, v[:, j], color="C1")
+        plotting.limit_lines(ax_v, -arrays["v_limit"][j], arrays["v_limit"][j])
+        for ax in (ax_q, ax_v):
+            plotting.shade_flight(ax, t, arrays["in_contact_left"], arrays["in_contact_right"])
+        span = np.ptp(q[:, j]) + 0.2
+        mid = 0.5 * (q[:, j].max() + q[:, j].min())
+        ax_q.set_ylim(mid - span, mid + span)  # limits far away stay off-scale
+        vspan = max(np.abs(v[:, j]).max() * 1.3, 0.1)
+        ax_v.set_ylim(-vspan, vspan)
+        if j % 4 == 0:
+            ax_q.set_ylabel("q (rad)")
+            ax_v.set_ylabel("qd (rad/s)")
+    fig.suptitle(f"{meta.get('robot', '')} {meta.get('experiment', '')}: joint angles and "
+                 f"velocities ({meta.get('solver', '')}); dashed: limits, grey: flight")
+    plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)

@@ -1,0 +1,26 @@
+"""Figure: torques of the actuated joints with the torque limits as dashed lines."""
+import numpy as np
+
+from wbto.analysis import plotting
+from wbto.analysis.io import actuated_joint_names, load_solution, log_of, logged
+
+with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
+    arrays, meta = load_solution(snakemake.input.npz, snakemake.input.json)
+    plotting.use_style()
+    t, us = arrays["t"][:-1], arrays["us"].astype(float).copy()
+    impulse = np.asarray(arrays["knot_kind"]).astype(str) == "impulse"
+    us[impulse] = np.nan  # no torque at impulse knots
+    names = actuated_joint_names(meta, us.shape[1])
+    fig, cells = plotting.joint_grid(len(names), ncols=4, rows_per_joint=1, height_per_row=1.1)
+    for j, (ax,) in enumerate(cells):
+        ax.step(t, us[:, j], where="post", color="C2")
+        limit = arrays["tau_limit"][j]
+        plotting.limit_lines(ax, -limit, limit)
+        plotting.shade_flight(ax, arrays["t"], arrays["in_contact_left"],
+                              arrays["in_contact_right"])
+        ax.set_title(names[j])
+        if j % 4 == 0:
+            ax.set_ylabel("torque (N m)")
+    fig.suptitle(f"{meta.get('robot', '')} {meta.get('experiment', '')}: joint torques "
+                 f"({meta.get('solver', '')}); dashed: torque limits, grey: flight")
+    plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)

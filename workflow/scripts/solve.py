@@ -1,0 +1,11 @@
+"""Snakemake entry: solve a problem -> data/solutions/{robot}/{experiment}/{solver}.npz/.json."""
+from wbto.analysis.io import log_of, logged
+from wbto.pipeline import solve
+
+with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
+    solve.run(
+        snakemake.input.problem,
+        snakemake.input.solver,
+        snakemake.output.npz,
+        snakemake.output.json,
+    )
