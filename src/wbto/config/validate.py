@@ -10,7 +10,6 @@ file, the key path (``jump.height``, ``phases[3].duration``), the bad value and 
 from __future__ import annotations
 
 import json
-import math
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -269,8 +268,4 @@ def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = N
     vs = project.get("validation_solver")
     if vs is not None and vs not in project["solvers"]:
         _fail(file, "validation_solver", vs, "must be one of solvers: " + ", ".join(project["solvers"]))
-    for key in ("dt", "sim_dt"):
-        value = (out["simulation"] or {}).get(key)
-        if isinstance(value, (int, float)) and not math.isfinite(value):
-            _fail(cdir / "simulation.yaml", key, value, "must be finite")
     return out
