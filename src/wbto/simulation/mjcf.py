@@ -221,7 +221,7 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
     sole_names = {}
     for side, foot in robot.feet.items():
         body_name, placement = _sole_placement(robot, body_names, foot.frame)
-        centre = placement.translation + placement.rotation @ np.array([0.0, 0.0, -thickness / 2])
+        centre = placement.translation + placement.rotation @ np.array([0.0, 0.0, thickness / 2])
         quat = pin.Quaternion(placement.rotation).coeffs()  # x, y, z, w
         geom = spec.body(body_name).add_geom(
             name=f"sole_{side}", type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -254,7 +254,7 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
                           forcerange=[-float(limit), float(limit)])
 
     # options
-    spec.option.timestep = float(cfg.get("dt", 0.001))
+    spec.option.timestep = float(cfg.get("dt", cfg.get("sim_dt", 0.001)))
     spec.option.gravity = np.asarray(model.gravity.linear, float)
     integrator = str(cfg.get("integrator", "implicitfast")).upper()
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator}")

@@ -1,0 +1,1 @@
+"""Pipeline stages: one function per Snakemake rule (file in -> file out)."""

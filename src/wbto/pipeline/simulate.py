@@ -1,0 +1,86 @@
+"""Pipeline stage ``simulate``: track a saved plan in MuJoCo -> validation npz + json."""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from wbto.provenance import provenance
+from wbto.robots import load_robot
+from wbto.robots.loader import PROJECT_ROOT
+from wbto.simulation.run import simulate_plan
+
+PLAN_KEYS = ("t", "xs", "us", "K", "knot_kind")
+
+
+def _atomic_write(path: Path, write) -> None:
+    """Call ``write(file_object)`` on a temporary file next to ``path`` and rename it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            write(handle)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def default_simulation_config(robot_cfg_path) -> Path:
+    """``simulation.yaml`` of the config folder holding ``robots/<robot>.yaml``."""
+    candidate = Path(robot_cfg_path).resolve().parents[1] / "simulation.yaml"
+    return candidate if candidate.is_file() else PROJECT_ROOT / "configs" / "simulation.yaml"
+
+
+def load_plan(solution_npz) -> dict:
+    with np.load(solution_npz, allow_pickle=False) as npz:
+        return {key: np.array(npz[key]) for key in PLAN_KEYS if key in npz.files}
+
+
+def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_npz, out_json,
+        sim_cfg_path=None) -> dict:
+    """Simulate one solution with one controller; writes ``out_npz`` and ``out_json``.
+
+    Returns the JSON summary. ``sim_cfg_path`` defaults to the ``simulation.yaml`` next to the
+    robot config's folder.
+    """
+    meta = json.loads(Path(solution_json).read_text())
+    robot_cfg = yaml.safe_load(Path(robot_cfg_path).read_text())
+    controller_cfg = yaml.safe_load(Path(controller_cfg_path).read_text())
+    sim_path = Path(sim_cfg_path) if sim_cfg_path else default_simulation_config(robot_cfg_path)
+    sim_cfg = yaml.safe_load(sim_path.read_text())
+
+    if meta["robot"]["name"] != robot_cfg["name"]:
+        raise ValueError(f"plan is for robot '{meta['robot']['name']}', config is "
+                         f"'{robot_cfg['name']}'")
+    robot = load_robot(robot_cfg, meta["robot"]["reduction"])
+    plan = load_plan(solution_npz)
+    status = meta.get("status")
+    if status != "converged":
+        print(f"[simulate] plan status is '{status}', simulating anyway", file=sys.stderr)
+
+    arrays, summary = simulate_plan(robot, plan, controller_cfg, sim_cfg)
+
+    result = dict(summary)
+    result.update({
+        "robot": {"name": robot.name, "reduction": robot.reduction},
+        "experiment": meta.get("experiment"),
+        "solver": meta.get("solver"),
+        "plan_status": status,
+        "plan_config_sha256": meta.get("config_sha256"),
+        "actuated_joints": list(robot.actuated_joints),
+        "simulation_config": str(sim_path),
+    })
+    result.update(provenance(robot_cfg, controller_cfg, sim_cfg))
+
+    _atomic_write(Path(out_npz), lambda f: np.savez_compressed(f, **arrays))
+    text = json.dumps(result, indent=2, sort_keys=False, allow_nan=False) + "\n"
+    _atomic_write(Path(out_json), lambda f: f.write(text.encode()))
+    return result
