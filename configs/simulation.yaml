@@ -2,13 +2,13 @@
 dt: 0.001                 # s, MuJoCo timestep = control period (1 kHz)
 # Integrator: implicitfast (semi-implicit Euler with implicit velocity-dependent forces, the
 # integrator MuJoCo recommends for stability). The controller is computed outside MuJoCo and
-# applied as a zero-order hold over each 1 ms step, so RK4's extra accuracy within the step buys
-# nothing for tracking, while implicitfast is cheaper (one model evaluation per step) and stays
-# stable with stiff soft contacts.
+# applied as a zero-order hold over each 1 ms step; at 1 kHz the integration error is far below
+# the tracking error, and implicitfast needs one model evaluation per step (RK4: four) and stays
+# stable with the stiff sole contacts below.
 integrator: implicitfast
-hold_s: 0.5               # s, after the plan the last reference is held (q, zero v, last u)
-interpolation: cubic      # planned torques and gains between knots: cubic | linear | zoh
-                          # (states are always cubic splines); a controller config may override
+hold_time: 0.5            # s, after the plan the last reference is held (q, zero v, last u)
+controls: cubic           # planned torques and gains between knots: cubic | linear | zoh
+                          # (states are always cubic splines, piecewise between impulses)
 meshes: true              # load visual meshes (only inertias matter for dynamics)
 joint_limits: true        # enforce URDF joint position limits in MuJoCo
 progress_interval: 0.25   # s of simulated time between progress lines on stderr
@@ -21,6 +21,6 @@ contact:                  # sole boxes vs ground plane (the only collisions)
   solref: [0.005, 1.0]    # (time constant s, damping ratio): stiffer than MuJoCo's 0.02 (>= 2 dt)
   solimp: [0.9, 0.95, 0.001, 0.5, 2.0]
   sole_thickness: 0.01    # m, box thickness; its bottom face lies on the sole plane
-# the robot has fallen when either holds:
-fall_height_fraction: 0.5 # base height below this fraction of the nominal base height
-upright_tilt_deg: 45.0    # angle between the base z axis and the world vertical above this
+fall:                     # the robot has fallen when either holds
+  min_base_height_fraction: 0.5   # base height below this fraction of the nominal base height
+  max_tilt_deg: 45.0              # angle between the base z axis and the world vertical

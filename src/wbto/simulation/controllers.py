@@ -18,52 +18,43 @@ import pinocchio as pin
 from .interpolation import Reference
 
 
-def gain_vector(robot, spec, what: str) -> np.ndarray:
-    """(nu,) gains for ``robot.actuated_joints`` from a config value.
-
-    ``spec`` is a number (all joints), a list (one per actuated joint, in order) or a mapping
-    regular expression -> number matched with ``re.fullmatch`` on the joint name (first match
-    wins; every joint must match one key).
-    """
-    names = robot.actuated_joints
-    if isinstance(spec, (int, float)):
-        out = np.full(len(names), float(spec))
-    elif isinstance(spec, (list, tuple)):
-        if len(spec) != len(names):
-            raise ValueError(f"{what}: {len(spec)} values for {len(names)} actuated joints")
-        out = np.asarray(spec, float)
-    elif isinstance(spec, dict):
-        out = np.zeros(len(names))
-        for i, name in enumerate(names):
-            for pattern, value in spec.items():
-                if re.fullmatch(pattern, name):
-                    out[i] = float(value)
-                    break
-            else:
-                raise ValueError(f"{what}: no key matches joint '{name}' (add a '.*' fallback)")
-    else:
-        raise ValueError(f"{what}: expected a number, list or mapping, got {spec!r}")
-    if np.any(out < 0) or not np.all(np.isfinite(out)):
-        raise ValueError(f"{what}: gains must be finite and non-negative")
-    return out
+def _gain_pair(entry: dict, where: str) -> tuple:
+    try:
+        kp, kd = float(entry["kp"]), float(entry["kd"])
+    except (KeyError, TypeError) as exc:
+        raise ValueError(f"{where}: needs kp and kd") from exc
+    if kp < 0 or kd < 0 or not np.isfinite(kp + kd):
+        raise ValueError(f"{where}: gains must be finite and non-negative")
+    return kp, kd
 
 
 def joint_gains(robot, controller_cfg: dict) -> tuple:
-    """((nu,) kp, (nu,) kd) from ``kp``/``kd`` (or ``gains.kp``/``gains.kd``) of a config."""
-    block = controller_cfg.get("gains") or {}
-    try:
-        kp = controller_cfg["kp"] if "kp" in controller_cfg else block["kp"]
-        kd = controller_cfg["kd"] if "kd" in controller_cfg else block["kd"]
-    except KeyError as exc:
-        raise ValueError(f"controller '{controller_cfg.get('name')}': needs kp and kd") from exc
-    return gain_vector(robot, kp, "kp"), gain_vector(robot, kd, "kd")
+    """((nu,) kp, (nu,) kd) for ``robot.actuated_joints`` from the config's ``gains`` block.
+
+    Resolution per joint: ``gains.default``, overridden by ``gains.robots.<robot>.default``,
+    overridden by the first regular expression of ``gains.robots.<robot>.joints`` that matches
+    the joint name (``re.fullmatch``). ``kp`` in N m / rad, ``kd`` in N m s / rad.
+    """
+    gains = controller_cfg.get("gains")
+    if not gains or "default" not in gains:
+        raise ValueError(f"controller '{controller_cfg.get('name')}': needs gains.default")
+    kp0, kd0 = _gain_pair(gains["default"], "gains.default")
+    per_robot = (gains.get("robots") or {}).get(robot.name) or {}
+    if "default" in per_robot:
+        kp0, kd0 = _gain_pair(per_robot["default"], f"gains.robots.{robot.name}.default")
+    patterns = list((per_robot.get("joints") or {}).items())
+    kp, kd = np.full(robot.nu, kp0), np.full(robot.nu, kd0)
+    for i, name in enumerate(robot.actuated_joints):
+        for pattern, entry in patterns:
+            if re.fullmatch(pattern, name):
+                kp[i], kd[i] = _gain_pair(entry, f"gains.robots.{robot.name}.joints.{pattern}")
+                break
+    return kp, kd
 
 
 def controller_kind(controller_cfg: dict) -> str:
-    """``kind`` of a controller config (``pd`` unless ``use_feedback_gains``)."""
-    if "kind" in controller_cfg:
-        return str(controller_cfg["kind"])
-    return "feedback" if controller_cfg.get("use_feedback_gains", False) else "pd"
+    """``kind`` of a controller config (``pd`` by default)."""
+    return str(controller_cfg.get("kind", "pd"))
 
 
 class Controller:
@@ -97,7 +88,7 @@ class PDController(Controller):
     def __init__(self, robot, cfg: dict, reference: Reference):
         super().__init__(robot, cfg, reference)
         self.kp, self.kd = joint_gains(robot, cfg)
-        self.feedforward = 1.0 if cfg.get("feedforward", True) else 0.0
+        self.feedforward = float(cfg.get("feedforward_scale", 1.0))
 
     def gains_summary(self) -> dict:
         names = self.robot.actuated_joints
@@ -111,7 +102,7 @@ class PDController(Controller):
 
 
 class FeedbackController(Controller):
-    """``tau = u_ff + s K (x ⊖ x_ref)`` with the plan's Riccati gains (``s = feedback_scale``)."""
+    """``tau = u_ff + s K (x ⊖ x_ref)`` with the plan's Riccati gains (``s = gain_scale``)."""
 
     kind = "feedback"
 
@@ -119,8 +110,8 @@ class FeedbackController(Controller):
         super().__init__(robot, cfg, reference)
         if reference.K is None:
             raise ValueError("feedback controller: the plan has no gains K")
-        self.scale = float(cfg.get("feedback_scale", 1.0))
-        self.feedforward = 1.0 if cfg.get("feedforward", True) else 0.0
+        self.scale = float(cfg.get("gain_scale", 1.0))
+        self.feedforward = float(cfg.get("feedforward_scale", 1.0))
         self.model = robot.model
         self._dx = np.zeros(2 * robot.model.nv)
 

@@ -254,7 +254,7 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
                           forcerange=[-float(limit), float(limit)])
 
     # options
-    spec.option.timestep = float(cfg.get("dt", cfg.get("sim_dt", 0.001)))
+    spec.option.timestep = float(cfg.get("dt", 0.001))
     spec.option.gravity = np.asarray(model.gravity.linear, float)
     integrator = str(cfg.get("integrator", "implicitfast")).upper()
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator}")

@@ -28,15 +28,15 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
     (plus ``contact_force_left``/``_right`` (M, 3), world-frame floor forces on the soles, and
     ``in_plan`` (M,) bool); ``summary`` the Validation JSON keys except provenance.
     """
-    dt = float(sim_cfg.get("dt", sim_cfg.get("sim_dt", 0.001)))
+    dt = float(sim_cfg.get("dt", 0.001))
     mj = build_model(robot, sim_cfg)
     model = mj.model
     if abs(model.opt.timestep - dt) > 1e-15:
         raise ValueError("model timestep differs from sim_cfg.dt")
     data = mujoco.MjData(model)
     smap = StateMap(robot, model)
-    hold = float(sim_cfg.get("hold_s", 0.0))
-    controls = str(controller_cfg.get("interpolation", sim_cfg.get("interpolation", "cubic")))
+    hold = float(sim_cfg.get("hold_time", 0.0))
+    controls = str(sim_cfg.get("controls", "cubic"))
     reference = interpolate_plan(plan, dt=dt, hold_time=hold, controls=controls,
                                  gains=controller_kind(controller_cfg) == "feedback")
     controller = make_controller(robot, controller_cfg, reference)
@@ -46,8 +46,9 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
     data.qpos[:], data.qvel[:] = smap.to_mujoco(xs0[:nq], xs0[nq:])
     mujoco.mj_forward(model, data)
 
-    min_height = float(sim_cfg.get("fall_height_fraction", 0.5)) * float(robot.q_nominal[2])
-    max_tilt = np.deg2rad(float(sim_cfg.get("upright_tilt_deg", 45.0)))
+    fall_cfg = sim_cfg.get("fall") or {}
+    min_height = float(fall_cfg.get("min_base_height_fraction", 0.5)) * float(robot.q_nominal[2])
+    max_tilt = np.deg2rad(float(fall_cfg.get("max_tilt_deg", 45.0)))
     progress = float(sim_cfg.get("progress_interval", 0.25))
 
     m = len(reference)
@@ -104,7 +105,7 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
         "integrator": str(sim_cfg.get("integrator", "implicitfast")),
         "duration_s": float(m * dt),
         "plan_duration_s": float(np.ptp(np.asarray(plan["t"], float))),
-        "hold_s": hold,
+        "hold_time_s": hold,
         "controls_interpolation": controls,
         "torque_saturation_fraction": float(saturated.mean()),
         "dropped_meshes": list(mj.dropped_meshes),
