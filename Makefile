@@ -1,0 +1,81 @@
+# wbto: one command builds every figure, table and the thesis PDF; one command runs the tests.
+#
+#   make             venv + project install (pinned), TeX Live if missing (root only), then
+#                    `snakemake --cores 2` (everything; without latexmk: everything but the PDF)
+#   make test        install with the test extra and run pytest
+#   make chapter3 | chapter4 | chapter5 | chapter6     one chapter's figures and tables
+#   make thesis      only the PDF (with what is built)
+#   make lint        snakemake --lint
+#   make constraints regenerate constraints.txt from the current .venv
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DEFAULT_GOAL := all
+
+VENV ?= .venv
+PYTHON := $(VENV)/bin/python
+PIP := $(PYTHON) -m pip
+SNAKEMAKE := $(VENV)/bin/snakemake
+CORES ?= 2
+TEX_PACKAGES := latexmk texlive-latex-base texlive-latex-recommended
+INSTALLED := $(VENV)/.wbto-installed
+INSTALLED_TEST := $(VENV)/.wbto-installed-test
+
+.PHONY: all results thesis test lint venv install latex constraints clean \
+        chapter3 chapter4 chapter5 chapter6
+
+$(PYTHON):
+	@if command -v python3.11 >/dev/null 2>&1; then py=python3.11; \
+	elif python3 -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' 2>/dev/null; then py=python3; \
+	else echo "wbto: Python 3.11 is required (python3.11 or python3 = 3.11 not found)" >&2; exit 1; fi; \
+	echo "wbto: creating $(VENV) with $$py"; $$py -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+
+venv: $(PYTHON)
+
+$(INSTALLED): $(PYTHON) pyproject.toml constraints.txt
+	$(PIP) install --quiet -c constraints.txt -e .
+	@touch $@
+
+$(INSTALLED_TEST): $(INSTALLED)
+	$(PIP) install --quiet -c constraints.txt -e '.[test]'
+	@touch $@
+
+install: $(INSTALLED)
+
+# TeX Live for the PDF: installed only when latexmk is missing and we are root.
+latex:
+	@if command -v latexmk >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  echo "wbto: installing $(TEX_PACKAGES)"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q \
+	    --no-install-recommends $(TEX_PACKAGES); \
+	else \
+	  echo "wbto: latexmk is missing and cannot be installed (not root or no apt-get):" \
+	       "thesis/build/thesis.pdf will NOT be built; every figure and table still is."; \
+	fi
+
+all: $(INSTALLED) latex
+	@if command -v latexmk >/dev/null 2>&1; then \
+	  $(SNAKEMAKE) --cores $(CORES) all; \
+	else \
+	  echo "wbto: latexmk not found: building every figure and table, NOT the thesis PDF."; \
+	  $(SNAKEMAKE) --cores $(CORES) results; \
+	fi
+
+results chapter3 chapter4 chapter5 chapter6: $(INSTALLED)
+	$(SNAKEMAKE) --cores $(CORES) $@
+
+thesis: $(INSTALLED) latex
+	$(SNAKEMAKE) --cores $(CORES) thesis
+
+test: $(INSTALLED_TEST)
+	$(VENV)/bin/pytest -q
+
+lint: $(INSTALLED)
+	$(SNAKEMAKE) --lint
+
+constraints: $(PYTHON)
+	$(PIP) freeze --exclude-editable | grep -iv '^wbto\b' > constraints.txt
+
+clean:
+	rm -rf figures thesis/generated thesis/build logs
