@@ -28,6 +28,7 @@ STYLE = {
     "grid.alpha": 0.3,
     "grid.linewidth": 0.5,
     "figure.dpi": 150,
+    "figure.constrained_layout.use": True,
     "savefig.bbox": "tight",
     "pdf.fonttype": 42,
     "svg.hashsalt": "wbto",

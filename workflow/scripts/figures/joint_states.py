@@ -1,6 +1,4 @@
 """Figure: q and qd of the actuated joints, limits as dashed lines."""
-import numpy as np
-
 from wbto.analysis import plotting
 from wbto.analysis.io import (actuated_joint_names, joint_positions, joint_velocities, load_solution,
                               log_of, logged)
@@ -20,11 +18,6 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         plotting.limit_lines(ax_v, -arrays["v_limit"][j], arrays["v_limit"][j])
         for ax in (ax_q, ax_v):
             plotting.shade_flight(ax, t, arrays["in_contact_left"], arrays["in_contact_right"])
-        span = np.ptp(q[:, j]) + 0.2
-        mid = 0.5 * (q[:, j].max() + q[:, j].min())
-        ax_q.set_ylim(mid - span, mid + span)  # limits far away stay off-scale
-        vspan = max(np.abs(v[:, j]).max() * 1.3, 0.1)
-        ax_v.set_ylim(-vspan, vspan)
         if j % 4 == 0:
             ax_q.set_ylabel("q (rad)")
             ax_v.set_ylabel("qd (rad/s)")
