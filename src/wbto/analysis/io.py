@@ -72,6 +72,8 @@ def logged(log_path):
     with open(log_path, "w") as log, contextlib.redirect_stdout(log), \
             contextlib.redirect_stderr(log):
         handler = logging.StreamHandler(log)
+        handler.addFilter(lambda record: record.levelno >= logging.WARNING or not
+                          record.name.startswith(("fontTools", "matplotlib", "PIL")))
         handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
         root = logging.getLogger()
         old_handlers, old_level = root.handlers[:], root.level
