@@ -34,6 +34,8 @@ from scipy.linalg import cho_solve
 from .box_qp import solve_box_qp
 from .problem import ShootingProblem
 
+import os
+_DEBUG = bool(os.environ.get("WBTO_DEBUG"))
 STOP_CRITERION = ("feasible (all gaps < gap_tolerance) and sum_k |projected Qu_k|^2 < "
                   "stop_tolerance")
 
@@ -172,7 +174,9 @@ class BoxFDDP:
                     Kt[qp.free] = -cho_solve(qp.chol, Qux[qp.free])
                 k[t], K[t] = kt, Kt
                 QuuK = Quu @ Kt
-                Vx[t] = Qx + Kt.T @ Qu + Qux.T @ kt + Kt.T @ (Quu @ kt)
+                # value gradient along the closed-loop policy (Crocoddyl's form): equal to
+                # Tassa's Qx + K'Quu k + K'Qu + Qux'k on free controls, consistent on clamped ones
+                Vx[t] = Qx + Kt.T @ Qu
                 Vxx_t = Qxx + Kt.T @ QuuK + Kt.T @ Qux + Qux.T @ Kt
                 Vxx[t] = 0.5 * (Vxx_t + Vxx_t.T)
                 dg += Qu @ kt
@@ -273,11 +277,13 @@ class BoxFDDP:
                     dv = 0.0
                     if not feasible:
                         for t in range(N + 1):
-                            dx = prob.state.difference(xs[t], xs_try[t])
-                            dv -= fs[t] @ (Vxx[t] @ dx)
+                            dx = prob.state.difference(xs[t], xs_try[t])  # xs_try ⊖ xs
+                            dv += fs[t] @ (Vxx[t] @ dx)
                     d0, d1 = d0_base + dv, d1_base - 2.0 * dv
                     expected = alpha * (d0 + 0.5 * alpha * d1)
                     actual = cost - cost_try
+                    if _DEBUG:
+                        print(f"   ls alpha {alpha:.4f} expected {expected:.3e} actual {actual:.3e} d0 {d0:.3e} d1 {d1:.3e}", file=sys.stderr)
                     if expected >= 0:
                         ok = d0 < 1e-12 or actual > s.accept_step * expected
                     else:

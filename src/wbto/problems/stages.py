@@ -1,0 +1,174 @@
+"""Knots of a robot problem in the solver's stage interface.
+
+- :class:`ContactStage`: KKT contact dynamics (or free flight) integrated by symplectic Euler,
+  ``v' = v + a dt``, ``q' = q ⊕ v' dt``, running cost ``dt * sum(costs)``;
+- :class:`ImpulseStage`: touchdown impact, ``q' = q``, ``v' = v+`` (no control);
+- :class:`TerminalStage`: terminal cost.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..dynamics import (ContactDynamicsModel, ImpulseDynamicsModel, MultibodyState,
+                        contact_dynamics, contact_dynamics_diff, impulse_dynamics,
+                        impulse_dynamics_diff)
+from ..residuals.base import KnotContext
+from ..solvers.problem import StageData, StageModel, TerminalModel
+
+
+def _accumulate_costs(costs, ctx, data, scale, with_u=True):
+    data.Lx[:] = 0.0
+    data.Lxx[:] = 0.0
+    if with_u:
+        data.Lu[:] = 0.0
+        data.Luu[:] = 0.0
+        data.Lxu[:] = 0.0
+    for cost in costs:
+        Lx, Lu, Lxx, Lxu, Luu = cost.derivatives(ctx)
+        data.Lx += scale * Lx
+        data.Lxx += scale * Lxx
+        if with_u:
+            data.Lu += scale * Lu
+            data.Luu += scale * Luu
+            data.Lxu += scale * Lxu
+
+
+class RobotStageData(StageData):
+    def __init__(self, stage, dyn_data):
+        super().__init__(stage.ndx, stage.nu, stage.nx)
+        self.dyn = dyn_data
+        self.kin = stage.model.createData()
+        self.ctx = KnotContext(stage.model, self.kin, np.zeros(stage.nx), np.zeros(stage.nu),
+                               stage.contact_frames)
+
+
+class ContactStage(StageModel):
+    """Running knot with the rigid sole contacts ``contact_frames`` (possibly none)."""
+
+    kind = "contact"
+
+    def __init__(self, state: MultibodyState, dynamics: ContactDynamicsModel, costs, dt: float,
+                 u_lower, u_upper):
+        self.state, self.dynamics, self.costs, self.dt = state, dynamics, tuple(costs), dt
+        self.model = state.model
+        self.nx, self.ndx, self.nu = state.nx, state.ndx, state.nv - 6
+        self.contact_frames = tuple(dynamics.frame_ids)
+        self._lo, self._hi = np.asarray(u_lower, float), np.asarray(u_upper, float)
+
+    @property
+    def u_lower(self):
+        return self._lo
+
+    @property
+    def u_upper(self):
+        return self._hi
+
+    def create_data(self):
+        return RobotStageData(self, self.dynamics.create_data())
+
+    def _context(self, data, x, u):
+        ctx = data.ctx
+        ctx.x, ctx.u = x, u
+        ctx.forces, ctx.df_dx, ctx.df_du = data.dyn.forces, data.dyn.df_dx, data.dyn.df_du
+        return ctx
+
+    def calc(self, data, x, u):
+        nq, model, dt = self.state.nq, self.model, self.dt
+        q, v = x[:nq], x[nq:]
+        contact_dynamics(self.dynamics, data.dyn, q, v, u)
+        data.v_next = v + data.dyn.a * dt
+        data.xnext = np.concatenate([pin.integrate(model, q, data.v_next * dt), data.v_next])
+        pin.framesForwardKinematics(model, data.kin, q)
+        ctx = self._context(data, x, u)
+        data.cost = dt * sum(c.value(ctx) for c in self.costs)
+
+    def calc_diff(self, data, x, u):
+        nq, nv, model, dt = self.state.nq, self.state.nv, self.model, self.dt
+        q, v = x[:nq], x[nq:]
+        contact_dynamics_diff(self.dynamics, data.dyn, q, v, u)
+        dyn = data.dyn
+        dvn_dx = dt * dyn.da_dx
+        dvn_dx[:, nv:] += np.eye(nv)
+        dvn_du = dt * dyn.da_du
+        step = data.v_next * dt
+        Jq = pin.dIntegrate(model, q, step, pin.ArgumentPosition.ARG0)
+        Jv = pin.dIntegrate(model, q, step, pin.ArgumentPosition.ARG1)
+        data.Fx[:nv] = (dt * Jv) @ dvn_dx
+        data.Fx[:nv, :nv] += Jq
+        data.Fx[nv:] = dvn_dx
+        data.Fu[:nv] = (dt * Jv) @ dvn_du
+        data.Fu[nv:] = dvn_du
+        pin.computeJointJacobians(model, data.kin, q)
+        pin.updateFramePlacements(model, data.kin)
+        _accumulate_costs(self.costs, self._context(data, x, u), data, dt)
+
+
+class ImpulseStage(StageModel):
+    """Touchdown knot: impact of the soles ``contact_frames``, ``nu = 0``; costs are not scaled
+    by a time step."""
+
+    kind = "impulse"
+
+    def __init__(self, state: MultibodyState, impulse: ImpulseDynamicsModel, costs):
+        self.state, self.impulse, self.costs = state, impulse, tuple(costs)
+        self.model = state.model
+        self.nx, self.ndx, self.nu = state.nx, state.ndx, 0
+        self.contact_frames = tuple(impulse.frame_ids)
+        self.dt = 0.0
+
+    def create_data(self):
+        return RobotStageData(self, self.impulse.create_data())
+
+    def _context(self, data, x):
+        ctx = data.ctx
+        ctx.x, ctx.u = x, np.zeros(0)
+        ctx.forces, ctx.df_dx = data.dyn.impulses, data.dyn.dimpulse_dx
+        ctx.df_du = np.zeros((ctx.forces.shape[0], 0))
+        return ctx
+
+    def calc(self, data, x, u):
+        nq = self.state.nq
+        q = x[:nq]
+        impulse_dynamics(self.impulse, data.dyn, q, x[nq:])
+        data.xnext = np.concatenate([q, data.dyn.v_plus])
+        pin.framesForwardKinematics(self.model, data.kin, q)
+        data.cost = sum(c.value(self._context(data, x)) for c in self.costs)
+
+    def calc_diff(self, data, x, u):
+        nq, nv = self.state.nq, self.state.nv
+        q = x[:nq]
+        impulse_dynamics_diff(self.impulse, data.dyn, q, x[nq:])
+        data.Fx[:] = 0.0
+        data.Fx[:nv, :nv] = np.eye(nv)
+        data.Fx[nv:] = data.dyn.dvplus_dx
+        pin.computeJointJacobians(self.model, data.kin, q)
+        pin.updateFramePlacements(self.model, data.kin)
+        _accumulate_costs(self.costs, self._context(data, x), data, 1.0, with_u=False)
+
+
+class TerminalStage(TerminalModel):
+    kind = "terminal"
+
+    def __init__(self, state: MultibodyState, costs):
+        self.state, self.costs, self.model = state, tuple(costs), state.model
+        self.nx, self.ndx = state.nx, state.ndx
+        self.contact_frames = ()
+
+    def create_data(self):
+        data = StageData(self.ndx, 0, self.nx)
+        data.kin = self.model.createData()
+        data.ctx = KnotContext(self.model, data.kin, np.zeros(self.nx), np.zeros(0))
+        return data
+
+    def calc(self, data, x):
+        pin.framesForwardKinematics(self.model, data.kin, x[:self.state.nq])
+        data.ctx.x = x
+        data.cost = sum(c.value(data.ctx) for c in self.costs)
+
+    def calc_diff(self, data, x):
+        q = x[:self.state.nq]
+        pin.computeJointJacobians(self.model, data.kin, q)
+        pin.updateFramePlacements(self.model, data.kin)
+        data.ctx.x = x
+        _accumulate_costs(self.costs, data.ctx, data, 1.0, with_u=False)

@@ -1,0 +1,29 @@
+"""Frame placement residual (swing-foot tracking)."""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .base import KnotContext, Residual
+
+
+class FramePlacementResidual(Residual):
+    """``r = log6(oMref^-1 oMf)`` (6,): translation and rotation error of a frame, local frame.
+
+    ``Rx[:, :nv] = Jlog6(r) J_local(q)``; no dependence on ``v`` or ``u``.
+    """
+
+    def __init__(self, model: pin.Model, frame_id: int, placement: pin.SE3, nu: int):
+        self.model, self.frame_id, self.placement = model, frame_id, placement
+        self.inv_ref = placement.inverse()
+        self.nr, self.ndx, self.nu = 6, 2 * model.nv, nu
+
+    def calc(self, ctx: KnotContext):
+        return pin.log6(self.inv_ref * ctx.pin_data.oMf[self.frame_id]).vector
+
+    def calc_diff(self, ctx: KnotContext):
+        rMf = self.inv_ref * ctx.pin_data.oMf[self.frame_id]
+        J = pin.getFrameJacobian(self.model, ctx.pin_data, self.frame_id, pin.ReferenceFrame.LOCAL)
+        Rx = np.zeros((6, self.ndx))
+        Rx[:, :self.model.nv] = pin.Jlog6(rMf) @ J
+        return Rx, np.zeros((6, self.nu))
