@@ -28,8 +28,8 @@ weights:                               # choose (thesis: Crocoddyl jumping defau
   torque: 1.0e-2                       # control regularisation
   terminal: 1.0e+3                     # terminal state cost towards the (shifted) nominal pose
   touchdown_posture: 1.0e+1            # state regularisation at the impulse knot
-  friction_penalty: 1.0e+2             # quadratic penalty outside the friction pyramid (mode penalty)
-  cop_penalty: 1.0e+3                  # quadratic penalty outside the CoP rectangle (mode penalty)
+  friction_penalty: 1.0e+1             # quadratic penalty outside the friction pyramid (mode penalty)
+  cop_penalty: 1.0e+2                  # quadratic penalty outside the CoP rectangle (mode penalty)
 posture_weights:                       # per-component weights of the posture (state) residual
   base_position: 0.0
   base_orientation: 500.0

@@ -2,9 +2,7 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -15,22 +13,9 @@ from wbto.robots import load_robot
 from wbto.robots.loader import PROJECT_ROOT
 from wbto.simulation.run import simulate_plan
 
+from .io import atomic_write
+
 PLAN_KEYS = ("t", "xs", "us", "K", "knot_kind")
-
-
-def _atomic_write(path: Path, write) -> None:
-    """Call ``write(file_object)`` on a temporary file next to ``path`` and rename it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            write(handle)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def default_simulation_config(robot_cfg_path) -> Path:
@@ -80,7 +65,7 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_np
     })
     result.update(provenance(robot_cfg, controller_cfg, sim_cfg))
 
-    _atomic_write(Path(out_npz), lambda f: np.savez_compressed(f, **arrays))
+    atomic_write(Path(out_npz), lambda f: np.savez_compressed(f, **arrays))
     text = json.dumps(result, indent=2, sort_keys=False, allow_nan=False) + "\n"
-    _atomic_write(Path(out_json), lambda f: f.write(text.encode()))
+    atomic_write(Path(out_json), lambda f: f.write(text.encode()))
     return result

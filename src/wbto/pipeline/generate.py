@@ -1,0 +1,37 @@
+"""Stage ``generate``: configs -> problem description ``data/problems/{robot}/{experiment}.json``."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..config import load_config
+from ..problems import BUILDERS
+from ..provenance import provenance
+from ..robots import load_robot
+from .io import write_json
+
+
+def describe(robot_cfg: dict, exp_cfg: dict) -> dict:
+    """The problem description of an experiment on a robot (see docs/data-format.md)."""
+    robot = load_robot(robot_cfg, exp_cfg["reduction"])
+    builder = BUILDERS.get(exp_cfg["motion"])
+    if builder is None:
+        raise ValueError(f"motion: '{exp_cfg['motion']}' has no problem builder "
+                         f"(available: {sorted(BUILDERS)})")
+    desc = builder(robot, exp_cfg)
+    head = {"experiment": exp_cfg["id"], "chapter": exp_cfg["chapter"],
+            "motion": exp_cfg["motion"],
+            "robot": {"name": robot.name, "reduction": robot.reduction, "config": robot_cfg,
+                      "actuated_joints": list(robot.actuated_joints), "mass": robot.mass},
+            "experiment_config": exp_cfg}
+    return {**head, **desc}
+
+
+def run(project_cfg_path, robot_cfg_path, experiment_cfg_path, out_json) -> None:
+    robot_cfg = load_config(robot_cfg_path, "robot")
+    exp_cfg = load_config(experiment_cfg_path, "experiment")
+    desc = describe(robot_cfg, exp_cfg)
+    desc["provenance"] = provenance(robot_cfg, exp_cfg)
+    write_json(Path(out_json), desc)
+    print(f"[generate] {desc['robot']['name']}/{desc['experiment']}: {len(desc['knots'])} knots, "
+          f"{len(desc['phases'])} phases -> {out_json}", file=sys.stderr)

@@ -1,0 +1,94 @@
+"""Stage ``solve``: problem description -> solution npz + json (docs/data-format.md)."""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.solution import kinematics, limit_excess, stability_violation, stage_wrenches
+from ..config import load_config
+from ..problems import build_problem, initial_guess
+from ..provenance import provenance
+from ..robots import load_robot
+from ..solvers import BoxFDDP, SolverSettings
+from .io import write_json, write_npz
+
+MODES = {"penalty": ("cost", "penalty")}
+
+
+def solve_description(desc: dict, solver_cfg: dict):
+    """(robot, problem, result) of a problem description in the mode ``solver_cfg['name']``."""
+    mode = solver_cfg["name"]
+    if mode not in MODES:
+        raise ValueError(f"solver.name: '{mode}' is not available (allowed: {sorted(MODES)})")
+    robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
+    problem = build_problem(desc, robot, roles=MODES[mode])
+    xs, us = initial_guess(desc, problem)
+    settings = SolverSettings.from_config(solver_cfg)
+    result = BoxFDDP(problem, settings).solve(xs, us)
+    return robot, problem, result
+
+
+def results(desc, solver_cfg, robot, problem, result) -> tuple:
+    """(arrays, metadata) of a solve."""
+    nu, N = robot.nu, problem.horizon
+    xs, us = result.xs, result.us
+    kinds = [s.kind for s in problem.stages]
+    t = np.concatenate([[0.0], np.cumsum([s.dt for s in problem.stages])])
+    wrenches = stage_wrenches(problem, xs, us, robot.feet)
+    U = np.array([u if len(u) else np.zeros(nu) for u in us])
+    K = np.array([k if k.shape[0] else np.zeros((nu, problem.state.ndx)) for k in result.K])
+    lo, hi = robot.position_limits
+    arrays = {"t": t, "xs": np.array(xs), "us": U, "K": K, "knot_kind": np.array(kinds),
+              "tau_limit": robot.torque_limits, "v_limit": robot.velocity_limits,
+              "q_lower": lo, "q_upper": hi, **kinematics(robot, xs)}
+    for foot, w in wrenches.items():
+        arrays[f"wrench_{foot}"] = w["wrench"]
+        arrays[f"cop_{foot}"] = w["cop"]
+        arrays[f"in_contact_{foot}"] = w["contact"]
+    exp = desc["experiment_config"]
+    applied = set(exp.get("applied_limits", [])) | set(exp.get("stability", []))
+    excess = limit_excess(robot, xs, us)
+    stab = stability_violation(wrenches, robot, float(exp.get("cop_fraction", 1.0)),
+                               float(exp.get("min_normal_force", 0.0)), kinds)
+    violation = {}
+    for kind in sorted(applied):
+        violation[kind] = stab[kind] if kind in stab else excess[kind]["max"]
+    iters = max(result.iterations, 1)
+    timing = {k: 1e3 * v / iters for k, v in result.timings.items() if k != "total"}
+    timing["total"] = 1e3 * result.timings.get("total", 0.0) / iters
+    meta = {
+        "status": result.status, "iterations": result.iterations, "cost": result.cost,
+        "stop_criterion": {"text": result.message, "value": result.stop,
+                           "tolerance": float(solver_cfg["stop_tolerance"])},
+        "solve_time_s": result.timings.get("total", 0.0),
+        "time_per_iteration_ms": timing,
+        "max_violation": violation, "limit_excess": excess,
+        "max_dynamics_gap": result.max_gap,
+        "actuated_joints": desc["robot"]["actuated_joints"],
+        "robot": {"name": desc["robot"]["name"], "reduction": desc["robot"]["reduction"]},
+        "experiment": desc["experiment"], "chapter": desc["chapter"], "solver": solver_cfg["name"],
+        "dt": desc["dt"], "knots": N, "history": result.history,
+    }
+    return arrays, meta
+
+
+def run(problem_json, solver_cfg_path, out_npz, out_json) -> dict:
+    desc = json.loads(Path(problem_json).read_text())
+    solver_cfg = load_config(solver_cfg_path, "solver")
+    print(f"[solve] {desc['robot']['name']}/{desc['experiment']} mode {solver_cfg['name']}: "
+          f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
+    start = time.perf_counter()
+    robot, problem, result = solve_description(desc, solver_cfg)
+    arrays, meta = results(desc, solver_cfg, robot, problem, result)
+    meta.update(provenance(desc["provenance"]["config_sha256"], solver_cfg))
+    meta["problem_config_sha256"] = desc["provenance"]["config_sha256"]
+    write_npz(out_npz, arrays)
+    write_json(out_json, meta)
+    print(f"[solve] status {meta['status']} after {meta['iterations']} iterations, cost "
+          f"{meta['cost']:.6g}, gap {meta['max_dynamics_gap']:.1e}, "
+          f"{time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+    return meta
