@@ -45,7 +45,8 @@ def edit_experiment(configs: Path, change) -> None:
 
 
 def test_dry_run_default_config():
-    result = snakemake("-n", "--cores", "1", "--nolock")
+    # --forceall: the whole DAG is planned whether or not results already exist
+    result = snakemake("-n", "--forceall", "--cores", "1", "--nolock")
     assert result.returncode == 0, result.stdout + result.stderr
     out = result.stdout + result.stderr
     for rule in ("generate", "solve", "fig_joint_states", "fig_stability", "table_jump", "thesis"):

@@ -1,0 +1,102 @@
+"""The vertical jump on Talos through the pipeline stages: generate -> JSON -> solve."""
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from conftest import ROOT
+from wbto.pipeline import generate, solve
+
+G = 9.81
+
+
+def robot_config():
+    return yaml.safe_load((ROOT / "configs/robots/talos.yaml").read_text())
+
+
+def solver_config():
+    cfg = yaml.safe_load((ROOT / "configs/solvers/penalty.yaml").read_text())
+    return dict(cfg, verbose=False)
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    out = tmp_path_factory.mktemp("jump")
+    cfg = ROOT / "configs"
+    generate.run(cfg / "config.yaml", cfg / "robots/talos.yaml",
+                 cfg / "experiments/jump_vertical.yaml", out / "problem.json")
+    meta = solve.run(out / "problem.json", cfg / "solvers/penalty.yaml", out / "sol.npz",
+                     out / "sol.json")
+    arrays = dict(np.load(out / "sol.npz"))
+    desc = json.loads((out / "problem.json").read_text())
+    return desc, arrays, meta, json.loads((out / "sol.json").read_text())
+
+
+def test_converges_with_closed_gaps(solved):
+    _, _, meta, saved = solved
+    assert meta["status"] == "converged"
+    assert saved["status"] == "converged"
+    assert meta["stop_criterion"]["value"] < meta["stop_criterion"]["tolerance"]
+    assert meta["max_dynamics_gap"] < 1e-8
+    for key in ("versions", "git_revision", "config_sha256", "time_per_iteration_ms"):
+        assert key in saved
+
+
+def test_weight_is_carried_at_rest(talos, jump_cfg):
+    """A jump config cut to its first (double-support) phase: the robot stays at rest and the
+    summed normal force of the soles equals its weight."""
+    cfg = dict(jump_cfg, phases=jump_cfg["phases"][:1])
+    desc = generate.describe(robot_config(), cfg)
+    robot, problem, result = solve.solve_description(desc, solver_config())
+    assert result.status == "converged"
+    arrays, _ = solve.results(desc, solver_config(), robot, problem, result)
+    fz = arrays["wrench_left"][:, 2] + arrays["wrench_right"][:, 2]
+    assert np.allclose(fz, robot.mass * G, rtol=0.01)
+
+
+def test_linear_momentum_balance(solved, talos):
+    """At every support knot m (a_com - g) equals the summed sole forces in the world frame,
+    with a_com from the saved states (symplectic Euler: a_k = (v_k+1 - v_k) / dt)."""
+    desc, arrays, _, _ = solved
+    model, data = talos.model, talos.model.createData()
+    nq, dt, xs = model.nq, desc["dt"], arrays["xs"]
+    gravity = np.array([0.0, 0.0, -G])
+    checked = 0
+    for k in np.flatnonzero(arrays["knot_kind"] == "contact"):
+        q, v = xs[k, :nq], xs[k, nq:]
+        a = (xs[k + 1, nq:] - v) / dt
+        pin.centerOfMass(model, data, q, v, a)
+        pin.framesForwardKinematics(model, data, q)
+        force = np.zeros(3)
+        for foot, spec in talos.feet.items():
+            if arrays[f"in_contact_{foot}"][k]:
+                force += data.oMf[spec.frame_id].rotation @ arrays[f"wrench_{foot}"][k, :3]
+        assert np.allclose(talos.mass * (data.acom[0] - gravity), force, rtol=1e-6, atol=1e-6)
+        checked += 1
+    assert checked > 50
+
+
+def test_feet_leave_the_ground_in_flight(solved):
+    desc, arrays, _, _ = solved
+    flight = next(p for p in desc["phases"] if p["name"] == "flight")
+    ks = range(flight["first_knot"] + 1, flight["first_knot"] + flight["knots"])
+    for foot in ("left", "right"):
+        assert not arrays[f"in_contact_{foot}"][list(ks)].any()
+        z = arrays[f"foot_{foot}"][list(ks), 2]
+        assert z.max() > 0.5 * desc["experiment_config"]["jump"]["height"]
+        assert z.min() > -1e-3
+
+
+def test_physical_consistency_from_the_data(solved):
+    """Torques inside their bounds; normal forces positive and CoP inside the sole in support."""
+    desc, arrays, meta, _ = solved
+    assert np.all(np.abs(arrays["us"]) <= arrays["tau_limit"] + 1e-9)
+    half = 0.5 * np.array([0.20, 0.10])
+    for foot in ("left", "right"):
+        c = arrays[f"in_contact_{foot}"] & (arrays["knot_kind"] == "contact")
+        assert np.all(arrays[f"wrench_{foot}"][c, 2] > 0.0)
+        cop = arrays[f"cop_{foot}"][c]
+        assert np.all(np.abs(cop) <= half + 1e-3)  # penalty mode: small violations allowed
+    assert meta["max_violation"]["torque"] == 0.0
