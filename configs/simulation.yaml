@@ -22,5 +22,5 @@ contact:                  # sole boxes vs ground plane (the only collisions)
   solimp: [0.9, 0.95, 0.001, 0.5, 2.0]
   sole_thickness: 0.01    # m, box thickness; its bottom face lies on the sole plane
 fall:                     # the robot has fallen when either holds
-  min_base_height_fraction: 0.5   # base height below this fraction of the nominal base height
-  max_tilt_deg: 45.0              # angle between the base z axis and the world vertical
+  min_base_height_fraction: 0.7   # base height below this fraction of the nominal base height
+  max_tilt_deg: 30.0              # angle between the base z axis and the world vertical

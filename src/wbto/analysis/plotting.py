@@ -117,3 +117,11 @@ def save(fig, path, dpi: int = 150) -> None:
     fig.savefig(path, dpi=dpi, metadata={"CreationDate": None, "ModDate": None,
                                          "Creator": "wbto", "Producer": "wbto"})
     plt.close(fig)
+
+
+def run_label(meta: dict) -> str:
+    """'talos (arms_free) jump_vertical' from a solution or validation JSON."""
+    robot = meta.get("robot", "")
+    if isinstance(robot, dict):
+        robot = f"{robot.get('name', '')} ({robot.get('reduction', '')})"
+    return f"{robot} {meta.get('experiment', '')}".strip()

@@ -22,6 +22,6 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     axes[0].legend(loc="best")
     axes[-1].set_xlabel("time (s)")
     meta = runs[0][1]
-    fig.suptitle(f"{meta.get('robot', '')} {meta.get('experiment', '')}: floating-base deviation "
+    fig.suptitle(f"{plotting.run_label(meta)}: floating-base deviation "
                  "(simulated - planned)")
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)

@@ -28,6 +28,6 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
                               arrays["in_contact_right"])
     axes[0].legend(loc="upper right", ncol=2)
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"{meta.get('robot', '')} {meta.get('experiment', '')}: contact wrenches in the "
+    fig.suptitle(f"{plotting.run_label(meta)}: contact wrenches in the "
                  f"sole frames ({meta.get('solver', '')}); dotted: touchdown impulse")
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)

@@ -21,6 +21,6 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         if j % 4 == 0:
             ax_q.set_ylabel("q (rad)")
             ax_v.set_ylabel("qd (rad/s)")
-    fig.suptitle(f"{meta.get('robot', '')} {meta.get('experiment', '')}: joint angles and "
+    fig.suptitle(f"{plotting.run_label(meta)}: joint angles and "
                  f"velocities ({meta.get('solver', '')}); dashed: limits, grey: flight")
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)

@@ -21,6 +21,6 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         ax.set_title(names[j])
         if j % 4 == 0:
             ax.set_ylabel("torque (N m)")
-    fig.suptitle(f"{meta.get('robot', '')} {meta.get('experiment', '')}: joint torques "
+    fig.suptitle(f"{plotting.run_label(meta)}: joint torques "
                  f"({meta.get('solver', '')}); dashed: torque limits, grey: flight")
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)

@@ -27,6 +27,6 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         ax.legend(loc="best")
     axes[-1, 0].set_xlabel("time (s)")
     meta = runs[0][1]
-    fig.suptitle(f"{meta.get('robot', '')} {meta.get('experiment', '')}: MuJoCo joint tracking; "
+    fig.suptitle(f"{plotting.run_label(meta)}: MuJoCo joint tracking; "
                  "dotted: fall detected")
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)

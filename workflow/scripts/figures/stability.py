@@ -49,6 +49,6 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.legend(loc="best")
-    ax.set_title(f"{meta.get('robot', '')} {meta.get('experiment', '')}: stability, top view "
+    ax.set_title(f"{plotting.run_label(meta)}: stability, top view "
                  f"({meta.get('solver', '')})")
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)
