@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..residuals import center_of_pressure
+from ..residuals import center_of_pressure, cop_matrix, friction_matrix
 
 
 def stage_wrenches(problem, xs, us, feet: dict) -> dict:
@@ -67,20 +67,27 @@ def limit_excess(robot, xs, us) -> dict:
 
 def stability_violation(wrenches: dict, robot, cop_fraction: float, min_normal_force: float,
                         knot_kinds) -> dict:
-    """Largest violation of friction (N) and CoP (m) over the contact knots of all feet.
+    """Largest violation of the contact-stability conditions over the contact knots of all feet,
+    from the saved wrenches (impulses at impact knots, where ``f_min`` is 0).
 
-    Friction: ``max(|f_x| - mu f_z, |f_y| - mu f_z, f_min - f_z, 0)`` (N; impulse knots in N s).
-    CoP: distance outside the (shrunk) sole rectangle (m), or of ``f_z <= 0`` counted in friction.
+    ``friction`` (N): largest row of the friction pyramid ``|f_x| - mu f_z``, ``|f_y| - mu f_z``
+    and of unilaterality ``f_min - f_z``. ``cop`` (N m): largest row of the 4x6 CoP form
+    ``A_cop w <= 0`` (chapter 3); ``cop_distance`` (m): how far the CoP lies outside the sole.
     """
     mu = robot.friction_coefficient
-    fric, cop = 0.0, 0.0
+    fric = cop = dist = 0.0
     for foot, w in wrenches.items():
         spec = robot.feet[foot]
         X, Y = 0.5 * cop_fraction * spec.length, 0.5 * cop_fraction * spec.width
+        A_fric, A_cop = friction_matrix(mu), cop_matrix(X, Y)
         for k in np.flatnonzero(w["contact"]):
             f = w["wrench"][k]
-            fric = max(fric, abs(f[0]) - mu * f[2], abs(f[1]) - mu * f[2], min_normal_force - f[2])
+            fmin = 0.0 if knot_kinds[k] == "impulse" else min_normal_force
+            rows = A_fric @ f
+            rows[4] += fmin
+            fric = max(fric, float(rows.max()))
+            cop = max(cop, float((A_cop @ f).max()))
             if f[2] > 1e-9:
                 p = center_of_pressure(f)
-                cop = max(cop, abs(p[0]) - X, abs(p[1]) - Y)
-    return {"friction": max(fric, 0.0), "cop": max(cop, 0.0)}
+                dist = max(dist, abs(p[0]) - X, abs(p[1]) - Y)
+    return {"friction": max(fric, 0.0), "cop": max(cop, 0.0), "cop_distance": float(max(dist, 0.0))}

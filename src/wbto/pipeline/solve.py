@@ -14,21 +14,38 @@ from ..problems import build_problem, initial_guess
 from ..provenance import provenance
 from ..robots import load_robot
 from ..solvers import BoxFDDP, SolverSettings
+from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
 from .io import write_json, write_npz
 
-MODES = {"penalty": ("cost", "penalty")}
+MODES = ("penalty", "constrained")
+PENALTY_CONFIG = Path(__file__).resolve().parents[3] / "configs" / "solvers" / "penalty.yaml"
 
 
-def solve_description(desc: dict, solver_cfg: dict):
-    """(robot, problem, result) of a problem description in the mode ``solver_cfg['name']``."""
+def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = None):
+    """(robot, problem, result) of a problem description in the mode ``solver_cfg['name']``.
+
+    Mode ``penalty``: Box-FDDP with the penalised terms as costs. Mode ``constrained``: the
+    penalised terms become hard constraints; the solve is warm-started by the penalty solution
+    (``penalty_cfg``, default ``configs/solvers/penalty.yaml``), whose iterations are reported in
+    ``result.warm_start``.
+    """
     mode = solver_cfg["name"]
     if mode not in MODES:
-        raise ValueError(f"solver.name: '{mode}' is not available (allowed: {sorted(MODES)})")
+        raise ValueError(f"solver.name: '{mode}' is not available (allowed: {list(MODES)})")
     robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
-    problem = build_problem(desc, robot, roles=MODES[mode])
-    xs, us = initial_guess(desc, problem)
-    settings = SolverSettings.from_config(solver_cfg)
-    result = BoxFDDP(problem, settings).solve(xs, us)
+    penalised = build_problem(desc, robot, roles=("cost", "penalty"))
+    xs, us = initial_guess(desc, penalised)
+    if mode == "penalty":
+        settings = SolverSettings.from_config(solver_cfg)
+        return robot, penalised, BoxFDDP(penalised, settings).solve(xs, us)
+    penalty_cfg = penalty_cfg or load_config(PENALTY_CONFIG, "solver")
+    penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
+    warm = BoxFDDP(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
+    problem = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
+    result = ConstrainedFDDP(problem, ConstrainedSettings.from_config(solver_cfg)).solve(
+        warm.xs, warm.us)
+    result.warm_start = {"solver": "penalty", "status": warm.status,
+                         "iterations": warm.iterations, "solve_time_s": warm.timings["total"]}
     return robot, problem, result
 
 
@@ -57,6 +74,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
     violation = {}
     for kind in sorted(applied):
         violation[kind] = stab[kind] if kind in stab else excess[kind]["max"]
+    if "cop" in violation:
+        violation["cop_distance"] = stab["cop_distance"]
     iters = max(result.iterations, 1)
     timing = {k: 1e3 * v / iters for k, v in result.timings.items() if k != "total"}
     timing["total"] = 1e3 * result.timings.get("total", 0.0) / iters
@@ -71,8 +90,16 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         "actuated_joints": desc["robot"]["actuated_joints"],
         "robot": {"name": desc["robot"]["name"], "reduction": desc["robot"]["reduction"]},
         "experiment": desc["experiment"], "chapter": desc["chapter"], "solver": solver_cfg["name"],
-        "dt": desc["dt"], "knots": N, "history": result.history,
+        "dt": desc["dt"], "knots": N,
+        "dual_infeasibility": getattr(result, "dual_infeasibility", float(np.sqrt(result.stop))),
+        "history": result.history,
     }
+    if hasattr(result, "qp_iterations"):
+        meta["qp_iterations"] = result.qp_iterations
+        meta["warm_start"] = result.warm_start
+        meta["constraint_violation_per_kind"] = result.violation_per_kind
+        if result.diagnostics:
+            meta["diagnostics"] = result.diagnostics
     return arrays, meta
 
 

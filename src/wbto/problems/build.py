@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ..constraints import Constraint
 from ..costs import Cost, QuadraticBarrier, WeightedQuadratic
 from ..dynamics import ContactDynamicsModel, ImpulseDynamicsModel, MultibodyState
 from ..residuals import (ControlResidual, FramePlacementResidual, JointPositionResidual,
@@ -56,9 +57,24 @@ def costs_of(terms, robot, state, nu, roles=("cost", "penalty")):
             for t in terms if t["role"] in roles]
 
 
-def build_problem(description: dict, robot: Robot, roles=("cost", "penalty")) -> ShootingProblem:
-    """Stages of the description. ``roles`` selects which terms become costs (mode ``penalty``
-    turns both costs and penalties into costs)."""
+def constraints_of(terms, robot, state, nu, roles):
+    """Terms of ``roles`` as hard constraints: residual + the box of their barrier bounds."""
+    out = []
+    for t in terms:
+        if t["role"] not in roles:
+            continue
+        act = activation(t["activation"])
+        out.append(Constraint(t["name"], residual(t["residual"], robot, state, nu),
+                              act.lower, act.upper, t.get("kind", t["residual"]["type"])))
+    return out
+
+
+def build_problem(description: dict, robot: Robot, roles=("cost", "penalty"),
+                  constraint_roles=()) -> ShootingProblem:
+    """Stages of the description. ``roles`` selects which terms become costs and
+    ``constraint_roles`` which become hard constraints: mode ``penalty`` turns costs and
+    penalties into costs; mode ``constrained`` keeps the costs and makes the penalised terms
+    (friction, CoP, joint bounds) hard constraints."""
     state = MultibodyState(robot.model)
     nu = robot.nu
     lo = np.array(description["torque_bounds"]["lower"], float)
@@ -72,20 +88,28 @@ def build_problem(description: dict, robot: Robot, roles=("cost", "penalty")) ->
             dyn = ImpulseDynamicsModel(robot.model, fids, placements,
                                        float(description.get("restitution", 0.0)))
             stages.append(ImpulseStage(state, dyn, costs_of(knot["terms"], robot, state, 0,
-                                                            roles)))
+                                                            roles),
+                                       constraints_of(knot["terms"], robot, state, 0,
+                                                      constraint_roles)))
         else:
             dyn = ContactDynamicsModel(robot.model, fids, placements, alpha, beta)
             stages.append(ContactStage(state, dyn, costs_of(knot["terms"], robot, state, nu,
                                                             roles),
-                                       float(knot["dt"]), lo, hi))
+                                       float(knot["dt"]), lo, hi,
+                                       constraints_of(knot["terms"], robot, state, nu,
+                                                      constraint_roles)))
     terminal = TerminalStage(state, costs_of(description["terminal"]["terms"], robot, state, 0,
                                              roles))
     return ShootingProblem(np.array(description["x0"], float), tuple(stages), terminal, state)
 
 
 def initial_guess(description: dict, problem: ShootingProblem):
-    """(xs, us): the initial state repeated and the quasi-static torques (zeros at impulses)."""
+    """(xs, us): the quasi-static torques of the description (zeros at impulses and in flight)
+    and the states of their nonlinear rollout from ``x0``, a dynamically feasible start.
+
+    (Starting instead from ``x0`` repeated, with gaps, made the forward jump on Talos accept a
+    gap-closing step whose cost grew by orders of magnitude; the feasible start converged on
+    every jump.)"""
     us_contact = iter(description["initial_guess"]["us"])
     us = [np.array(next(us_contact)) if s.nu else np.zeros(0) for s in problem.stages]
-    xs = [problem.x0.copy() for _ in range(problem.horizon + 1)]
-    return xs, us
+    return problem.rollout(us), us

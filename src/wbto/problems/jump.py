@@ -69,10 +69,11 @@ def _placement_term(name, foot, frame, M: pin.SE3, weight):
             "activation": {"type": "weighted_quadratic", "weights": [1.0] * 6}}
 
 
-def stability_terms(robot: Robot, exp: dict, feet, weights: dict) -> list:
-    """Friction-pyramid and CoP terms of the soles in contact (role ``penalty``)."""
+def stability_terms(robot: Robot, exp: dict, feet, weights: dict, impulse=False) -> list:
+    """Friction-pyramid and CoP terms of the soles in contact (role ``penalty``). At an impact
+    knot they act on the contact impulses (N s), with a zero minimal normal impulse."""
     terms = []
-    fmin = float(exp.get("min_normal_force", 0.0))
+    fmin = 0.0 if impulse else float(exp.get("min_normal_force", 0.0))
     frac = float(exp.get("cop_fraction", 1.0))
     for foot in feet:
         spec = robot.feet[foot]
@@ -128,6 +129,7 @@ def build_jump(robot: Robot, exp: dict) -> dict:
             terms = [_state_term("posture", x0, w_posture, weights["touchdown_posture"])]
             terms += [_placement_term(f"foot_{f}", f, robot.feet[f].frame, land[f],
                                       weights["foot_tracking"]) for f in contacts]
+            terms += stability_terms(robot, exp, contacts, weights, impulse=True)
             knots.append({"kind": "impulse", "phase": phase["name"], "dt": 0.0,
                           "contacts": contacts, "placements": {f: _se3_dict(land[f])
                                                                for f in contacts},

@@ -13,6 +13,7 @@ import pinocchio as pin
 from ..dynamics import (ContactDynamicsModel, ImpulseDynamicsModel, MultibodyState,
                         contact_dynamics, contact_dynamics_diff, impulse_dynamics,
                         impulse_dynamics_diff)
+from ..constraints import stack
 from ..residuals.base import KnotContext
 from ..solvers.problem import StageData, StageModel, TerminalModel
 
@@ -34,6 +35,30 @@ def _accumulate_costs(costs, ctx, data, scale, with_u=True):
             data.Lxu += scale * Lxu
 
 
+def _constraint_values(constraints, ctx, data):
+    data.g = (np.concatenate([c.value(ctx) for c in constraints]) if constraints
+              else np.zeros(0))
+
+
+def _constraint_jacobians(constraints, ctx, data, nu):
+    if not constraints:
+        return
+    jac = [c.residual.calc_diff(ctx) for c in constraints]
+    data.Gx = np.vstack([j[0] for j in jac])
+    data.Gu = np.vstack([j[1] for j in jac]) if nu else np.zeros((data.Gx.shape[0], 0))
+
+
+class ConstrainedMixin:
+    """Stage inequality constraints ``g_lower <= g(x, u) <= g_upper`` (rows of ``constraints``);
+    ``calc`` fills ``data.g`` (nc,), ``calc_diff`` fills ``data.Gx`` (nc, ndx) and
+    ``data.Gu`` (nc, nu)."""
+
+    def _init_constraints(self, constraints):
+        self.constraints = tuple(constraints)
+        self.g_lower, self.g_upper, self.g_kinds = stack(self.constraints)
+        self.nc = self.g_lower.shape[0]
+
+
 class RobotStageData(StageData):
     def __init__(self, stage, dyn_data):
         super().__init__(stage.ndx, stage.nu, stage.nx)
@@ -43,14 +68,15 @@ class RobotStageData(StageData):
                                stage.contact_frames)
 
 
-class ContactStage(StageModel):
+class ContactStage(ConstrainedMixin, StageModel):
     """Running knot with the rigid sole contacts ``contact_frames`` (possibly none)."""
 
     kind = "contact"
 
     def __init__(self, state: MultibodyState, dynamics: ContactDynamicsModel, costs, dt: float,
-                 u_lower, u_upper):
+                 u_lower, u_upper, constraints=()):
         self.state, self.dynamics, self.costs, self.dt = state, dynamics, tuple(costs), dt
+        self._init_constraints(constraints)
         self.model = state.model
         self.nx, self.ndx, self.nu = state.nx, state.ndx, state.nv - 6
         self.contact_frames = tuple(dynamics.frame_ids)
@@ -82,6 +108,7 @@ class ContactStage(StageModel):
         pin.framesForwardKinematics(model, data.kin, q)
         ctx = self._context(data, x, u)
         data.cost = dt * sum(c.value(ctx) for c in self.costs)
+        _constraint_values(self.constraints, ctx, data)
 
     def calc_diff(self, data, x, u):
         nq, nv, model, dt = self.state.nq, self.state.nv, self.model, self.dt
@@ -101,17 +128,21 @@ class ContactStage(StageModel):
         data.Fu[nv:] = dvn_du
         pin.computeJointJacobians(model, data.kin, q)
         pin.updateFramePlacements(model, data.kin)
-        _accumulate_costs(self.costs, self._context(data, x, u), data, dt)
+        ctx = self._context(data, x, u)
+        _accumulate_costs(self.costs, ctx, data, dt)
+        _constraint_jacobians(self.constraints, ctx, data, self.nu)
 
 
-class ImpulseStage(StageModel):
+class ImpulseStage(ConstrainedMixin, StageModel):
     """Touchdown knot: impact of the soles ``contact_frames``, ``nu = 0``; costs are not scaled
     by a time step."""
 
     kind = "impulse"
 
-    def __init__(self, state: MultibodyState, impulse: ImpulseDynamicsModel, costs):
+    def __init__(self, state: MultibodyState, impulse: ImpulseDynamicsModel, costs,
+                 constraints=()):
         self.state, self.impulse, self.costs = state, impulse, tuple(costs)
+        self._init_constraints(constraints)
         self.model = state.model
         self.nx, self.ndx, self.nu = state.nx, state.ndx, 0
         self.contact_frames = tuple(impulse.frame_ids)
@@ -133,7 +164,9 @@ class ImpulseStage(StageModel):
         impulse_dynamics(self.impulse, data.dyn, q, x[nq:])
         data.xnext = np.concatenate([q, data.dyn.v_plus])
         pin.framesForwardKinematics(self.model, data.kin, q)
-        data.cost = sum(c.value(self._context(data, x)) for c in self.costs)
+        ctx = self._context(data, x)
+        data.cost = sum(c.value(ctx) for c in self.costs)
+        _constraint_values(self.constraints, ctx, data)
 
     def calc_diff(self, data, x, u):
         nq, nv = self.state.nq, self.state.nv
@@ -144,7 +177,9 @@ class ImpulseStage(StageModel):
         data.Fx[nv:] = data.dyn.dvplus_dx
         pin.computeJointJacobians(self.model, data.kin, q)
         pin.updateFramePlacements(self.model, data.kin)
-        _accumulate_costs(self.costs, self._context(data, x), data, 1.0, with_u=False)
+        ctx = self._context(data, x)
+        _accumulate_costs(self.costs, ctx, data, 1.0, with_u=False)
+        _constraint_jacobians(self.constraints, ctx, data, 0)
 
 
 class TerminalStage(TerminalModel):

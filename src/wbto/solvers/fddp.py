@@ -272,7 +272,8 @@ class BoxFDDP:
             alpha = 1.0
             accepted = False
             while alpha >= s.min_step:
-                xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha)
+                with np.errstate(all="ignore"):  # diverging trials are rejected below
+                    xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha)
                 if xs_try is not None and np.isfinite(cost_try):
                     dv = 0.0
                     if not feasible:
@@ -285,7 +286,7 @@ class BoxFDDP:
                     if _DEBUG:
                         print(f"   ls alpha {alpha:.4f} expected {expected:.3e} actual {actual:.3e} d0 {d0:.3e} d1 {d1:.3e}", file=sys.stderr)
                     if expected >= 0:
-                        ok = d0 < 1e-12 or actual > s.accept_step * expected
+                        ok = abs(d0) < 1e-12 or actual > s.accept_step * expected
                     else:
                         ok = actual > s.accept_neg_step * expected
                     if ok:

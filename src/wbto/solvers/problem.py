@@ -62,14 +62,26 @@ class StageData:
         self.Lxx = np.zeros((ndx, ndx))
         self.Lxu = np.zeros((ndx, nu))
         self.Luu = np.zeros((nu, nu))
+        self.g = np.zeros(0)
+        self.Gx = np.zeros((0, ndx))
+        self.Gu = np.zeros((0, nu))
 
 
 class StageModel(ABC):
-    """One running stage: discrete dynamics and cost with derivatives."""
+    """One running stage: discrete dynamics and cost with derivatives.
+
+    Optional inequality constraints ``g_lower <= g(x, u) <= g_upper`` (``nc`` rows): ``calc``
+    then fills ``data.g`` (nc,) and ``calc_diff`` ``data.Gx`` (nc, ndx), ``data.Gu`` (nc, nu).
+    ``g_kinds`` (nc,) names the kind of each row for diagnostics.
+    """
 
     nx: int
     ndx: int
     nu: int
+    nc: int = 0
+    g_lower = np.zeros(0)
+    g_upper = np.zeros(0)
+    g_kinds: tuple = ()
 
     @property
     def u_lower(self) -> np.ndarray:

@@ -1,0 +1,354 @@
+"""Constrained DDP with stagewise QPs solved by ProxQP (mode ``constrained``).
+
+The algorithm follows the stagewise-QP constrained DDP of Xie, Liu and Hauser, "Differential
+Dynamic Programming with Nonlinear Constraints" (ICRA 2017), on top of the control-limited,
+feasibility-driven DDP of :mod:`wbto.solvers.fddp` (Tassa et al. 2014; Mastalli et al. 2020):
+
+- **Backward pass.** At each knot the control step solves the QP
+
+      min_du  0.5 du' Quu du + Qu' du
+      s.t.    lb - g <= Gu du <= ub - g                 (the knot's own constraints)
+              lb' - h <= H (Fu du + f') <= ub' - h      (state constraints of the next knot
+                                                         when it has no control, e.g. impacts)
+              u_lower - u <= du <= u_upper - u          (torque box)
+
+  with ProxQP (dense backend, box constraints handled natively). The feedback gains keep the
+  strictly active rows active to first order: ``K = argmin 0.5 K'Quu K + K'Qux`` subject to
+  ``A K = -A_x`` (KKT system of the active set). The value function is propagated along this
+  closed-loop policy, ``Vx = Qx + K'Qu``, ``Vxx = Qxx + K'Quu K + K'Qux + Qux'K``.
+- **Forward pass.** Nonlinear rollout ``u = u + alpha k + K (x_new ⊖ x)`` clamped to the torque
+  box; the step is accepted by backtracking on the exact l1 merit function
+  ``cost + nu * sum |violation|`` with ``nu`` above the largest QP multiplier.
+- **Warm start.** The solve starts from the solution of the penalty formulation (Box-FDDP), whose
+  trajectory is dynamically feasible; every full-step rollout stays feasible.
+
+Stopping criterion: all gaps below ``gap_tolerance``, the largest constraint violation below
+``violation_tolerance`` and the dual infeasibility ``sum_k |Qu + C'z + z_box|^2`` (stationarity
+of the stage Lagrangians with the QP multipliers) below ``stop_tolerance``. When a stage QP is
+primal infeasible in every attempt, or the line search cannot reduce the violation, the solver
+returns status ``infeasible`` with the knots and constraint kinds concerned.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+
+from .fddp import BoxFDDP, SolverResult, SolverSettings
+
+QP = proxsuite.proxqp.dense.QP
+SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+PRIMAL_INFEASIBLE = proxsuite.proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
+
+CONSTRAINED_STOP_CRITERION = (
+    "feasible (all gaps < gap_tolerance), max constraint violation < violation_tolerance and "
+    "sum_k |Qu_k + C_k' z_k + z_box,k|^2 < stop_tolerance")
+
+
+@dataclass
+class ConstrainedSettings(SolverSettings):
+    violation_tolerance: float = 1e-6
+    qp_tolerance: float = 1e-10
+    qp_max_iterations: int = 1000
+    active_tolerance: float = 1e-9  # |z| above this: the row is strictly active
+    merit_decrease: float = 1e-4
+    penalty_initial: float = 1.0
+    infeasible_patience: int = 5  # iterations without progress before `infeasible`
+
+    @classmethod
+    def from_config(cls, cfg: dict) -> "ConstrainedSettings":
+        base = SolverSettings.from_config(cfg)
+        qp = cfg.get("qp", {})
+        return cls(**base.__dict__,
+                   violation_tolerance=float(cfg.get("violation_tolerance", 1e-6)),
+                   qp_tolerance=float(qp.get("tolerance", 1e-10)),
+                   qp_max_iterations=int(qp.get("max_iterations", 1000)))
+
+
+class ConstrainedFDDP(BoxFDDP):
+    """Solver of a :class:`ShootingProblem` whose stages carry inequality constraints."""
+
+    def __init__(self, problem, settings: ConstrainedSettings | None = None):
+        super().__init__(problem, settings or ConstrainedSettings())
+        self.timings["qp"] = 0.0
+        self.qp_iterations = 0
+
+    # ----- constraint bookkeeping ----------------------------------------------------------
+    def _violation(self, datas) -> tuple:
+        """(sum of violations, max violation, per-kind max) of stage data ``datas``."""
+        total, worst, kinds = 0.0, 0.0, {}
+        for stage, d in zip(self.problem.stages, datas):
+            if not stage.nc:
+                continue
+            v = np.maximum(d.g - stage.g_upper, 0.0) + np.maximum(stage.g_lower - d.g, 0.0)
+            total += float(v.sum())
+            worst = max(worst, float(v.max()))
+            for kind, value in zip(stage.g_kinds, v):
+                kinds[kind] = max(kinds.get(kind, 0.0), float(value))
+        return total, worst, kinds
+
+    @staticmethod
+    def _state_rows(stage, data) -> np.ndarray:
+        """(nc,) bool: rows that do not depend on the knot's control (pure state constraints)."""
+        if stage.nu == 0:
+            return np.ones(stage.nc, bool)
+        return ~np.any(data.Gu != 0.0, axis=1)
+
+    def _stage_rows(self, t, us, fs):
+        """Constraint rows of the QP at knot ``t``: (Cu, Cx, lower, upper, kinds).
+
+        The knot's own rows that depend on ``u_t``, and the pure state rows of knot ``t + 1``
+        (for example joint bounds, or the impulse conditions of an impact knot), expressed in
+        ``du`` through the linearised dynamics ``dx' = Fx dx + Fu du + f'``.
+        """
+        stage, d = self.problem.stages[t], self.datas[t]
+        Cu, Cx, lo, hi, kinds = [], [], [], [], []
+        if stage.nc:
+            own = ~self._state_rows(stage, d)
+            if own.any():
+                Cu.append(d.Gu[own])
+                Cx.append(d.Gx[own])
+                lo.append(stage.g_lower[own] - d.g[own])
+                hi.append(stage.g_upper[own] - d.g[own])
+                kinds += [kd for kd, o in zip(stage.g_kinds, own) if o]
+        if t + 1 < self.problem.horizon:
+            nxt, dn = self.problem.stages[t + 1], self.datas[t + 1]
+            if nxt.nc:
+                rows = self._state_rows(nxt, dn)
+                if rows.any():
+                    H = dn.Gx[rows]
+                    shift = H @ fs[t + 1]
+                    Cu.append(H @ d.Fu)
+                    Cx.append(H @ d.Fx)
+                    lo.append(nxt.g_lower[rows] - dn.g[rows] - shift)
+                    hi.append(nxt.g_upper[rows] - dn.g[rows] - shift)
+                    kinds += [f"{kd}@knot{t + 1}" for kd, r in zip(nxt.g_kinds, rows) if r]
+        if not Cu:
+            return None
+        return np.vstack(Cu), np.vstack(Cx), np.concatenate(lo), np.concatenate(hi), kinds
+
+    # ----- backward pass ---------------------------------------------------------------------
+    def _backward(self, us, fs, reg, feasible):
+        t0 = time.perf_counter()
+        s = self.settings
+        N = self.problem.horizon
+        Vx, Vxx = [None] * (N + 1), [None] * (N + 1)
+        k, K = [None] * N, [None] * N
+        self.multipliers = [None] * N
+        self.qp_failures = []
+        td = self.terminal_data
+        Vxx[N], Vx[N] = td.Lxx.copy(), td.Lx.copy()
+        if not feasible:
+            Vx[N] = Vx[N] + Vxx[N] @ fs[N]
+        dg = dq = stop = 0.0
+        zmax = 0.0
+        tqp = 0.0
+        for t in range(N - 1, -1, -1):
+            d = self.datas[t]
+            ndx = d.Fx.shape[0]
+            Vxx_reg = Vxx[t + 1] + reg * np.eye(ndx)
+            Qx = d.Lx + d.Fx.T @ Vx[t + 1]
+            Qxx = d.Lxx + d.Fx.T @ Vxx_reg @ d.Fx
+            nu = d.Lu.shape[0]
+            if nu == 0:
+                Vx[t], Vxx[t] = Qx, 0.5 * (Qxx + Qxx.T)
+                k[t], K[t] = np.zeros(0), np.zeros((0, ndx))
+            else:
+                Qu = d.Lu + d.Fu.T @ Vx[t + 1]
+                Quu = d.Luu + d.Fu.T @ Vxx_reg @ d.Fu + reg * np.eye(nu)
+                Qux = d.Lxu.T + d.Fu.T @ Vxx_reg @ d.Fx
+                Quu = 0.5 * (Quu + Quu.T)
+                np.linalg.cholesky(Quu)  # raises LinAlgError when not positive definite
+                rows = self._stage_rows(t, us, fs)
+                lb, ub = self.lower[t] - us[t], self.upper[t] - us[t]
+                lb, ub = np.minimum(lb, 0.0), np.maximum(ub, 0.0)
+                m = 0 if rows is None else rows[0].shape[0]
+                q0 = time.perf_counter()
+                qp = QP(nu, 0, m, True)
+                qp.settings.eps_abs = s.qp_tolerance
+                qp.settings.eps_rel = 0.0
+                qp.settings.max_iter = s.qp_max_iterations
+                qp.settings.verbose = False
+                big = 1e20
+                lbq = np.where(np.isfinite(lb), lb, -big)
+                ubq = np.where(np.isfinite(ub), ub, big)
+                if m:
+                    Cu, Cx, lo, hi, kinds = rows
+                    lo = np.where(np.isfinite(lo), lo, -big)
+                    hi = np.where(np.isfinite(hi), hi, big)
+                    qp.init(Quu, Qu, None, None, Cu, lo, hi, lbq, ubq)
+                else:
+                    qp.init(Quu, Qu, None, None, None, None, None, lbq, ubq)
+                qp.solve()
+                tqp += time.perf_counter() - q0
+                self.qp_iterations += int(qp.results.info.iter)
+                status = qp.results.info.status
+                if status != SOLVED:
+                    self.qp_failures.append((t, str(status), rows[4] if m else []))
+                kt = np.array(qp.results.x)
+                z = np.array(qp.results.z)
+                zc, zb = z[:m], z[m:]
+                self.multipliers[t] = z
+                zmax = max(zmax, float(np.abs(z).max()) if z.size else 0.0)
+                # feedback on the strictly active set
+                A_rows, Ax_rows = [], []
+                if m:
+                    act = np.abs(zc) > s.active_tolerance
+                    if act.any():
+                        A_rows.append(Cu[act])
+                        Ax_rows.append(Cx[act])
+                actb = np.abs(zb) > s.active_tolerance
+                if actb.any():
+                    A_rows.append(np.eye(nu)[actb])
+                    Ax_rows.append(np.zeros((int(actb.sum()), ndx)))
+                if A_rows:
+                    A = np.vstack(A_rows)
+                    Ax = np.vstack(Ax_rows)
+                    na = A.shape[0]
+                    KKT = np.block([[Quu, A.T], [A, np.zeros((na, na))]])
+                    rhs = np.vstack([-Qux, -Ax])
+                    Kt = np.linalg.lstsq(KKT, rhs, rcond=None)[0][:nu]
+                else:
+                    Kt = -np.linalg.solve(Quu, Qux)
+                k[t], K[t] = kt, Kt
+                Vx[t] = Qx + Kt.T @ Qu
+                Vxx_t = Qxx + Kt.T @ Quu @ Kt + Kt.T @ Qux + Qux.T @ Kt
+                Vxx[t] = 0.5 * (Vxx_t + Vxx_t.T)
+                dg += Qu @ kt
+                dq += kt @ Quu @ kt
+                grad = Qu + zb + (Cu.T @ zc if m else 0.0)
+                stop += float(grad @ grad)
+            if not np.all(np.isfinite(Vx[t])):
+                raise np.linalg.LinAlgError("non-finite value function")
+            if not feasible:
+                Vx[t] = Vx[t] + Vxx[t] @ fs[t]
+        self.zmax = zmax
+        self.timings["qp"] += tqp
+        self.timings["backward"] += time.perf_counter() - t0
+        return Vx, Vxx, k, K, dg, dq, stop
+
+    # ----- main loop -----------------------------------------------------------------------------
+    def solve(self, xs_init=None, us_init=None, callback=None) -> SolverResult:
+        s = self.settings
+        prob = self.problem
+        us = [np.clip(np.asarray(u, float), lo, hi) for u, lo, hi in
+              zip(us_init, self.lower, self.upper)]
+        xs = [np.asarray(x, float).copy() for x in xs_init] if xs_init is not None \
+            else prob.rollout(us)
+        self.try_datas = [stage.create_data() for stage in prob.stages]
+        self.try_terminal = prob.terminal.create_data()
+        reg = s.reg_initial
+        cost = self._calc(xs, us, self.datas, self.terminal_data)
+        viol_sum, viol_max, _ = self._violation(self.datas)
+        fs = self._gaps(xs)
+        max_gap = max(float(np.max(np.abs(f))) for f in fs)
+        feasible = max_gap < s.gap_tolerance
+        nu_merit = s.penalty_initial
+        history, status, message = [], "max_iterations", ""
+        stop = np.inf
+        k = [np.zeros(st.nu) for st in prob.stages]
+        K = [np.zeros((st.nu, st.ndx)) for st in prob.stages]
+        start = time.perf_counter()
+        stalled = 0
+        need_diff = True
+        it = 0
+        self.diagnostics = {}
+        for it in range(1, s.max_iterations + 1):
+            if need_diff:
+                self._calc_diff(xs, us)
+            try:
+                Vx, Vxx, k, K, dg, dq, stop = self._backward(us, fs, reg, feasible)
+            except np.linalg.LinAlgError:
+                reg = reg * s.reg_increase
+                if reg > s.reg_max:
+                    status, message = "diverged", "regularisation exceeded its maximum"
+                    break
+                need_diff = False
+                continue
+            if feasible and viol_max < s.violation_tolerance and stop < s.stop_tolerance:
+                status, message = "converged", CONSTRAINED_STOP_CRITERION
+                it -= 1
+                break
+            nu_merit = max(nu_merit, 2.0 * self.zmax)
+            merit = cost + nu_merit * viol_sum
+            slope = dg - nu_merit * viol_sum  # directional derivative of the l1 merit at 0
+            alpha, accepted = 1.0, False
+            while alpha >= s.min_step:
+                with np.errstate(all="ignore"):  # diverging trials are rejected below
+                    xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha)
+                if xs_try is not None and np.isfinite(cost_try):
+                    vs_try, vm_try, _ = self._violation(self.try_datas)
+                    merit_try = cost_try + nu_merit * vs_try
+                    if merit_try <= merit + s.merit_decrease * alpha * min(slope, 0.0) or (
+                            slope > -1e-12 and merit_try <= merit + 1e-12 * (1 + abs(merit))):
+                        accepted = True
+                        break
+                alpha *= s.step_factor
+            if accepted:
+                was_feasible = feasible
+                xs, us = xs_try, us_try
+                self.datas, self.try_datas = self.try_datas, self.datas
+                self.terminal_data, self.try_terminal = self.try_terminal, self.terminal_data
+                progress = merit - merit_try
+                cost, viol_sum, viol_max = cost_try, vs_try, vm_try
+                fs = self._gaps(xs)
+                max_gap = max(float(np.max(np.abs(f))) for f in fs)
+                feasible = was_feasible or alpha == 1.0 or max_gap < s.gap_tolerance
+                if feasible and max_gap < s.gap_tolerance:
+                    fs = [np.zeros_like(f) for f in fs]
+                need_diff = True
+                stalled = 0 if progress > 1e-12 * (1 + abs(merit)) else stalled + 1
+            else:
+                need_diff = False
+                stalled += 1
+            if alpha <= s.step_increase_reg or not accepted:
+                reg = min(max(reg * s.reg_increase, s.reg_min), s.reg_max * 10)
+            elif alpha >= s.step_decrease_reg:
+                reg = max(reg / s.reg_decrease, s.reg_min)
+            entry = dict(iteration=it, cost=float(cost), stop=float(stop),
+                         step=float(alpha if accepted else 0.0), reg=float(reg),
+                         max_gap=float(max_gap), max_violation=float(viol_max),
+                         merit_weight=float(nu_merit), qp_failures=len(self.qp_failures))
+            history.append(entry)
+            if s.verbose:
+                print(f"[constrained] iter {it:4d} cost {cost:.6e} viol {viol_max:.2e} "
+                      f"dual {stop:.2e} step {entry['step']:.4f} reg {reg:.1e} "
+                      f"gap {max_gap:.1e} qp-fail {len(self.qp_failures)}",
+                      file=sys.stderr, flush=True)
+            if callback is not None:
+                callback(entry)
+            infeasible_qp = bool(self.qp_failures) and all(
+                "INFEASIBLE" in f[1] for f in self.qp_failures)
+            if (infeasible_qp or viol_max > s.violation_tolerance) and \
+                    stalled >= s.infeasible_patience:
+                status = "infeasible"
+                break
+            if reg > s.reg_max:
+                status, message = "diverged", "regularisation exceeded its maximum"
+                break
+        else:
+            message = f"no convergence within {s.max_iterations} iterations"
+        _, viol_max, per_kind = self._violation(self.datas)
+        if status == "infeasible":
+            where = sorted({(t, kk) for t, _, kinds in self.qp_failures for kk in kinds})
+            message = ("the constraints cannot be met: "
+                       + (f"stage QPs primal infeasible at knots {sorted({t for t, *_ in self.qp_failures})}"
+                          if self.qp_failures else "the line search cannot reduce the violation")
+                       + f"; largest violation per kind {per_kind}")
+            self.diagnostics = {"qp_failures": [[t, st, list(kinds)] for t, st, kinds in
+                                                self.qp_failures],
+                                "violation_per_kind": per_kind,
+                                "kinds_at_infeasible_knots": sorted({kk for _, kk in where})}
+        self.timings["total"] = time.perf_counter() - start
+        result = SolverResult(status=status, xs=xs, us=us, K=K, k=k, iterations=it,
+                              cost=float(cost), stop=float(stop), max_gap=float(max_gap),
+                              timings=dict(self.timings), history=history, message=message)
+        result.max_violation = viol_max
+        result.violation_per_kind = per_kind
+        result.dual_infeasibility = float(np.sqrt(stop)) if np.isfinite(stop) else float("inf")
+        result.qp_iterations = self.qp_iterations
+        result.diagnostics = self.diagnostics
+        return result
