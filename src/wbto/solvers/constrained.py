@@ -130,6 +130,27 @@ class ConstrainedFDDP(BoxFDDP):
             return None
         return np.vstack(Cu), np.vstack(Cx), np.concatenate(lo), np.concatenate(hi), kinds
 
+    def _solve_qp(self, H, g, C, lo, hi, lb, ub):
+        """ProxQP (dense, native box). Its infeasibility test fired on small feasible QPs with
+        the default thresholds (measured on the double integrator), so the thresholds are tight
+        and a QP that is not solved is retried once without the preconditioner."""
+        s = self.settings
+        n, m = g.shape[0], 0 if C is None else C.shape[0]
+        for precondition in (True, False):
+            qp = QP(n, 0, m, True)
+            qp.settings.eps_abs = s.qp_tolerance
+            qp.settings.eps_rel = 0.0
+            qp.settings.eps_primal_inf = 1e-14
+            qp.settings.eps_dual_inf = 1e-14
+            qp.settings.max_iter = s.qp_max_iterations
+            qp.settings.verbose = False
+            qp.init(H, g, None, None, C, lo, hi, lb, ub, compute_preconditioner=precondition)
+            qp.solve()
+            self.qp_iterations += int(qp.results.info.iter)
+            if qp.results.info.status == SOLVED:
+                break
+        return qp
+
     # ----- backward pass ---------------------------------------------------------------------
     def _backward(self, us, fs, reg, feasible):
         t0 = time.perf_counter()
@@ -167,11 +188,6 @@ class ConstrainedFDDP(BoxFDDP):
                 lb, ub = np.minimum(lb, 0.0), np.maximum(ub, 0.0)
                 m = 0 if rows is None else rows[0].shape[0]
                 q0 = time.perf_counter()
-                qp = QP(nu, 0, m, True)
-                qp.settings.eps_abs = s.qp_tolerance
-                qp.settings.eps_rel = 0.0
-                qp.settings.max_iter = s.qp_max_iterations
-                qp.settings.verbose = False
                 big = 1e20
                 lbq = np.where(np.isfinite(lb), lb, -big)
                 ubq = np.where(np.isfinite(ub), ub, big)
@@ -179,12 +195,10 @@ class ConstrainedFDDP(BoxFDDP):
                     Cu, Cx, lo, hi, kinds = rows
                     lo = np.where(np.isfinite(lo), lo, -big)
                     hi = np.where(np.isfinite(hi), hi, big)
-                    qp.init(Quu, Qu, None, None, Cu, lo, hi, lbq, ubq)
+                    qp = self._solve_qp(Quu, Qu, Cu, lo, hi, lbq, ubq)
                 else:
-                    qp.init(Quu, Qu, None, None, None, None, None, lbq, ubq)
-                qp.solve()
+                    qp = self._solve_qp(Quu, Qu, None, None, None, lbq, ubq)
                 tqp += time.perf_counter() - q0
-                self.qp_iterations += int(qp.results.info.iter)
                 status = qp.results.info.status
                 if status != SOLVED:
                     self.qp_failures.append((t, str(status), rows[4] if m else []))

@@ -49,3 +49,22 @@ class LQTerminal(TerminalModel):
     def calc_diff(self, data, x):
         data.Lx = self.Q @ x + self.q
         data.Lxx = self.Q
+
+
+class ConstrainedLQStage(LQStage):
+    """LQ stage with inequality rows ``g_lower <= D x + E u <= g_upper`` (nc rows)."""
+
+    def __init__(self, *args, D=None, E=None, g_lower=None, g_upper=None, **kw):
+        super().__init__(*args, **kw)
+        self.D, self.E = np.asarray(D, float), np.asarray(E, float)
+        self.g_lower, self.g_upper = np.asarray(g_lower, float), np.asarray(g_upper, float)
+        self.nc = self.D.shape[0]
+        self.g_kinds = ("bound",) * self.nc
+
+    def calc(self, data, x, u):
+        super().calc(data, x, u)
+        data.g = self.D @ x + self.E @ u
+
+    def calc_diff(self, data, x, u):
+        super().calc_diff(data, x, u)
+        data.Gx, data.Gu = self.D, self.E
