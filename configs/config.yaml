@@ -3,8 +3,8 @@
 # description is not on this machine (RH5 without WBTO_RH5_DIR or ../shared/robots/rh5) are skipped.
 # Override on the command line, e.g. `snakemake --config robots='[talos]'`.
 robots: [talos, rh5]
-experiments: [jump_vertical]
-solvers: [penalty]
+experiments: [jump_vertical, jump_forward]
+solvers: [penalty, constrained]
 controllers: [pd, feedback]
 validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo
 figures:

@@ -2,6 +2,9 @@
 
 FIGURES_TRAJECTORY = ["joint_states", "joint_torques", "contact_wrenches", "stability"]
 FIGURES_VALIDATION = ["mujoco_tracking", "base_motion"]
+# chapter 3 compares the solver modes on the jumps (table) and on the forward jump (CoP figure)
+MODES_EXPERIMENTS = [e for e in EXPERIMENTS if CFG["experiments"][e]["motion"] == "jump"]
+COP_MODES_EXPERIMENTS = [e for e in EXPERIMENTS if e == "jump_forward"]
 
 
 def cfg_path(kind, name):
@@ -31,6 +34,13 @@ def chapter_targets(chapter):
         )
         if ROBOTS:
             targets.append("thesis/generated/chapter3/contact_stability_table.tex")
+        if ROBOTS and MODES_EXPERIMENTS:
+            targets.append("thesis/generated/chapter3/modes_table.tex")
+        targets += expand(
+            "figures/chapter3/{robot}/{experiment}/cop_modes.pdf",
+            robot=ROBOTS,
+            experiment=COP_MODES_EXPERIMENTS,
+        )
     exps = experiments_of(chapter)
     if exps and ROBOTS:
         targets += expand(

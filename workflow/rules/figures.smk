@@ -142,3 +142,28 @@ rule fig_base_motion:
         "logs/benchmarks/figures/chapter6/{robot}/{experiment}/base_motion.tsv"
     script:
         "../scripts/figures/base_motion.py"
+
+
+rule fig_cop_modes:
+    """Chapter 3: CoP of each foot against its CoP rectangle, penalty vs constrained."""
+    input:
+        problem="data/problems/{robot}/{experiment}.json",
+        npz=expand(
+            "data/solutions/{{robot}}/{{experiment}}/{solver}.npz", solver=SOLVERS
+        ),
+        json=expand(
+            "data/solutions/{{robot}}/{{experiment}}/{solver}.json", solver=SOLVERS
+        ),
+    output:
+        pdf="figures/chapter3/{robot}/{experiment}/cop_modes.pdf",
+    params:
+        solvers=SOLVERS,
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/chapter3/{robot}/{experiment}/cop_modes.log",
+    benchmark:
+        "logs/benchmarks/figures/chapter3/{robot}/{experiment}/cop_modes.tsv"
+    script:
+        "../scripts/figures/cop_modes.py"

@@ -19,6 +19,31 @@ rule table_contact_stability:
         "../scripts/tables/contact_stability_table.py"
 
 
+rule table_modes:
+    """Chapter 3: penalty vs constrained per motion and robot (iterations, time, violations)."""
+    input:
+        solutions=expand(
+            "data/solutions/{robot}/{experiment}/{solver}.json",
+            robot=ROBOTS,
+            experiment=MODES_EXPERIMENTS,
+            solver=SOLVERS,
+        ),
+    output:
+        tex="thesis/generated/chapter3/modes_table.tex",
+    params:
+        robots=ROBOTS,
+        experiments=MODES_EXPERIMENTS,
+        solvers=SOLVERS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter3/modes_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter3/modes_table.tsv"
+    script:
+        "../scripts/tables/modes_table.py"
+
+
 rule table_jump:
     """Chapter 5: jump characteristics, constraint set and solve statistics per robot/solver."""
     input:

@@ -1,0 +1,102 @@
+"""Table (chapter 3): penalty vs constrained formulation, per motion (experiment) and robot.
+
+Reads the solution metadata JSONs only. Iterations and solve time of mode `constrained` include
+its warm start (the penalty solve it starts from), shown as "own (+warm start)" for the
+iterations. A kind that the experiment does not apply (no entry in `max_violation`, e.g. joint
+limits) is shown as the largest limit excess of the solution (`limit_excess`) in parentheses.
+"""
+from pathlib import Path
+
+from wbto.analysis import latex
+from wbto.analysis.io import load_json, log_of, logged
+
+STATUS = {"converged": "converged", "max_iterations": "max.\\ iter.", "diverged": "diverged",
+          "infeasible": "infeasible"}
+# (key in max_violation, column header); limit kinds have a fallback in limit_excess
+KINDS = [("cop", "CoP (N\\,m)"), ("friction", "friction (N)"),
+         ("joint_position", "$q$ (rad)"), ("joint_velocity", "$\\dot q$ (rad/s)"),
+         ("torque", "$\\tau$ (N\\,m)")]
+LIMIT_KINDS = {"torque", "joint_position", "joint_velocity"}
+
+
+def iterations(meta):
+    own = meta.get("iterations")
+    warm = meta.get("warm_start") or {}
+    if own is None:
+        return "--"
+    if warm.get("iterations") is not None:
+        return f"{own} (+{warm['iterations']})"
+    return str(own)
+
+
+def solve_time(meta):
+    own = meta.get("solve_time_s")
+    warm = (meta.get("warm_start") or {}).get("solve_time_s")
+    if own is None:
+        return None
+    return own + (warm or 0.0)
+
+
+def violation(meta, kind):
+    """(cell text, applied?) of one kind."""
+    viol = meta.get("max_violation") or {}
+    if kind in viol:
+        return latex.num(viol[kind]), True
+    excess = (meta.get("limit_excess") or {}).get(kind) or {}
+    if kind in LIMIT_KINDS and excess.get("max") is not None:
+        return f"({latex.num(excess['max'])})", False
+    return "--", False
+
+
+with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
+    robots = list(snakemake.params.robots)
+    experiments = list(snakemake.params.experiments)
+    solvers = list(snakemake.params.solvers)
+    solutions = {}
+    for path in snakemake.input.solutions:
+        p = Path(path)
+        solutions[(p.parent.parent.name, p.parent.name, p.stem)] = load_json(p)
+
+    header = (["robot", "mode", "status", "iter.", "time (s)", "cost"]
+              + [h for _, h in KINDS])
+    ncols = len(header)
+    lines = []
+    not_applied = False
+    for e, experiment in enumerate(experiments):
+        if e:
+            lines.append("\\midrule")
+        lines.append(f"\\multicolumn{{{ncols}}}{{l}}{{\\texttt{{{latex.escape(experiment)}}}}} \\\\")
+        for robot in robots:
+            for solver in solvers:
+                meta = solutions.get((robot, experiment, solver))
+                if meta is None:
+                    continue
+                cells = []
+                for kind, _ in KINDS:
+                    text, applied = violation(meta, kind)
+                    not_applied |= not applied and text != "--"
+                    cells.append(text)
+                status = meta.get("status", "--")
+                lines.append(" & ".join(
+                    [latex.escape(robot), latex.escape(solver),
+                     STATUS.get(status, latex.escape(status)), iterations(meta),
+                     latex.num(solve_time(meta), 3), latex.num(meta.get("cost"), 5)]
+                    + cells) + " \\\\")
+    body = "\n".join([
+        f"\\begin{{tabular}}{{llllrr{'r' * len(KINDS)}}}", "\\toprule",
+        " & ".join(header[:6]) + f" & \\multicolumn{{{len(KINDS)}}}{{c}}{{max.\\ violation}} \\\\",
+        f"\\cmidrule(lr){{7-{ncols}}}",
+        " & ".join([""] * 6 + [h for _, h in KINDS]) + " \\\\",
+        "\\midrule", *lines, "\\bottomrule", "\\end{tabular}"])
+    caption = ("Penalty vs constrained formulation: solver status, iterations (mode constrained: "
+               "its own iterations + those of its penalty warm start), solve "
+               "time (mode constrained: including the warm start), final cost and the largest "
+               "violation of each constraint kind over the trajectory (CoP: the four linear rows "
+               "$A\\,w \\ge 0$; friction: the pyramid rows).")
+    if not_applied:
+        caption += (" Values in parentheses: limits not applied by the experiment; largest "
+                    "excess of the limit instead.")
+    text = "\n".join([
+        "\\begin{table}[htbp]", "\\centering", "\\small", "\\resizebox{\\linewidth}{!}{%",
+        body + "}", f"\\caption{{{caption}}}", "\\label{tab:modes}", "\\end{table}"])
+    latex.write(snakemake.output.tex, text)
