@@ -49,8 +49,24 @@ def test_dry_run_default_config():
     result = snakemake("-n", "--forceall", "--cores", "1", "--nolock")
     assert result.returncode == 0, result.stdout + result.stderr
     out = result.stdout + result.stderr
-    for rule in ("generate", "solve", "fig_joint_states", "fig_stability", "table_jump", "thesis"):
+    for rule in ("generate", "solve", "fig_joint_states", "fig_stability", "table_jump", "thesis",
+                 "table_modes", "fig_cop_modes"):
         assert rule in out
+    for mode in ("penalty", "constrained"):
+        assert f"data/solutions/talos/jump_forward/{mode}.json" in out
+    assert "thesis/generated/chapter3/modes_table.tex" in out
+    assert "figures/chapter3/talos/jump_forward/cop_modes.pdf" in out
+    assert "figures/chapter5/talos/jump_forward/stability_constrained.pdf" in out
+
+
+def test_dry_run_chapter3_has_mode_comparison():
+    result = snakemake("-n", "--forceall", "--cores", "1", "--nolock", "chapter3")
+    assert result.returncode == 0, result.stdout + result.stderr
+    out = result.stdout + result.stderr
+    for rule in ("table_modes", "fig_cop_modes", "table_contact_stability", "fig_cop_region"):
+        assert f"rule {rule}:" in out, rule
+    assert "thesis/generated/chapter3/modes_table.tex" in out
+    assert "figures/chapter3/talos/jump_forward/cop_modes.pdf" in out
 
 
 def test_dry_run_chapter_targets():
@@ -92,7 +108,8 @@ def test_bad_value_stops_snakemake_before_any_job(tmp_path):
 
 def test_default_configs_are_valid():
     result = validate_all(ROOT / "configs" / "config.yaml")
-    assert set(result["experiments"]) == {"jump_vertical"}
+    assert set(result["experiments"]) == {"jump_vertical", "jump_forward"}
+    assert set(result["solvers"]) == {"penalty", "constrained"}
     assert {"talos", "rh5"} <= set(result["robots"])
     for name in ("robots", "experiments", "solvers", "controllers"):
         assert result[name]
