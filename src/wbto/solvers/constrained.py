@@ -36,12 +36,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import proxsuite
+from scipy.optimize import linprog
 
 from .fddp import BoxFDDP, SolverResult, SolverSettings
 
 QP = proxsuite.proxqp.dense.QP
 SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-PRIMAL_INFEASIBLE = proxsuite.proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
 
 CONSTRAINED_STOP_CRITERION = (
     "feasible (all gaps < gap_tolerance), max constraint violation < violation_tolerance and "
@@ -131,9 +131,14 @@ class ConstrainedFDDP(BoxFDDP):
         return np.vstack(Cu), np.vstack(Cx), np.concatenate(lo), np.concatenate(hi), kinds
 
     def _solve_qp(self, H, g, C, lo, hi, lb, ub):
-        """ProxQP (dense, native box). Its infeasibility test fired on small feasible QPs with
-        the default thresholds (measured on the double integrator), so the thresholds are tight
-        and a QP that is not solved is retried once without the preconditioner."""
+        """ProxQP (dense, native box); returns (qp, status text).
+
+        ProxQP's infeasibility test fired on small feasible QPs with its default thresholds
+        (measured on the double integrator), so its thresholds are tight, a QP that is not
+        solved is retried once without the preconditioner, and a QP still not solved is
+        checked for primal feasibility by an LP (HiGHS): only that certificate makes the
+        status ``PRIMAL_INFEASIBLE``.
+        """
         s = self.settings
         n, m = g.shape[0], 0 if C is None else C.shape[0]
         for precondition in (True, False):
@@ -148,8 +153,17 @@ class ConstrainedFDDP(BoxFDDP):
             qp.solve()
             self.qp_iterations += int(qp.results.info.iter)
             if qp.results.info.status == SOLVED:
-                break
-        return qp
+                return qp, "SOLVED"
+        if m:
+            A_ub = np.vstack([C, -C])
+            b_ub = np.concatenate([hi, -lo])
+            keep = np.isfinite(b_ub) & (np.abs(b_ub) < 1e19)
+            lp = linprog(np.zeros(n), A_ub=A_ub[keep], b_ub=b_ub[keep],
+                         bounds=list(zip(np.where(lb > -1e19, lb, None),
+                                         np.where(ub < 1e19, ub, None))), method="highs")
+            if lp.status == 2:
+                return qp, "PRIMAL_INFEASIBLE (LP certificate)"
+        return qp, str(qp.results.info.status)
 
     # ----- backward pass ---------------------------------------------------------------------
     def _backward(self, us, fs, reg, feasible):
@@ -195,13 +209,12 @@ class ConstrainedFDDP(BoxFDDP):
                     Cu, Cx, lo, hi, kinds = rows
                     lo = np.where(np.isfinite(lo), lo, -big)
                     hi = np.where(np.isfinite(hi), hi, big)
-                    qp = self._solve_qp(Quu, Qu, Cu, lo, hi, lbq, ubq)
+                    qp, status = self._solve_qp(Quu, Qu, Cu, lo, hi, lbq, ubq)
                 else:
-                    qp = self._solve_qp(Quu, Qu, None, None, None, lbq, ubq)
+                    qp, status = self._solve_qp(Quu, Qu, None, None, None, lbq, ubq)
                 tqp += time.perf_counter() - q0
-                status = qp.results.info.status
-                if status != SOLVED:
-                    self.qp_failures.append((t, str(status), rows[4] if m else []))
+                if status != "SOLVED":
+                    self.qp_failures.append((t, status, rows[4] if m else []))
                 kt = np.array(qp.results.x)
                 z = np.array(qp.results.z)
                 zc, zb = z[:m], z[m:]
@@ -334,9 +347,11 @@ class ConstrainedFDDP(BoxFDDP):
                       file=sys.stderr, flush=True)
             if callback is not None:
                 callback(entry)
+            # `infeasible` needs ProxQP's certificate: stage QPs primal infeasible while the
+            # violation cannot be reduced. A stall without it ends as `diverged` (reg > max).
             infeasible_qp = bool(self.qp_failures) and all(
                 "INFEASIBLE" in f[1] for f in self.qp_failures)
-            if (infeasible_qp or viol_max > s.violation_tolerance) and \
+            if infeasible_qp and viol_max > s.violation_tolerance and \
                     stalled >= s.infeasible_patience:
                 status = "infeasible"
                 break
@@ -348,10 +363,9 @@ class ConstrainedFDDP(BoxFDDP):
         _, viol_max, per_kind = self._violation(self.datas)
         if status == "infeasible":
             where = sorted({(t, kk) for t, _, kinds in self.qp_failures for kk in kinds})
-            message = ("the constraints cannot be met: "
-                       + (f"stage QPs primal infeasible at knots {sorted({t for t, *_ in self.qp_failures})}"
-                          if self.qp_failures else "the line search cannot reduce the violation")
-                       + f"; largest violation per kind {per_kind}")
+            knots = sorted({t for t, *_ in self.qp_failures})
+            message = (f"the constraints cannot be met: stage QPs primal infeasible at knots "
+                       f"{knots}; largest violation per kind {per_kind}")
             self.diagnostics = {"qp_failures": [[t, st, list(kinds)] for t, st, kinds in
                                                 self.qp_failures],
                                 "violation_per_kind": per_kind,
