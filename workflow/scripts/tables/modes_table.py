@@ -37,14 +37,21 @@ def solve_time(meta):
     return own + (warm or 0.0)
 
 
+def sig(value):
+    """Three significant digits (scientific below 1e-3, as latex.num)."""
+    if isinstance(value, (int, float)) and value and 1e-3 <= abs(value) < 1e5:
+        return f"{value:.3g}"
+    return latex.num(value)
+
+
 def violation(meta, kind):
     """(cell text, applied?) of one kind."""
     viol = meta.get("max_violation") or {}
     if kind in viol:
-        return latex.num(viol[kind]), True
+        return sig(viol[kind]), True
     excess = (meta.get("limit_excess") or {}).get(kind) or {}
     if kind in LIMIT_KINDS and excess.get("max") is not None:
-        return f"({latex.num(excess['max'])})", False
+        return f"({sig(excess['max'])})", False
     return "--", False
 
 
