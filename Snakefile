@@ -7,10 +7,16 @@
 #
 # The config is validated here, at parse time, so that a bad value stops the run before any
 # compute. Robots whose description is not on this machine (RH5) are skipped with one line.
+import os
 import sys
 
 from wbto.config import ConfigError, validate_all
 from wbto.robots import is_available
+
+
+# One BLAS thread per job: with --cores 2 two solves run at once, and multi-threaded OpenBLAS
+# on contended cores was measured 5-7x slower (benchmarks/README.md).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 configfile: "configs/config.yaml"

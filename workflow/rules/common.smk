@@ -1,3 +1,5 @@
+from pathlib import Path
+
 # Helpers shared by the rules: config paths and the target lists of each chapter.
 
 FIGURES_TRAJECTORY = ["joint_states", "joint_torques", "contact_wrenches", "stability"]
@@ -5,6 +7,18 @@ FIGURES_VALIDATION = ["mujoco_tracking", "base_motion"]
 # chapter 3 compares the solver modes on the jumps (table) and on the forward jump (CoP figure)
 MODES_EXPERIMENTS = [e for e in EXPERIMENTS if CFG["experiments"][e]["motion"] == "jump"]
 COP_MODES_EXPERIMENTS = [e for e in EXPERIMENTS if e == "jump_forward"]
+
+
+# Library code each stage runs: a change re-runs that stage (and what depends on it), while a
+# change in plotting or table code re-runs only figures and tables.
+def library(*packages):
+    return sorted(str(p) for pkg in packages for p in Path("src/wbto", pkg).glob("*.py"))
+
+
+CODE_GENERATE = library("robots", "problems", "config")
+CODE_SOLVE = library("robots", "problems", "dynamics", "residuals", "costs", "constraints",
+                     "solvers", "pipeline")
+CODE_SIMULATE = library("robots", "simulation")
 
 
 def cfg_path(kind, name):

@@ -3,6 +3,7 @@ rule generate:
     input:
         robot=cfg_path("robots", "{robot}"),
         experiment=cfg_path("experiments", "{experiment}"),
+        code=CODE_GENERATE,
     output:
         json="data/problems/{robot}/{experiment}.json",
     params:

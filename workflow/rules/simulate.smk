@@ -6,6 +6,7 @@ rule simulate:
         robot=cfg_path("robots", "{robot}"),
         controller=cfg_path("controllers", "{controller}"),
         simulation=f"{CONFIGS}/simulation.yaml",
+        code=CODE_SIMULATE,
     output:
         npz="data/validation/{robot}/{experiment}/{solver}/{controller}.npz",
         json="data/validation/{robot}/{experiment}/{solver}/{controller}.json",

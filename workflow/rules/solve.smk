@@ -3,6 +3,8 @@ rule solve:
     input:
         problem="data/problems/{robot}/{experiment}.json",
         solver=cfg_path("solvers", "{solver}"),
+        warm_start=cfg_path("solvers", "penalty"),  # mode constrained starts from it
+        code=CODE_SOLVE,
     output:
         npz="data/solutions/{robot}/{experiment}/{solver}.npz",
         json="data/solutions/{robot}/{experiment}/{solver}.json",

@@ -8,4 +8,5 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         snakemake.input.solver,
         snakemake.output.npz,
         snakemake.output.json,
+        warm_start_cfg_path=snakemake.input.warm_start,
     )

@@ -220,6 +220,26 @@ def _check_phases(exp: dict, file) -> None:
               "the last phase must have a duration (an impulse cannot end the motion)")
 
 
+# weights each part of an experiment needs: (condition on the experiment, weight key)
+REQUIRED_WEIGHTS = (
+    (lambda e: e.get("motion") == "jump", ("foot_tracking", "posture", "torque", "terminal",
+                                           "touchdown_posture")),
+    (lambda e: "friction" in e.get("stability", []), ("friction_penalty",)),
+    (lambda e: "cop" in e.get("stability", []), ("cop_penalty",)),
+    (lambda e: {"joint_position", "joint_velocity"} & set(e.get("applied_limits", [])),
+     ("joint_limit_penalty",)),
+)
+
+
+def _check_weights(exp: dict, file) -> None:
+    for applies, keys in REQUIRED_WEIGHTS:
+        if applies(exp):
+            for key in keys:
+                if key not in exp.get("weights", {}):
+                    _fail(file, f"weights.{key}", None,
+                          "missing: a number >= 0 is required by the experiment's terms")
+
+
 def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = None,
                  root=None) -> dict:
     """Validate config.yaml (or the already-merged ``config`` dict) and every config it names.
@@ -250,6 +270,7 @@ def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = N
         exp = sub("experiments", name, "experiment", f"experiments[{i}]")
         path = cdir / "experiments" / f"{name}.yaml"
         _check_phases(exp, path)
+        _check_weights(exp, path)
         for robot, rcfg in out["robots"].items():
             if exp["reduction"] not in rcfg["reductions"]:
                 _fail(path, "reduction", exp["reduction"],

@@ -103,15 +103,19 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
     return arrays, meta
 
 
-def run(problem_json, solver_cfg_path, out_npz, out_json) -> dict:
+def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=None) -> dict:
+    """Solve a problem description; ``warm_start_cfg_path``: settings of the penalty solve
+    that starts mode ``constrained`` (default ``configs/solvers/penalty.yaml``)."""
     desc = json.loads(Path(problem_json).read_text())
     solver_cfg = load_config(solver_cfg_path, "solver")
+    penalty_cfg = load_config(warm_start_cfg_path or PENALTY_CONFIG, "solver")
     print(f"[solve] {desc['robot']['name']}/{desc['experiment']} mode {solver_cfg['name']}: "
           f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
     start = time.perf_counter()
-    robot, problem, result = solve_description(desc, solver_cfg)
+    robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg)
     arrays, meta = results(desc, solver_cfg, robot, problem, result)
-    meta.update(provenance(desc["provenance"]["config_sha256"], solver_cfg))
+    used = [solver_cfg] + ([penalty_cfg] if solver_cfg["name"] == "constrained" else [])
+    meta.update(provenance(desc["provenance"]["config_sha256"], *used))
     meta["problem_config_sha256"] = desc["provenance"]["config_sha256"]
     write_npz(out_npz, arrays)
     write_json(out_json, meta)

@@ -96,6 +96,28 @@ def stability_terms(robot: Robot, exp: dict, feet, weights: dict, impulse=False)
     return terms
 
 
+def joint_limit_terms(robot: Robot, exp: dict, weights: dict) -> list:
+    """Joint position / velocity bounds of the URDF when the experiment applies them (role
+    ``penalty``: quadratic outside the bounds in mode penalty, hard in mode constrained)."""
+    terms = []
+    applied = exp.get("applied_limits", [])
+    if "joint_position" in applied:
+        lo, hi = robot.position_limits
+        terms.append({"name": "joint_position_limits", "role": "penalty", "kind": "joint_position",
+                      "weight": float(weights["joint_limit_penalty"]),
+                      "residual": {"type": "joint_position"},
+                      "activation": {"type": "quadratic_barrier", "lower": lo.tolist(),
+                                     "upper": hi.tolist()}})
+    if "joint_velocity" in applied:
+        vmax = robot.velocity_limits
+        terms.append({"name": "joint_velocity_limits", "role": "penalty", "kind": "joint_velocity",
+                      "weight": float(weights["joint_limit_penalty"]),
+                      "residual": {"type": "joint_velocity"},
+                      "activation": {"type": "quadratic_barrier", "lower": (-vmax).tolist(),
+                                     "upper": vmax.tolist()}})
+    return terms
+
+
 def piecewise_linear(start, apex, end, s: float) -> np.ndarray:
     """Point at fraction ``s`` in [0, 1] of the path start -> apex (s = 0.5) -> end."""
     if s <= 0.5:
@@ -154,6 +176,7 @@ def build_jump(robot: Robot, exp: dict) -> dict:
                                                  pin.SE3(start[f].rotation, p),
                                                  weights["foot_tracking"]))
                 terms += stability_terms(robot, exp, contacts, weights)
+                terms += joint_limit_terms(robot, exp, weights)
                 knots.append({"kind": "contact", "phase": phase["name"], "dt": dt,
                               "contacts": contacts,
                               "placements": {f: _se3_dict(ref[f]) for f in contacts},

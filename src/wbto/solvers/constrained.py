@@ -24,9 +24,11 @@ feasibility-driven DDP of :mod:`wbto.solvers.fddp` (Tassa et al. 2014; Mastalli 
 
 Stopping criterion: all gaps below ``gap_tolerance``, the largest constraint violation below
 ``violation_tolerance`` and the dual infeasibility ``sum_k |Qu + C'z + z_box|^2`` (stationarity
-of the stage Lagrangians with the QP multipliers) below ``stop_tolerance``. When a stage QP is
-primal infeasible in every attempt, or the line search cannot reduce the violation, the solver
-returns status ``infeasible`` with the knots and constraint kinds concerned.
+of the stage Lagrangians with the QP multipliers) below ``stop_tolerance``. Status
+``infeasible`` needs a certificate: stage QPs that are primal infeasible (checked by an LP when
+ProxQP does not solve them) while the violation cannot be reduced; the result then names the
+knots and constraint kinds concerned. A line search that stalls without such a certificate
+raises the regularisation until it ends as ``diverged``.
 """
 from __future__ import annotations
 

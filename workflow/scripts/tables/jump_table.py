@@ -64,8 +64,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
             viol = meta.get("max_violation") or {}
             stats.append([latex.escape(r), latex.escape(s),
                           STATUS.get(meta.get("status"), latex.escape(meta.get("status", "--"))),
-                          latex.num(meta.get("iterations")), latex.num(meta.get("cost"), 4),
-                          latex.num(meta.get("solve_time_s"), 3)]
+                          latex.iterations(meta), latex.num(meta.get("cost"), 4),
+                          latex.num(latex.solve_time(meta), 3)]
                          + [latex.num(viol.get(k)) for k in kinds]
                          + [latex.num(meta.get("max_dynamics_gap"))])
     statistics = latex.tabular("ll" + "l" + "r" * (len(header) - 3), header, stats)

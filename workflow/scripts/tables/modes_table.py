@@ -19,24 +19,6 @@ KINDS = [("cop", "CoP (N\\,m)"), ("friction", "friction (N)"),
 LIMIT_KINDS = {"torque", "joint_position", "joint_velocity"}
 
 
-def iterations(meta):
-    own = meta.get("iterations")
-    warm = meta.get("warm_start") or {}
-    if own is None:
-        return "--"
-    if warm.get("iterations") is not None:
-        return f"{own} (+{warm['iterations']})"
-    return str(own)
-
-
-def solve_time(meta):
-    own = meta.get("solve_time_s")
-    warm = (meta.get("warm_start") or {}).get("solve_time_s")
-    if own is None:
-        return None
-    return own + (warm or 0.0)
-
-
 def sig(value):
     """Three significant digits (scientific below 1e-3, as latex.num)."""
     if isinstance(value, (int, float)) and value and 1e-3 <= abs(value) < 1e5:
@@ -86,8 +68,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
                 status = meta.get("status", "--")
                 lines.append(" & ".join(
                     [latex.escape(robot), latex.escape(solver),
-                     STATUS.get(status, latex.escape(status)), iterations(meta),
-                     latex.num(solve_time(meta), 3), latex.num(meta.get("cost"), 5)]
+                     STATUS.get(status, latex.escape(status)), latex.iterations(meta),
+                     latex.num(latex.solve_time(meta), 3), latex.num(meta.get("cost"), 5)]
                     + cells) + " \\\\")
     body = "\n".join([
         f"\\begin{{tabular}}{{llllrr{'r' * len(KINDS)}}}", "\\toprule",
