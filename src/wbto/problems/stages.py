@@ -80,15 +80,7 @@ class ContactStage(ConstrainedMixin, StageModel):
         self.model = state.model
         self.nx, self.ndx, self.nu = state.nx, state.ndx, state.nv - 6
         self.contact_frames = tuple(dynamics.frame_ids)
-        self._lo, self._hi = np.asarray(u_lower, float), np.asarray(u_upper, float)
-
-    @property
-    def u_lower(self):
-        return self._lo
-
-    @property
-    def u_upper(self):
-        return self._hi
+        self.set_control_bounds(u_lower, u_upper)
 
     def create_data(self):
         return RobotStageData(self, self.dynamics.create_data())

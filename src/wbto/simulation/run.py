@@ -42,7 +42,7 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
     controller = make_controller(robot, controller_cfg, reference)
 
     xs0 = np.asarray(plan["xs"], float)[0]
-    nq, nv, nu = robot.model.nq, robot.model.nv, robot.nu
+    nq, nu = robot.model.nq, robot.nu
     data.qpos[:], data.qvel[:] = smap.to_mujoco(xs0[:nq], xs0[nq:])
     mujoco.mj_forward(model, data)
 

@@ -317,17 +317,9 @@ class ConstrainedFDDP(BoxFDDP):
                         break
                 alpha *= s.step_factor
             if accepted:
-                was_feasible = feasible
-                xs, us = xs_try, us_try
-                self.datas, self.try_datas = self.try_datas, self.datas
-                self.terminal_data, self.try_terminal = self.try_terminal, self.terminal_data
+                xs, us, fs, max_gap, feasible = self._accept(xs_try, us_try, alpha, feasible)
                 progress = merit - merit_try
                 cost, viol_sum, viol_max = cost_try, vs_try, vm_try
-                fs = self._gaps(xs)
-                max_gap = max(float(np.max(np.abs(f))) for f in fs)
-                feasible = was_feasible or alpha == 1.0 or max_gap < s.gap_tolerance
-                if feasible and max_gap < s.gap_tolerance:
-                    fs = [np.zeros_like(f) for f in fs]
                 need_diff = True
                 stalled = 0 if progress > 1e-12 * (1 + abs(merit)) else stalled + 1
             else:

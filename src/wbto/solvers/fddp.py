@@ -34,8 +34,6 @@ from scipy.linalg import cho_solve
 from .box_qp import solve_box_qp
 from .problem import ShootingProblem
 
-import os
-_DEBUG = bool(os.environ.get("WBTO_DEBUG"))
 STOP_CRITERION = ("feasible (all gaps < gap_tolerance) and sum_k |projected Qu_k|^2 < "
                   "stop_tolerance")
 
@@ -220,6 +218,21 @@ class BoxFDDP:
         self.timings["forward"] += time.perf_counter() - t0
         return xs_try, us_try, cost
 
+    def _accept(self, xs_try, us_try, alpha, feasible):
+        """Take the trial trajectory: swap the data buffers, recompute the gaps.
+
+        Returns (xs, us, gaps, max gap, feasible). A full step closes every gap, and a feasible
+        trajectory stays feasible under the nonlinear rollout."""
+        self.datas, self.try_datas = self.try_datas, self.datas
+        self.terminal_data, self.try_terminal = self.try_terminal, self.terminal_data
+        fs = self._gaps(xs_try)
+        max_gap = max(float(np.max(np.abs(f))) for f in fs)
+        tol = self.settings.gap_tolerance
+        feasible = feasible or alpha == 1.0 or max_gap < tol
+        if feasible and max_gap < tol:
+            fs = [np.zeros_like(f) for f in fs]
+        return xs_try, us_try, fs, max_gap, feasible
+
     # ----- main loop ---------------------------------------------------------------------------
     def solve(self, xs_init=None, us_init=None, callback=None) -> SolverResult:
         s = self.settings
@@ -283,8 +296,6 @@ class BoxFDDP:
                     d0, d1 = d0_base + dv, d1_base - 2.0 * dv
                     expected = alpha * (d0 + 0.5 * alpha * d1)
                     actual = cost - cost_try
-                    if _DEBUG:
-                        print(f"   ls alpha {alpha:.4f} expected {expected:.3e} actual {actual:.3e} d0 {d0:.3e} d1 {d1:.3e}", file=sys.stderr)
                     if expected >= 0:
                         ok = abs(d0) < 1e-12 or actual > s.accept_step * expected
                     else:
@@ -294,16 +305,8 @@ class BoxFDDP:
                         break
                 alpha *= s.step_factor
             if accepted:
-                was_feasible = feasible
-                xs, us = xs_try, us_try
-                self.datas, self.try_datas = self.try_datas, self.datas
-                self.terminal_data, self.try_terminal = self.try_terminal, self.terminal_data
+                xs, us, fs, max_gap, feasible = self._accept(xs_try, us_try, alpha, feasible)
                 cost = cost_try
-                fs = self._gaps(xs)
-                max_gap = max(float(np.max(np.abs(f))) for f in fs)
-                feasible = was_feasible or alpha == 1.0 or max_gap < s.gap_tolerance
-                if feasible:
-                    fs = [np.zeros_like(f) for f in fs] if max_gap < s.gap_tolerance else fs
                 need_diff = True
             else:
                 need_diff = False

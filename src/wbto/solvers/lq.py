@@ -15,16 +15,7 @@ class LQStage(StageModel):
         self.Q, self.R, self.S, self.q, self.r = map(np.asarray, (Q, R, S, q, r))
         self.nx = self.ndx = self.A.shape[0]
         self.nu = self.B.shape[1]
-        self._lo = np.full(self.nu, -np.inf) if u_lower is None else np.asarray(u_lower, float)
-        self._hi = np.full(self.nu, np.inf) if u_upper is None else np.asarray(u_upper, float)
-
-    @property
-    def u_lower(self):
-        return self._lo
-
-    @property
-    def u_upper(self):
-        return self._hi
+        self.set_control_bounds(u_lower, u_upper)
 
     def calc(self, data, x, u):
         data.xnext = self.A @ x + self.B @ u + self.c

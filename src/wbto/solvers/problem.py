@@ -83,13 +83,21 @@ class StageModel(ABC):
     g_upper = np.zeros(0)
     g_kinds: tuple = ()
 
+    _u_lower = None
+    _u_upper = None
+
+    def set_control_bounds(self, lower=None, upper=None) -> None:
+        """Box ``lower <= u <= upper`` (nu,); ``None`` leaves that side unbounded."""
+        self._u_lower = None if lower is None else np.asarray(lower, float)
+        self._u_upper = None if upper is None else np.asarray(upper, float)
+
     @property
     def u_lower(self) -> np.ndarray:
-        return np.full(self.nu, -np.inf)
+        return np.full(self.nu, -np.inf) if self._u_lower is None else self._u_lower
 
     @property
     def u_upper(self) -> np.ndarray:
-        return np.full(self.nu, np.inf)
+        return np.full(self.nu, np.inf) if self._u_upper is None else self._u_upper
 
     def create_data(self) -> StageData:
         return StageData(self.ndx, self.nu, self.nx)
