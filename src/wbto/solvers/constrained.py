@@ -54,7 +54,9 @@ CONSTRAINED_STOP_CRITERION = (
 class ConstrainedSettings(SolverSettings):
     violation_tolerance: float = 1e-6
     qp_tolerance: float = 1e-10
-    qp_max_iterations: int = 1000
+    qp_max_iterations: int = 200
+    qp_max_inner_iterations: int = 100  # ProxQP's default (1500) took 13 s on one infeasible QP
+    elastic_weight: float = 1e4  # l1 price of the slacks of an infeasible stage QP
     active_tolerance: float = 1e-9  # |z| above this: the row is strictly active
     merit_decrease: float = 1e-4
     penalty_initial: float = 1.0
@@ -67,7 +69,9 @@ class ConstrainedSettings(SolverSettings):
         return cls(**base.__dict__,
                    violation_tolerance=float(cfg.get("violation_tolerance", 1e-6)),
                    qp_tolerance=float(qp.get("tolerance", 1e-10)),
-                   qp_max_iterations=int(qp.get("max_iterations", 1000)))
+                   qp_max_iterations=int(qp.get("max_iterations", 200)),
+                   qp_max_inner_iterations=int(qp.get("max_inner_iterations", 100)),
+                   elastic_weight=float(qp.get("elastic_weight", 1e4)))
 
 
 class ConstrainedFDDP(BoxFDDP):
@@ -132,40 +136,65 @@ class ConstrainedFDDP(BoxFDDP):
             return None
         return np.vstack(Cu), np.vstack(Cx), np.concatenate(lo), np.concatenate(hi), kinds
 
+    def _proxqp(self, H, g, C, lo, hi, lb, ub, precondition):
+        s = self.settings
+        n, m = g.shape[0], 0 if C is None else C.shape[0]
+        qp = QP(n, 0, m, True)
+        qp.settings.eps_abs = s.qp_tolerance
+        qp.settings.eps_rel = 0.0
+        qp.settings.eps_primal_inf = 1e-14
+        qp.settings.eps_dual_inf = 1e-14
+        qp.settings.max_iter = s.qp_max_iterations
+        qp.settings.max_iter_in = s.qp_max_inner_iterations
+        qp.settings.verbose = False
+        qp.init(H, g, None, None, C, lo, hi, lb, ub, compute_preconditioner=precondition)
+        qp.solve()
+        self.qp_iterations += int(qp.results.info.iter)
+        return qp
+
     def _solve_qp(self, H, g, C, lo, hi, lb, ub):
-        """ProxQP (dense, native box); returns (qp, status text).
+        """Stage QP by ProxQP (dense, native box): returns (du, z_rows, z_box, status text).
 
         ProxQP's infeasibility test fired on small feasible QPs with its default thresholds
         (measured on the double integrator), so its thresholds are tight, a QP that is not
         solved is retried once without the preconditioner, and a QP still not solved is
         checked for primal feasibility by an LP (HiGHS): only that certificate makes the
-        status ``PRIMAL_INFEASIBLE``.
+        status ``PRIMAL_INFEASIBLE``. An infeasible QP is then solved in elastic mode: each row
+        gets non-negative slacks with an l1 price ``elastic_weight``, so the step reduces the
+        violation of the linearised rows as far as the torque box allows.
         """
-        s = self.settings
-        n, m = g.shape[0], 0 if C is None else C.shape[0]
+        m = 0 if C is None else C.shape[0]
         for precondition in (True, False):
-            qp = QP(n, 0, m, True)
-            qp.settings.eps_abs = s.qp_tolerance
-            qp.settings.eps_rel = 0.0
-            qp.settings.eps_primal_inf = 1e-14
-            qp.settings.eps_dual_inf = 1e-14
-            qp.settings.max_iter = s.qp_max_iterations
-            qp.settings.verbose = False
-            qp.init(H, g, None, None, C, lo, hi, lb, ub, compute_preconditioner=precondition)
-            qp.solve()
-            self.qp_iterations += int(qp.results.info.iter)
+            qp = self._proxqp(H, g, C, lo, hi, lb, ub, precondition)
             if qp.results.info.status == SOLVED:
-                return qp, "SOLVED"
+                z = np.array(qp.results.z)
+                return np.array(qp.results.x), z[:m], z[m:], "SOLVED"
+        status = str(qp.results.info.status)
         if m:
+            n = g.shape[0]
             A_ub = np.vstack([C, -C])
             b_ub = np.concatenate([hi, -lo])
-            keep = np.isfinite(b_ub) & (np.abs(b_ub) < 1e19)
+            keep = np.abs(b_ub) < 1e19
             lp = linprog(np.zeros(n), A_ub=A_ub[keep], b_ub=b_ub[keep],
                          bounds=list(zip(np.where(lb > -1e19, lb, None),
                                          np.where(ub < 1e19, ub, None))), method="highs")
             if lp.status == 2:
-                return qp, "PRIMAL_INFEASIBLE (LP certificate)"
-        return qp, str(qp.results.info.status)
+                status = "PRIMAL_INFEASIBLE (LP certificate)"
+                w = self.settings.elastic_weight
+                He = np.zeros((n + 2 * m, n + 2 * m))
+                He[:n, :n] = H
+                He[n:, n:] = 1e-8 * w * np.eye(2 * m)
+                ge = np.concatenate([g, np.full(2 * m, w)])
+                Ce = np.hstack([C, np.eye(m), -np.eye(m)])
+                lbe = np.concatenate([lb, np.zeros(2 * m)])
+                ube = np.concatenate([ub, np.full(2 * m, 1e20)])
+                qe = self._proxqp(He, ge, Ce, lo, hi, lbe, ube, True)
+                if qe.results.info.status == SOLVED:
+                    z = np.array(qe.results.z)
+                    return (np.array(qe.results.x)[:n], z[:m], z[m:m + n],
+                            status + "; elastic step")
+        z = np.array(qp.results.z)
+        return np.array(qp.results.x), z[:m], z[m:], status
 
     # ----- backward pass ---------------------------------------------------------------------
     def _backward(self, us, fs, reg, feasible):
@@ -211,15 +240,13 @@ class ConstrainedFDDP(BoxFDDP):
                     Cu, Cx, lo, hi, kinds = rows
                     lo = np.where(np.isfinite(lo), lo, -big)
                     hi = np.where(np.isfinite(hi), hi, big)
-                    qp, status = self._solve_qp(Quu, Qu, Cu, lo, hi, lbq, ubq)
+                    kt, zc, zb, status = self._solve_qp(Quu, Qu, Cu, lo, hi, lbq, ubq)
                 else:
-                    qp, status = self._solve_qp(Quu, Qu, None, None, None, lbq, ubq)
+                    kt, zc, zb, status = self._solve_qp(Quu, Qu, None, None, None, lbq, ubq)
                 tqp += time.perf_counter() - q0
                 if status != "SOLVED":
                     self.qp_failures.append((t, status, rows[4] if m else []))
-                kt = np.array(qp.results.x)
-                z = np.array(qp.results.z)
-                zc, zb = z[:m], z[m:]
+                z = np.concatenate([zc, zb])
                 self.multipliers[t] = z
                 zmax = max(zmax, float(np.abs(z).max()) if z.size else 0.0)
                 # feedback on the strictly active set
