@@ -100,3 +100,19 @@ def test_physical_consistency_from_the_data(solved):
         cop = arrays[f"cop_{foot}"][c]
         assert np.all(np.abs(cop) <= half + 1e-3)  # penalty mode: small violations allowed
     assert meta["max_violation"]["torque"] == 0.0
+
+
+def test_same_inputs_give_the_same_files(tmp_path, jump_cfg):
+    """Problem JSON and solution npz are byte-identical across runs (timings live in the JSON)."""
+    cfg = ROOT / "configs"
+    short = dict(jump_cfg, phases=jump_cfg["phases"][:2])
+    exp_path = tmp_path / "jump_vertical.yaml"
+    exp_path.write_text(yaml.safe_dump(short))
+    files = []
+    for i in range(2):
+        generate.run(cfg / "config.yaml", cfg / "robots/talos.yaml", exp_path,
+                     tmp_path / f"p{i}.json")
+        solve.run(tmp_path / f"p{i}.json", cfg / "solvers/penalty.yaml", tmp_path / f"s{i}.npz",
+                  tmp_path / f"s{i}.json")
+        files.append(((tmp_path / f"p{i}.json").read_bytes(), (tmp_path / f"s{i}.npz").read_bytes()))
+    assert files[0] == files[1]
