@@ -290,18 +290,9 @@ class ConstrainedFDDP(BoxFDDP):
     def solve(self, xs_init=None, us_init=None, callback=None) -> SolverResult:
         s = self.settings
         prob = self.problem
-        us = [np.clip(np.asarray(u, float), lo, hi) for u, lo, hi in
-              zip(us_init, self.lower, self.upper)]
-        xs = [np.asarray(x, float).copy() for x in xs_init] if xs_init is not None \
-            else prob.rollout(us)
-        self.try_datas = [stage.create_data() for stage in prob.stages]
-        self.try_terminal = prob.terminal.create_data()
+        xs, us, cost, fs, max_gap, feasible = self._start(xs_init, us_init)
         reg = s.reg_initial
-        cost = self._calc(xs, us, self.datas, self.terminal_data)
         viol_sum, viol_max, _ = self._violation(self.datas)
-        fs = self._gaps(xs)
-        max_gap = max(float(np.max(np.abs(f))) for f in fs)
-        feasible = max_gap < s.gap_tolerance
         nu_merit = s.penalty_initial
         history, status, message = [], "max_iterations", ""
         stop = np.inf

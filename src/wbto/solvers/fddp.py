@@ -233,23 +233,30 @@ class BoxFDDP:
             fs = [np.zeros_like(f) for f in fs]
         return xs_try, us_try, fs, max_gap, feasible
 
+    def _start(self, xs_init, us_init):
+        """Initial trajectory: controls clamped to the box, states given or rolled out; evaluates
+        it and returns (xs, us, cost, gaps, max gap, feasible)."""
+        prob = self.problem
+        if us_init is None:
+            us_init = [np.zeros(st.nu) for st in prob.stages]
+        us = [np.clip(np.asarray(u, float), lo, hi)
+              for u, lo, hi in zip(us_init, self.lower, self.upper)]
+        xs = [np.asarray(x, float).copy() for x in xs_init] if xs_init is not None \
+            else prob.rollout(us)
+        self.try_datas = [stage.create_data() for stage in prob.stages]
+        self.try_terminal = prob.terminal.create_data()
+        cost = self._calc(xs, us, self.datas, self.terminal_data)
+        fs = self._gaps(xs)
+        max_gap = max(float(np.max(np.abs(f))) for f in fs)
+        return xs, us, cost, fs, max_gap, max_gap < self.settings.gap_tolerance
+
     # ----- main loop ---------------------------------------------------------------------------
     def solve(self, xs_init=None, us_init=None, callback=None) -> SolverResult:
         s = self.settings
         prob = self.problem
         N = prob.horizon
-        us = [np.clip(np.asarray(u, float), lo, hi) for u, lo, hi in
-              zip(us_init if us_init is not None else [np.zeros(st.nu) for st in prob.stages],
-                  self.lower, self.upper)]
-        xs = [np.asarray(x, float).copy() for x in xs_init] if xs_init is not None \
-            else prob.rollout(us)
-        self.try_datas = [stage.create_data() for stage in prob.stages]
-        self.try_terminal = prob.terminal.create_data()
+        xs, us, cost, fs, max_gap, feasible = self._start(xs_init, us_init)
         reg = s.reg_initial
-        cost = self._calc(xs, us, self.datas, self.terminal_data)
-        fs = self._gaps(xs)
-        max_gap = max(float(np.max(np.abs(f))) for f in fs)
-        feasible = max_gap < s.gap_tolerance
         history = []
         status, message, stop = "max_iterations", "", np.inf
         k = [np.zeros(st.nu) for st in prob.stages]
