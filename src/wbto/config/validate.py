@@ -73,6 +73,11 @@ def _show(value) -> str:
     return text if len(text) <= 80 else text[:77] + "..."
 
 
+_BOUND_TEXT = {"minimum": ">=", "exclusiveMinimum": ">", "maximum": "<=", "exclusiveMaximum": "<"}
+_COUNT_TEXT = {"minItems": ("at least", "item"), "maxItems": ("at most", "item"),
+               "minProperties": ("at least", "key")}
+
+
 def _allowed(error: jsonschema.ValidationError) -> str:
     """Plain-language text of what the failing schema keyword allows."""
     v, s = error.validator, error.validator_value
@@ -83,20 +88,11 @@ def _allowed(error: jsonschema.ValidationError) -> str:
         return "must be one of " + ", ".join(str(x) for x in s)
     if v == "const":
         return f"must be {_show(s)}"
-    if v == "minimum":
-        return f"must be >= {s}"
-    if v == "exclusiveMinimum":
-        return f"must be > {s}"
-    if v == "maximum":
-        return f"must be <= {s}"
-    if v == "exclusiveMaximum":
-        return f"must be < {s}"
-    if v == "minItems":
-        return f"must have at least {s} item{'s' if s != 1 else ''}"
-    if v == "maxItems":
-        return f"must have at most {s} item{'s' if s != 1 else ''}"
-    if v == "minProperties":
-        return f"must have at least {s} key{'s' if s != 1 else ''}"
+    if v in _BOUND_TEXT:
+        return f"must be {_BOUND_TEXT[v]} {s}"
+    if v in _COUNT_TEXT:
+        noun = _COUNT_TEXT[v]
+        return f"must have {noun[0]} {s} {noun[1]}{'s' if s != 1 else ''}"
     if v == "uniqueItems":
         return "must not repeat an item"
     if v == "pattern":

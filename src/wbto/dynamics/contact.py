@@ -34,6 +34,20 @@ def rigid_contact_models(model: pin.Model, frame_ids, placements, alpha: float, 
     return models
 
 
+PROXIMAL_SETTINGS = (1e-12, 1e-12, 0, 1)  # accuracy, mu, max iterations of Pinocchio's solver
+
+
+def constraint_buffers(model: pin.Model, contact_models):
+    """(pin.Data, constraint datas, proximal settings) initialised for ``contact_models``."""
+    data = model.createData()
+    datas = pin.StdVec_RigidConstraintData()
+    for cm in contact_models:
+        datas.append(cm.createData())
+    if len(contact_models):
+        pin.initConstraintDynamics(model, data, contact_models, datas)
+    return data, datas, pin.ProximalSettings(*PROXIMAL_SETTINGS)
+
+
 @dataclass(frozen=True)
 class ContactDynamicsModel:
     """Forward dynamics with the rigid contacts ``frame_ids`` (possibly none)."""
@@ -54,16 +68,11 @@ class ContactDynamicsModel:
 
 class ContactDynamicsData:
     def __init__(self, m: ContactDynamicsModel):
-        self.pin = m.model.createData()
         nv, nu = m.model.nv, m.model.nv - 6
         self.contact_models = rigid_contact_models(m.model, m.frame_ids, m.placements,
                                                    m.alpha, m.beta)
-        self.contact_datas = pin.StdVec_RigidConstraintData()
-        for cm in self.contact_models:
-            self.contact_datas.append(cm.createData())
-        if m.nc:
-            pin.initConstraintDynamics(m.model, self.pin, self.contact_models, self.contact_datas)
-        self.settings = pin.ProximalSettings(1e-12, 1e-12, 0, 1)
+        self.pin, self.contact_datas, self.settings = constraint_buffers(m.model,
+                                                                         self.contact_models)
         self.tau = np.zeros(nv)
         self.a = np.zeros(nv)
         self.forces = np.zeros(6 * m.nc)  # (6 nc,)

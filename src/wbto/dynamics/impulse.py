@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .contact import rigid_contact_models
+from .contact import constraint_buffers, rigid_contact_models
 
 
 @dataclass(frozen=True)
@@ -37,13 +37,9 @@ class ImpulseDynamicsModel:
 class ImpulseDynamicsData:
     def __init__(self, m: ImpulseDynamicsModel):
         nv = m.model.nv
-        self.pin = m.model.createData()
         self.contact_models = rigid_contact_models(m.model, m.frame_ids, m.placements, 0.0, 0.0)
-        self.contact_datas = pin.StdVec_RigidConstraintData()
-        for cm in self.contact_models:
-            self.contact_datas.append(cm.createData())
-        pin.initConstraintDynamics(m.model, self.pin, self.contact_models, self.contact_datas)
-        self.settings = pin.ProximalSettings(1e-12, 1e-12, 0, 1)
+        self.pin, self.contact_datas, self.settings = constraint_buffers(m.model,
+                                                                         self.contact_models)
         self.v_plus = np.zeros(nv)
         self.impulses = np.zeros(6 * m.nc)
         self.dvplus_dx = np.zeros((nv, 2 * nv))
@@ -63,9 +59,8 @@ def impulse_dynamics_diff(m: ImpulseDynamicsModel, d: ImpulseDynamicsData, q, v)
     nv = m.model.nv
     # Pinocchio's impulse derivatives accumulate into work buffers of a reused Data (measured:
     # O(1) errors on the second call), so they are evaluated on fresh buffers at (q, v).
-    fresh = ImpulseDynamicsData(m)
-    impulse_dynamics(m, fresh, q, v)
-    d.pin, d.contact_datas = fresh.pin, fresh.contact_datas
+    d.pin, d.contact_datas, _ = constraint_buffers(m.model, d.contact_models)
+    impulse_dynamics(m, d, q, v)
     pin.computeImpulseDynamicsDerivatives(m.model, d.pin, d.contact_models, d.contact_datas,
                                           m.restitution, d.settings)
     # Pinocchio stores the derivatives of the velocity jump v+ - v-: add the identity for v+.

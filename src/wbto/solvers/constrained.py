@@ -343,10 +343,7 @@ class ConstrainedFDDP(BoxFDDP):
             else:
                 need_diff = False
                 stalled += 1
-            if alpha <= s.step_increase_reg or not accepted:
-                reg = min(max(reg * s.reg_increase, s.reg_min), s.reg_max * 10)
-            elif alpha >= s.step_decrease_reg:
-                reg = max(reg / s.reg_decrease, s.reg_min)
+            reg = self._update_regularization(reg, alpha, accepted)
             entry = dict(iteration=it, cost=float(cost), stop=float(stop),
                          step=float(alpha if accepted else 0.0), reg=float(reg),
                          max_gap=float(max_gap), max_violation=float(viol_max),

@@ -218,6 +218,15 @@ class BoxFDDP:
         self.timings["forward"] += time.perf_counter() - t0
         return xs_try, us_try, cost
 
+    def _update_regularization(self, reg, alpha, accepted) -> float:
+        """Raise ``reg`` after a small or rejected step, lower it after a large one."""
+        s = self.settings
+        if alpha <= s.step_increase_reg or not accepted:
+            return min(max(reg * s.reg_increase, s.reg_min), s.reg_max * 10)
+        if alpha >= s.step_decrease_reg:
+            return max(reg / s.reg_decrease, s.reg_min)
+        return reg
+
     def _accept(self, xs_try, us_try, alpha, feasible):
         """Take the trial trajectory: swap the data buffers, recompute the gaps.
 
@@ -317,10 +326,7 @@ class BoxFDDP:
                 need_diff = True
             else:
                 need_diff = False
-            if alpha <= s.step_increase_reg or not accepted:
-                reg = min(max(reg * s.reg_increase, s.reg_min), s.reg_max * 10)
-            elif alpha >= s.step_decrease_reg:
-                reg = max(reg / s.reg_decrease, s.reg_min)
+            reg = self._update_regularization(reg, alpha, accepted)
             entry = dict(iteration=it, cost=float(cost), stop=float(stop),
                          step=float(alpha if accepted else 0.0), reg=float(reg),
                          max_gap=float(max_gap))
