@@ -2,12 +2,14 @@
 
 The robot config (``configs/robots/*.yaml``) names the URDF, the nominal posture, the sole frames
 and rectangles, the friction coefficient and the model reductions (which joints stay free). The
-loader builds the full floating-base model, computes the nominal configuration, locks every joint
-that the reduction does not keep free at its nominal value, and returns an immutable
-:class:`Robot`.
+loader builds the full floating-base model, applies the config's joint-limit overrides
+(``joint_limits``) and rotor inertias (``rotor_inertia``: armature = rotor inertia x gear ratio^2),
+computes the nominal configuration, locks every joint that the reduction does not keep free at
+its nominal value, and returns an immutable :class:`Robot`.
 """
 from __future__ import annotations
 
+import difflib
 import importlib.metadata
 import os
 from dataclasses import dataclass, field
@@ -63,19 +65,25 @@ class Robot:
 
     @property
     def torque_limits(self) -> np.ndarray:
-        """(nu,) symmetric torque limits from the URDF (N m)."""
+        """(nu,) symmetric torque limits (N m): URDF, or the config's ``joint_limits``."""
         return np.array(self.model.effortLimit[6:])
 
     @property
     def velocity_limits(self) -> np.ndarray:
-        """(nu,) symmetric joint velocity limits from the URDF (rad/s)."""
+        """(nu,) symmetric joint velocity limits (rad/s): URDF, or the config's ``joint_limits``."""
         return np.array(self.model.velocityLimit[6:])
 
     @property
     def position_limits(self) -> tuple:
-        """((nu,), (nu,)) lower and upper joint position limits (rad)."""
+        """((nu,), (nu,)) lower and upper joint position limits (rad): URDF, or the config's
+        ``joint_limits``."""
         return (np.array(self.model.lowerPositionLimit[7:]),
                 np.array(self.model.upperPositionLimit[7:]))
+
+    @property
+    def armature(self) -> np.ndarray:
+        """(nu,) joint armature (kg m^2) = rotor inertia x gear ratio^2 (0 without rotor data)."""
+        return np.array(self.model.armature[6:])
 
     @property
     def mass(self) -> float:
@@ -150,6 +158,110 @@ def full_model(robot_cfg: dict) -> tuple:
     return model, urdf, _mesh_root(root, robot_cfg["source"])
 
 
+def apply_joint_limits(model: pin.Model, robot_cfg: dict) -> None:
+    """Override the URDF limits of the joints named in the config's ``joint_limits``.
+
+    ``joint_limits: {<joint>: {position: [lo, hi], velocity: v, torque: t}}`` (each entry
+    optional): lower/upper position limit at the joint's ``idx_q``, velocity and effort limit at
+    its ``idx_v``. Raises ValueError naming the key, the value and what is allowed.
+    """
+    name = robot_cfg.get("name", "robot")
+    limits = robot_cfg.get("joint_limits") or {}
+    allowed_keys = ("position", "torque", "velocity")
+    for joint, spec in limits.items():
+        key = f"joint_limits.{joint}"
+        if not model.existJointName(joint) or model.getJointId(joint) < 2:
+            close = difflib.get_close_matches(str(joint), list(model.names)[2:], n=3)
+            hint = f"; did you mean {', '.join(close)}?" if close else ""
+            raise ValueError(f"{name}: {key}: unknown joint '{joint}' (allowed: the one-dof "
+                             f"joints of the URDF{hint})")
+        jmodel = model.joints[model.getJointId(joint)]
+        if jmodel.nq != 1 or jmodel.nv != 1:
+            raise ValueError(f"{name}: {key}: joint '{joint}' is not a one-dof joint")
+        if not isinstance(spec, dict) or not spec:
+            raise ValueError(f"{name}: {key} = {spec!r} is invalid: must be a mapping with "
+                             f"keys {', '.join(allowed_keys)}")
+        extra = sorted(set(spec) - set(allowed_keys))
+        if extra:
+            raise ValueError(f"{name}: {key}.{extra[0]}: unknown key (allowed keys: "
+                             f"{', '.join(allowed_keys)})")
+        if "position" in spec:
+            pos = spec["position"]
+            ok = (isinstance(pos, (list, tuple)) and len(pos) == 2
+                  and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in pos))
+            if not ok:
+                raise ValueError(f"{name}: {key}.position = {pos!r} is invalid: must be a list "
+                                 f"[lower, upper] of two numbers (rad)")
+            lo, hi = float(pos[0]), float(pos[1])
+            if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
+                raise ValueError(f"{name}: {key}.position = {list(pos)} is invalid: must be "
+                                 f"finite with lower <= upper")
+            lower, upper = np.array(model.lowerPositionLimit), np.array(model.upperPositionLimit)
+            lower[jmodel.idx_q], upper[jmodel.idx_q] = lo, hi
+            model.lowerPositionLimit, model.upperPositionLimit = lower, upper
+        # Pinocchio 4 keeps lower and upper velocity / effort limits (velocityLimit and
+        # effortLimit are the deprecated names of the upper ones) and buildReducedModel checks
+        # lower <= upper; its URDF parser stores the lower velocity limit as +v (the lower
+        # effort limit as -t), so the sign of the lower limit as loaded is kept.
+        for field_name, kind, unit in (("velocity", "Velocity", "rad/s"),
+                                       ("torque", "Effort", "N m")):
+            if field_name not in spec:
+                continue
+            value = spec[field_name]
+            if (not isinstance(value, (int, float)) or isinstance(value, bool)
+                    or not np.isfinite(value) or value <= 0):
+                raise ValueError(f"{name}: {key}.{field_name} = {value!r} is invalid: must be "
+                                 f"a number > 0 ({unit})")
+            lower = np.array(getattr(model, f"lower{kind}Limit"))
+            upper = np.array(getattr(model, f"upper{kind}Limit"))
+            i = jmodel.idx_v
+            lower[i] = float(value) if lower[i] >= 0 else -float(value)
+            upper[i] = float(value)
+            setattr(model, f"lower{kind}Limit", lower)
+            setattr(model, f"upper{kind}Limit", upper)
+
+
+def apply_rotor_inertia(model: pin.Model, robot_cfg: dict, root: Path) -> None:
+    """Set ``model.armature`` = rotor inertia x gear ratio^2 from the config's ``rotor_inertia``.
+
+    ``rotor_inertia: {source: srdf}`` reads the SRDF's ``<rotor_params>`` with
+    :func:`pinocchio.loadRotorParameters` (fills ``rotorInertia`` and ``rotorGearRatio``);
+    ``{source: none}`` (or no key) leaves every armature at 0.
+    """
+    spec = robot_cfg.get("rotor_inertia") or {"source": "none"}
+    source = spec.get("source") if isinstance(spec, dict) else spec
+    if source == "none":
+        model.armature = np.zeros(model.nv)
+        return
+    if source != "srdf":
+        raise ValueError(f"{robot_cfg.get('name', 'robot')}: rotor_inertia.source = {source!r} "
+                         f"is invalid: must be one of srdf, none")
+    if "srdf" not in robot_cfg:
+        raise ValueError(f"{robot_cfg.get('name', 'robot')}: rotor_inertia.source = 'srdf' "
+                         f"needs the key srdf")
+    pin.loadRotorParameters(model, str(root / robot_cfg["srdf"]), False)
+    model.armature = np.asarray(model.rotorInertia) * np.asarray(model.rotorGearRatio) ** 2
+
+
+def _copy_rotor_parameters(full: pin.Model, reduced: pin.Model) -> None:
+    """Copy armature / rotor inertia / gear ratio to the reduced model, joint by joint name."""
+    armature = np.zeros(reduced.nv)
+    inertia = np.zeros(reduced.nv)
+    gear = np.ones(reduced.nv)
+    for jid in range(1, reduced.njoints):
+        src = full.joints[full.getJointId(reduced.names[jid])]
+        dst = reduced.joints[jid]
+        if src.nv != dst.nv:
+            raise ValueError(f"joint '{reduced.names[jid]}': nv differs after reduction")
+        s, d = slice(src.idx_v, src.idx_v + src.nv), slice(dst.idx_v, dst.idx_v + dst.nv)
+        armature[d] = full.armature[s]
+        inertia[d] = full.rotorInertia[s]
+        gear[d] = full.rotorGearRatio[s]
+    reduced.armature = armature
+    reduced.rotorInertia = inertia
+    reduced.rotorGearRatio = gear
+
+
 def nominal_configuration(model: pin.Model, robot_cfg: dict, root: Path) -> np.ndarray:
     """(nq,) nominal configuration of the full model."""
     nominal = robot_cfg["nominal"]
@@ -182,6 +294,8 @@ def load_robot(robot_cfg: dict, reduction: str) -> Robot:
         raise ValueError(f"reduction: '{reduction}' not in {sorted(robot_cfg['reductions'])}")
     model, urdf, mesh_root = full_model(robot_cfg)
     root = robot_root(robot_cfg)
+    apply_joint_limits(model, robot_cfg)
+    apply_rotor_inertia(model, robot_cfg, root)
     q_full = nominal_configuration(model, robot_cfg, root)
     free = set(robot_cfg["reductions"][reduction])
     unknown = sorted(j for j in free if not model.existJointName(j))
@@ -194,6 +308,7 @@ def load_robot(robot_cfg: dict, reduction: str) -> Robot:
             locked_ids.append(jid)
             locked[name] = float(q_full[model.joints[jid].idx_q])
     reduced = pin.buildReducedModel(model, locked_ids, q_full)
+    _copy_rotor_parameters(model, reduced)
     q_nominal = np.concatenate([q_full[:7], [q_full[model.joints[model.getJointId(n)].idx_q]
                                              for n in reduced.names[2:]]])
     feet = {}
