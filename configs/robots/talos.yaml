@@ -11,6 +11,8 @@ feet:                               # sole frames: z along the contact normal, x
   right: {frame: right_sole_link}
 sole: {length: 0.20, width: 0.10}   # choose: rectangle of each sole (m), centred on the sole frame
 friction_coefficient: 0.7           # choose
+rotor_inertia: {source: srdf}       # <rotor_params> of the SRDF (rotor inertia 1e-5 kg m^2, gear
+                                    # ratio 100 per joint): armature = inertia x ratio^2 = 0.1 kg m^2
 reductions:                         # joints kept free; all others are locked at the nominal posture
   fixed_arms: [leg_left_1_joint, leg_left_2_joint, leg_left_3_joint, leg_left_4_joint,
                leg_left_5_joint, leg_left_6_joint, leg_right_1_joint, leg_right_2_joint,
