@@ -48,7 +48,7 @@ def standing_plan(robot, duration, knot_dt=0.01, gains=None):
 
 def test_standing_pd_holds_posture_and_weight(talos):
     sim_cfg = load(CONFIGS / "simulation.yaml")
-    sim_cfg["hold_time"] = 0.0
+    sim_cfg["hold_s"] = 0.0
     arrays, summary = simulate_plan(talos, standing_plan(talos, 0.5),
                                     load(CONFIGS / "controllers" / "pd.yaml"), sim_cfg)
     m = len(arrays["t"])
@@ -58,6 +58,7 @@ def test_standing_pd_holds_posture_and_weight(talos):
     for key in ("base_ref", "base_sim", "base_deviation"):
         assert arrays[key].shape == (m, 3)
     assert summary["upright"] and summary["fallen_at_s"] is None
+    assert summary["hold_s"] == 0.0 and summary["duration_s"] == pytest.approx(0.501)
     assert summary["joint_rmse"]["overall"] < 0.01
     assert summary["max_base_deviation"] < 0.02
     assert summary["real_time_factor"] > 0
@@ -67,8 +68,9 @@ def test_standing_pd_holds_posture_and_weight(talos):
     last = arrays["t"] >= 0.4
     assert abs(fz[last].mean() - weight) < 0.02 * weight
     assert np.all(np.abs(fz[last] - weight) < 0.05 * weight)
-    # torques stay within the limits
+    # the recorded torques are MuJoCo's applied actuator forces, within the limits
     assert np.all(np.abs(arrays["tau"]) <= talos.torque_limits + 1e-9)
+    np.testing.assert_allclose(arrays["tau"][-1], static_torques(talos), atol=0.05 * weight)
 
 
 def test_pipeline_stage_with_feedback_gains(talos, tmp_path):
@@ -85,7 +87,7 @@ def test_pipeline_stage_with_feedback_gains(talos, tmp_path):
                                 "experiment": "standing", "solver": "none",
                                 "status": "max_iterations", "config_sha256": "abc"}))
     sim_cfg = load(CONFIGS / "simulation.yaml")
-    sim_cfg.update(hold_time=0.1, meshes=False)
+    sim_cfg.update(hold_s=0.1, meshes=False)
     sim_path = tmp_path / "simulation.yaml"
     sim_path.write_text(yaml.safe_dump(sim_cfg))
     out_npz, out_json = tmp_path / "out" / "feedback.npz", tmp_path / "out" / "feedback.json"
@@ -96,12 +98,15 @@ def test_pipeline_stage_with_feedback_gains(talos, tmp_path):
     assert result["plan_status"] == "max_iterations"
     assert result["plan_config_sha256"] == "abc"
     assert result["controller"] == "feedback" and result["upright"]
-    for key in ("joint_rmse", "max_base_deviation", "final_base_deviation", "fallen_at_s",
+    for key in ("joint_rmse", "max_base_deviation", "final_base_drift_m", "final_tilt_deg",
+                "fallen_at_s", "hold_s", "damping", "flight_torque_sign_flips",
                 "real_time_factor", "sim_dt", "gains", "versions", "git_revision",
                 "config_sha256"):
         assert key in result
     assert set(result["joint_rmse"]["per_joint"]) == set(talos.actuated_joints)
     assert result["joint_rmse"]["overall"] < 0.01
+    assert result["hold_s"] == 0.1 and result["damping"] == "implicit"
+    assert result["final_base_drift_m"] < 0.02 and result["final_tilt_deg"] < 2.0
     with np.load(out_npz) as arrays:
         assert arrays["t"].shape == (301,)
         assert arrays["q_sim"].shape == (301, nu)

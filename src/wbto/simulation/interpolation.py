@@ -11,7 +11,7 @@ Controls and gains live on the intervals ``[t[k], t[k+1])`` of the non-impulse k
 knots carry zero torques and are dropped): ``controls='cubic'`` splines them through the knot
 times, ``'linear'`` interpolates linearly, ``'zoh'`` holds each over its interval (the planner's
 own discretisation). After
-the last knot the reference can be held for ``hold_time`` seconds: last configuration, zero
+the last knot the reference can be held for ``hold_s`` seconds: last configuration, zero
 velocity, last torques and gains.
 """
 from __future__ import annotations
@@ -122,12 +122,12 @@ def _interpolate_controls(times, values, query, method) -> np.ndarray:
     return out.reshape((len(query),) + values.shape[1:])
 
 
-def interpolate_plan(plan: dict, dt: float = 0.001, hold_time: float = 0.0,
+def interpolate_plan(plan: dict, dt: float = 0.001, hold_s: float = 0.0,
                      controls: str = "cubic", gains: bool = True) -> Reference:
     """Sample ``plan`` (keys ``t``, ``xs``, ``us``, optional ``K`` and ``knot_kind``) every ``dt``.
 
     The samples run from ``t[0]`` to ``t[-1]`` (inclusive when it falls on the grid) and then
-    ``hold_time`` seconds more holding the last reference.
+    ``hold_s`` seconds more holding the last reference.
     """
     t = np.asarray(plan["t"], float)
     xs = np.asarray(plan["xs"], float)
@@ -141,7 +141,7 @@ def interpolate_plan(plan: dict, dt: float = 0.001, hold_time: float = 0.0,
 
     duration = t[-1] - t[0]
     m_plan = int(np.floor(duration / dt + 1e-6)) + 1
-    m_hold = int(np.floor(hold_time / dt + 1e-6))
+    m_hold = int(np.floor(hold_s / dt + 1e-6))
     query = t[0] + dt * np.arange(m_plan)
 
     q, v = _interpolate_states(t, xs, nq, query, kinds)

@@ -19,14 +19,41 @@ def _tilt(q: np.ndarray) -> float:
     return float(np.arccos(np.clip(zz, -1.0, 1.0)))
 
 
+def flight_mask(force_left: np.ndarray, force_right: np.ndarray) -> np.ndarray:
+    """(M,) True at the steps where neither sole touches the floor in MuJoCo."""
+    return (np.abs(force_left).sum(axis=1) == 0.0) & (np.abs(force_right).sum(axis=1) == 0.0)
+
+
+def torque_sign_flips(tau: np.ndarray, mask: np.ndarray, limits: np.ndarray,
+                      threshold: float = 0.01) -> tuple:
+    """Torque chatter: ((nu,) fraction of step pairs with a sign flip, number of pairs).
+
+    A pair (k, k+1) counts when both steps are in ``mask`` and the applied torque changes sign
+    with both magnitudes above ``threshold`` x the torque limit (a slow zero crossing through
+    small torques is not chatter). The fraction is per joint over the pairs in ``mask``.
+    """
+    tau = np.asarray(tau, float)
+    mask = np.asarray(mask, bool)
+    pairs = mask[1:] & mask[:-1]
+    big = np.abs(tau) > threshold * np.asarray(limits, float)[None, :]
+    flips = (np.sign(tau[1:]) != np.sign(tau[:-1])) & big[1:] & big[:-1] & pairs[:, None]
+    n = int(pairs.sum())
+    return (flips.sum(axis=0) / n if n else np.zeros(tau.shape[1])), n
+
+
 def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tuple:
-    """Track ``plan`` in MuJoCo; returns (arrays, summary).
+    """Track ``plan`` in MuJoCo, then hold its last reference for ``hold_s``; (arrays, summary).
 
     ``plan`` holds the solution arrays (``t``, ``xs``, ``us``, optional ``K``, ``knot_kind``) of
     docs/data-format.md; ``controller_cfg`` a ``configs/controllers/*.yaml`` mapping;
     ``sim_cfg`` the ``configs/simulation.yaml`` mapping. ``arrays`` has the Validation npz keys
     (plus ``contact_force_left``/``_right`` (M, 3), world-frame floor forces on the soles, and
     ``in_plan`` (M,) bool); ``summary`` the Validation JSON keys except provenance.
+
+    The robot has fallen at the first step where the base is lower than
+    ``fall.min_base_height_fraction`` x the nominal base height or tilted more than
+    ``fall.max_tilt_deg``; ``upright`` is decided at the end of the hold: True only if it never
+    fell during plan + hold.
     """
     dt = float(sim_cfg.get("dt", 0.001))
     mj = build_model(robot, sim_cfg)
@@ -35,11 +62,12 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
         raise ValueError("model timestep differs from sim_cfg.dt")
     data = mujoco.MjData(model)
     smap = StateMap(robot, model)
-    hold = float(sim_cfg.get("hold_time", 0.0))
+    hold = float(sim_cfg.get("hold_s", 3.0))
     controls = str(sim_cfg.get("controls", "cubic"))
-    reference = interpolate_plan(plan, dt=dt, hold_time=hold, controls=controls,
+    reference = interpolate_plan(plan, dt=dt, hold_s=hold, controls=controls,
                                  gains=controller_kind(controller_cfg) == "feedback")
     controller = make_controller(robot, controller_cfg, reference)
+    controller.configure(model)
 
     xs0 = np.asarray(plan["xs"], float)[0]
     nq, nu = robot.model.nq, robot.nu
@@ -54,21 +82,24 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
     m = len(reference)
     out = {key: np.zeros((m, nu)) for key in ("q_sim", "v_sim", "tau")}
     base_sim = np.zeros((m, 3))
+    tilt = np.zeros(m)
     forces = {side: np.zeros((m, 3)) for side in mj.sole_geoms}
     fallen_at = None
     next_report = progress
     wall0 = time.perf_counter()
     for k in range(m):
         q, v = smap.to_pinocchio(data.qpos, data.qvel)
-        tau = controller(k, q, v)
-        out["q_sim"][k], out["v_sim"][k], out["tau"][k] = q[7:], v[6:], tau
+        data.ctrl[:] = controller(k, q, v)
+        mujoco.mj_step(model, data)
+        # mj_step evaluated the actuators at the state of step k: the torques applied over it
+        out["q_sim"][k], out["v_sim"][k], out["tau"][k] = q[7:], v[6:], data.actuator_force
         base_sim[k] = q[:3]
+        tilt[k] = _tilt(q)
+        # contacts of the state of step k (mj_step ran mj_forward on it)
         for side, f in sole_contact_forces(mj, data).items():
             forces[side][k] = f
-        if fallen_at is None and (q[2] < min_height or _tilt(q) > max_tilt):
+        if fallen_at is None and (q[2] < min_height or tilt[k] > max_tilt):
             fallen_at = float(reference.t[k])
-        data.ctrl[:] = tau
-        mujoco.mj_step(model, data)
         sim_t = (k + 1) * dt
         if progress > 0 and sim_t >= next_report - 1e-9:
             print(f"[simulate] {robot.name}: t = {sim_t:.2f} / {m * dt:.2f} s",
@@ -81,33 +112,54 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
     q_ref, v_ref = reference.q[:, 7:], reference.v[:, 6:]
     base_ref = reference.q[:, :3]
     deviation = base_sim - base_ref
+    left = forces.get("left", np.zeros((m, 3)))
+    right = forces.get("right", np.zeros((m, 3)))
     arrays = {"t": reference.t, "q_ref": q_ref, "q_sim": out["q_sim"], "v_ref": v_ref,
               "v_sim": out["v_sim"], "tau": out["tau"], "base_ref": base_ref,
-              "base_sim": base_sim, "base_deviation": deviation,
-              "contact_force_left": forces.get("left", np.zeros((m, 3))),
-              "contact_force_right": forces.get("right", np.zeros((m, 3))),
+              "base_sim": base_sim, "base_deviation": deviation, "tilt_deg": np.rad2deg(tilt),
+              "contact_force_left": left, "contact_force_right": right,
               "in_plan": reference.in_plan}
     err = out["q_sim"] - q_ref
     per_joint = np.sqrt(np.mean(err ** 2, axis=0))
+    in_plan = reference.in_plan
+    plan_rmse = float(np.sqrt(np.mean(err[in_plan] ** 2))) if in_plan.any() else None
     dev_norm = np.linalg.norm(deviation, axis=1)
-    saturated = np.isclose(np.abs(out["tau"]), robot.torque_limits[None, :], rtol=0, atol=1e-9)
+    saturated = np.isclose(np.abs(out["tau"]), robot.torque_limits[None, :], rtol=0, atol=1e-6)
+    # chatter: the planned motion's flight phase as seen in MuJoCo, before any fall (a fallen
+    # robot sinks through the floor, only the soles collide)
+    flight = flight_mask(left, right) & in_plan
+    if fallen_at is not None:
+        flight &= reference.t < fallen_at
+    flip_fraction, flight_pairs = torque_sign_flips(out["tau"], flight, robot.torque_limits)
+    worst = int(np.argmax(flip_fraction)) if nu else 0
     summary = {
         "controller": controller.name,
         "gains": controller.gains_summary(),
+        "damping": controller.damping,
         "joint_rmse": {"overall": float(np.sqrt(np.mean(err ** 2))),
+                       "plan": plan_rmse,
                        "per_joint": dict(zip(robot.actuated_joints, per_joint.tolist()))},
         "max_base_deviation": float(dev_norm.max()),
-        "final_base_deviation": float(dev_norm[-1]),
         "upright": fallen_at is None,
         "fallen_at_s": fallen_at,
+        "final_base_drift_m": float(dev_norm[-1]),
+        "final_base_drift_xyz_m": deviation[-1].tolist(),
+        "final_tilt_deg": float(np.rad2deg(tilt[-1])),
+        "fall_thresholds": {"min_base_height_m": min_height,
+                            "max_tilt_deg": float(np.rad2deg(max_tilt))},
         "real_time_factor": float(m * dt / wall) if wall > 0 else None,
         "sim_dt": dt,
         "integrator": str(sim_cfg.get("integrator", "implicitfast")),
         "duration_s": float(m * dt),
         "plan_duration_s": float(np.ptp(np.asarray(plan["t"], float))),
-        "hold_time_s": hold,
+        "hold_s": hold,
         "controls_interpolation": controls,
         "torque_saturation_fraction": float(saturated.mean()),
+        "flight_torque_sign_flips": {
+            "flight_steps": flight_pairs,
+            "max_fraction": float(flip_fraction[worst]) if nu else 0.0,
+            "worst_joint": robot.actuated_joints[worst] if nu else None,
+            "per_joint": dict(zip(robot.actuated_joints, flip_fraction.tolist()))},
         "dropped_meshes": list(mj.dropped_meshes),
     }
     return arrays, summary
