@@ -103,14 +103,46 @@ def test_meshes_load(name):
 
 
 def test_actuators_follow_actuated_joints():
+    """One general actuator per joint: force = ctrl + b1 q + b2 qdot, clipped to the limit."""
     robot, mj = robot_and_model("talos", "arms_free")
     model = mj.model
     for i, name in enumerate(robot.actuated_joints):
         assert model.joint(model.actuator_trnid[i, 0]).name == name
-        np.testing.assert_allclose(model.actuator_ctrlrange[i],
-                                   [-robot.torque_limits[i], robot.torque_limits[i]])
+        assert model.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_FIXED
+        assert model.actuator_gainprm[i, 0] == 1.0
+        assert model.actuator_biastype[i] == mujoco.mjtBias.mjBIAS_AFFINE
+        np.testing.assert_allclose(model.actuator_biasprm[i, :3], 0.0)
+        assert not model.actuator_ctrllimited[i] and model.actuator_forcelimited[i]
         np.testing.assert_allclose(model.actuator_forcerange[i],
                                    [-robot.torque_limits[i], robot.torque_limits[i]])
+
+
+def test_actuator_pd_law_and_clipping():
+    """With biasprm = (0, -kp, -kd) the actuator force is the PD law, clipped to the limit."""
+    robot, mj = robot_and_model("talos", "fixed_arms")
+    model = mj.model
+    data = mujoco.MjData(model)
+    smap = StateMap(robot, model)
+    kp, kd = 300.0, 7.0
+    saved = model.actuator_biasprm.copy()
+    try:
+        model.actuator_biasprm[:, 1], model.actuator_biasprm[:, 2] = -kp, -kd
+        rng = np.random.default_rng(1)
+        q, v = robot.q_nominal.copy(), 0.2 * rng.normal(size=robot.model.nv)
+        q_ref = q[7:] + 0.01 * rng.normal(size=robot.nu)
+        v_ref = 0.1 * rng.normal(size=robot.nu)
+        u = 5.0 * rng.normal(size=robot.nu)
+        data.qpos[:], data.qvel[:] = smap.to_mujoco(q, v)
+        data.ctrl[:] = u + kp * q_ref + kd * v_ref
+        mujoco.mj_forward(model, data)
+        tau = u + kp * (q_ref - q[7:]) + kd * (v_ref - v[6:])
+        limits = robot.torque_limits
+        np.testing.assert_allclose(data.actuator_force, np.clip(tau, -limits, limits), atol=1e-9)
+        data.ctrl[:] = 10.0 * limits + kp * q[7:]  # far beyond the limit: clipped
+        mujoco.mj_forward(model, data)
+        np.testing.assert_allclose(data.actuator_force, limits, atol=1e-9)
+    finally:
+        model.actuator_biasprm[:] = saved
 
 
 def test_state_map_round_trip():
@@ -166,7 +198,7 @@ def test_spline_reproduces_knots():
     plan = _plan_with_impulse(robot)
     t, xs, us, nq = plan["t"], plan["xs"], plan["us"], robot.model.nq
     assert segments(t, plan["knot_kind"]) == [list(range(0, 7)), list(range(7, 13))]
-    ref = interpolate_plan(plan, dt=0.001, hold_time=0.01, controls="cubic")
+    ref = interpolate_plan(plan, dt=0.001, hold_s=0.01, controls="cubic")
     assert len(ref) == int(round((t[-1] - t[0]) / 0.001)) + 1 + 10
     assert np.all(np.diff(ref.t) > 0)
     for k in range(len(t)):

@@ -12,8 +12,10 @@ absolute). Then, on the :class:`mujoco.MjSpec`:
 * all URDF geoms become visual only (no collisions); each foot gets a thin sole box (length x
   width of the sole rectangle, bottom face on the sole frame plane) and a ground plane is added:
   the only contacts are sole-vs-floor;
-* a motor on each actuated joint, in the order of ``robot.actuated_joints``, with
-  ctrlrange = forcerange = +- the torque limit.
+* one ``general`` actuator on each actuated joint, in the order of ``robot.actuated_joints``:
+  unit gain, affine bias (zero until a controller sets its PD gains, see
+  :meth:`wbto.simulation.controllers.Controller.configure`), unlimited ctrl and
+  forcerange = +- the torque limit (the total joint torque is clipped).
 """
 from __future__ import annotations
 
@@ -243,13 +245,22 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
     floor.solref, floor.solimp = solref, solimp
     floor.rgba = [0.6, 0.6, 0.65, 1.0]
 
-    # motors in the order of robot.actuated_joints
+    # one actuator per actuated joint, in the order of robot.actuated_joints: a `general`
+    # actuator with unit gain and an affine bias, force = ctrl + biasprm[1] q + biasprm[2] qdot,
+    # clipped to +- the torque limit (forcerange). The bias is zero here (a plain motor); the
+    # controller sets biasprm = (0, -kp, -kd) on the compiled model so that the PD law is
+    # evaluated by MuJoCo and implicitfast integrates its -kd qdot term implicitly (see
+    # wbto.simulation.controllers). ctrl is not limited: it is u_ff + kp q_ref + kd v_ref.
     limits = robot.torque_limits
     for name, limit in zip(robot.actuated_joints, limits):
+        gain = np.zeros(10)
+        gain[0] = 1.0
         spec.add_actuator(name=f"motor_{name}", target=name,
                           trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                          ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-                          ctrlrange=[-float(limit), float(limit)],
+                          dyntype=mujoco.mjtDyn.mjDYN_NONE,
+                          gaintype=mujoco.mjtGain.mjGAIN_FIXED, gainprm=gain,
+                          biastype=mujoco.mjtBias.mjBIAS_AFFINE, biasprm=np.zeros(10),
+                          ctrllimited=mujoco.mjtLimited.mjLIMITED_FALSE,
                           forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
                           forcerange=[-float(limit), float(limit)])
 
