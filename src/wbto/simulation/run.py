@@ -146,6 +146,8 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
         "final_base_drift_xyz_m": deviation[-1].tolist(),
         "final_tilt_deg": float(np.rad2deg(tilt[-1])),
         "fall_thresholds": {"min_base_height_m": min_height,
+                            "min_base_height_fraction": float(
+                                fall_cfg.get("min_base_height_fraction", 0.5)),
                             "max_tilt_deg": float(np.rad2deg(max_tilt))},
         "real_time_factor": float(m * dt / wall) if wall > 0 else None,
         "sim_dt": dt,
