@@ -63,6 +63,7 @@ def test_solved_plan_passes(plan):
     assert res["impulse_joint_max_Nms"] < 1e-8
     assert abs(res["weight_N"] - robot.mass * 9.81) < 1e-6 * res["weight_N"]
     assert len(res["per_knot_relative"]) == len(arrays["us"])
+    assert res["wrench_without_contact_knots"] == []
     json.dumps(res, allow_nan=False)
 
 

@@ -71,32 +71,38 @@ def _mujoco_for_check(robot, sim_cfg, mj=None):
             or np.any(model.dof_frictionloss != 0):
         raise ValueError("MuJoCo model has joint damping/stiffness/friction the plan does not "
                          "model")
-    if np.any(model.body_gravcomp != 0):
-        raise ValueError("MuJoCo model has gravity compensation")
+    if np.any(model.body_gravcomp != 0) or model.opt.density != 0 or model.opt.viscosity != 0:
+        raise ValueError("MuJoCo model has gravity compensation or fluid forces")
     return model, mujoco.MjData(model), StateMap(robot, model), dict(mj.sole_geoms)
 
 
 def _sole_generalized_force(model, data, sole_geoms, arrays, k) -> np.ndarray:
     """(nv,) MuJoCo generalized force of the saved sole wrenches (or impulses) of knot ``k``.
 
-    Needs ``mj_kinematics`` (geom poses) done on ``data`` for ``q_k``.
+    Every saved wrench is applied, whatever the contact flags say (they are checked apart).
+    Needs ``mj_kinematics`` and ``mj_comPos`` done on ``data`` for ``q_k``.
     """
     out = np.zeros(model.nv)
     for side, gid in sole_geoms.items():
         key = f"wrench_{side}"
         if key not in arrays:
             continue
-        flags = arrays.get(f"in_contact_{side}")
         wrench = np.asarray(arrays[key][k], float)
-        if flags is not None and not bool(flags[k]):
-            if np.any(wrench != 0):
-                raise ValueError(f"knot {k}: {side} foot not in contact but wrench is nonzero")
-            continue
         rot = data.geom_xmat[gid].reshape(3, 3)
         point = data.geom_xpos[gid] - rot[:, 2] * model.geom_size[gid, 2]
         mujoco.mj_applyFT(model, data, rot @ wrench[:3], rot @ wrench[3:], point,
                           int(model.geom_bodyid[gid]), out)
     return out
+
+
+def _wrench_without_contact(arrays, sides, N) -> list:
+    """Knots where a foot's contact flag is False but its saved wrench is not zero."""
+    bad = np.zeros(N, bool)
+    for side in sides:
+        flags, key = arrays.get(f"in_contact_{side}"), f"wrench_{side}"
+        if flags is not None and key in arrays:
+            bad |= ~np.asarray(flags, bool) & np.any(np.asarray(arrays[key]) != 0, axis=1)
+    return [int(k) for k in np.flatnonzero(bad)]
 
 
 def _rows(residual: np.ndarray, smap: StateMap, q: np.ndarray) -> tuple:
@@ -112,7 +118,8 @@ def newton_euler_residual(robot, arrays: dict, sim_cfg: dict | None = None, mj=N
     ``robot``: the :class:`wbto.robots.Robot` the plan was solved for. ``arrays``: the solution
     npz as a dict, keys used ``t`` (N+1,) s, ``xs`` (N+1, nq+nv), ``us`` (N, nu) N m,
     ``wrench_left``/``wrench_right`` (N, 6) N, N m (N s, N m s at impulse knots) in the sole
-    frames, optional ``in_contact_left``/``in_contact_right`` (N,) and ``knot_kind`` (N,).
+    frames, optional ``in_contact_left``/``in_contact_right`` (N,) and ``knot_kind`` (N,)
+    (without it, knots with ``dt = 0`` are impulses).
     ``sim_cfg``: ``configs/simulation.yaml`` mapping for :func:`build_model` (meshes are not
     loaded); ``mj``: an already built :class:`MujocoRobot` (not modified: a copy is used).
 
@@ -139,6 +146,8 @@ def newton_euler_residual(robot, arrays: dict, sim_cfg: dict | None = None, mj=N
         worst_knot               knot of the largest relative base residual of either kind
         max_relative             that residual (base_residual_relative or impulse_base_relative)
         per_knot_relative        (N,) list: base residual of each knot relative to its scale
+        wrench_without_contact_knots  knots with a nonzero saved wrench on a foot flagged out of
+                                 contact (a data-format inconsistency, reported, not failed)
         passed                   max_relative <= tolerance
     """
     model, data, smap, soles = _mujoco_for_check(robot, sim_cfg, mj)
@@ -232,5 +241,6 @@ def newton_euler_residual(robot, arrays: dict, sim_cfg: dict | None = None, mj=N
         "worst_knot": worst,
         "max_relative": max_rel,
         "per_knot_relative": [float(x) for x in per_knot],
+        "wrench_without_contact_knots": _wrench_without_contact(arrays, soles, N),
         "passed": bool(max_rel <= tolerance),
     }
