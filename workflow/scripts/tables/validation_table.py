@@ -59,10 +59,10 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         "\\begin{table}[htbp]", "\\centering", "\\small",
         latex.tabular("llllrr", header, rows),
         f"\\caption{{Tracking of the planned motions (solver mode \\texttt{{{solver}}}) in MuJoCo "
-        f"at 1\\,kHz; after the plan the last reference is held for {seconds(holds)}. upright: "
-        "whether the robot stayed up through the plan and the hold, else the time of the fall "
-        f"(from the start of the plan).{fall_text} Joint RMSE over all joints during the planned "
-        "motion; base drift: distance of the floating base from the held reference at the end "
-        "of the hold.}",
+        f"at 1\\,kHz; after the plan the last reference is held for {seconds(holds)}. "
+        "\\emph{upright}: whether the robot stayed up through the plan and the hold, else the "
+        f"time of the fall (from the start of the plan).{fall_text} Joint RMSE over all joints "
+        "during the planned motion; base drift: distance of the floating base from the held "
+        "reference at the end of the hold.}",
         "\\label{tab:validation}", "\\end{table}"])
     latex.write(snakemake.output.tex, text)
