@@ -63,7 +63,7 @@ def test_solved_plan_passes(plan):
     assert res["impulse_joint_max_Nms"] < 1e-8
     assert abs(res["weight_N"] - robot.mass * 9.81) < 1e-6 * res["weight_N"]
     assert len(res["per_knot_relative"]) == len(arrays["us"])
-    assert res["wrench_without_contact_knots"] == []
+    assert res["wrench_without_contact_knots"] == [] and res["nonfinite_knots"] == []
     json.dumps(res, allow_nan=False)
 
 
@@ -99,6 +99,13 @@ def test_dropped_support_fails(plan):
     assert not res["passed"] and res["worst_knot"] == 0
     # the soles carry most of the weight at the first knot (the robot starts to crouch)
     assert res["base_force_max_N"] > 0.5 * res["weight_N"]
+
+
+def test_nonfinite_state_fails_and_stays_json(plan):
+    robot, mj, arrays, _ = plan
+    res = newton_euler_residual(robot, perturbed(arrays, "xs", 7, add=np.nan), mj=mj)
+    assert not res["passed"] and res["nonfinite_knots"] == [6, 7]
+    json.dumps(res, allow_nan=False)
 
 
 def test_torque_error_shows_on_joint_rows_only(plan):

@@ -49,6 +49,7 @@ from .mapping import StateMap
 from .mjcf import build_model
 
 DEFAULT_TOLERANCE = 1e-3  # of the robot's weight m g, on the 6 base rows
+NONFINITE = 1e300  # stands for a non-finite residual entry
 
 
 def _pin_quat_rotation(q: np.ndarray) -> np.ndarray:
@@ -106,9 +107,14 @@ def _wrench_without_contact(arrays, sides, N) -> list:
 
 
 def _rows(residual: np.ndarray, smap: StateMap, q: np.ndarray) -> tuple:
-    """(base rows (6,) in Pinocchio coordinates, joint rows (nu,) in actuated order)."""
+    """(base rows (6,) in Pinocchio coordinates, joint rows (nu,) in actuated order).
+
+    Non-finite entries (a diverged plan) become ``NONFINITE`` (1e300), so that every maximum
+    below sees them and the result stays JSON-compliant.
+    """
     base = np.concatenate([_pin_quat_rotation(q).T @ residual[:3], residual[3:6]])
-    return base, residual[smap.qvel_adr]
+    joints = residual[smap.qvel_adr]
+    return tuple(np.where(np.isfinite(x), x, NONFINITE) for x in (base, joints))
 
 
 def newton_euler_residual(robot, arrays: dict, sim_cfg: dict | None = None, mj=None,
@@ -148,6 +154,8 @@ def newton_euler_residual(robot, arrays: dict, sim_cfg: dict | None = None, mj=N
         per_knot_relative        (N,) list: base residual of each knot relative to its scale
         wrench_without_contact_knots  knots with a nonzero saved wrench on a foot flagged out of
                                  contact (a data-format inconsistency, reported, not failed)
+        nonfinite_knots          knots whose residual is not finite (counted as NONFINITE
+                                 = 1e300: the check fails)
         passed                   max_relative <= tolerance
     """
     model, data, smap, soles = _mujoco_for_check(robot, sim_cfg, mj)
@@ -172,6 +180,7 @@ def newton_euler_residual(robot, arrays: dict, sim_cfg: dict | None = None, mj=N
     force_max = moment_max = joint_max = imp_base = imp_joint = 0.0
     joint_worst = -1
     joint_rel = 0.0
+    nonfinite = []
     limits = np.maximum(np.asarray(robot.torque_limits, float), 1e-12)
     for k in range(N):
         q, v = xs[k, :nq], xs[k, nq:]
@@ -186,6 +195,7 @@ def newton_euler_residual(robot, arrays: dict, sim_cfg: dict | None = None, mj=N
             lhs = np.zeros(model.nv)
             mujoco.mj_mulM(model, data, lhs, dqvel)
             r = lhs - _sole_generalized_force(model, data, soles, arrays, k)
+            nonfinite += [k] if not np.all(np.isfinite(r)) else []
             base, joints = _rows(r, smap, q)
             b = float(np.abs(base).max())
             imp_base = max(imp_base, b)
@@ -203,6 +213,7 @@ def newton_euler_residual(robot, arrays: dict, sim_cfg: dict | None = None, mj=N
         rhs = smap.joint_torques_to_mujoco(us[k]) + _sole_generalized_force(
             model, data, soles, arrays, k)
         r = data.qfrc_inverse - rhs
+        nonfinite += [k] if not np.all(np.isfinite(r)) else []
         base, joints = _rows(r, smap, q)
         force_max = max(force_max, float(np.abs(base[:3]).max()))
         moment_max = max(moment_max, float(np.abs(base[3:]).max()))
@@ -242,5 +253,6 @@ def newton_euler_residual(robot, arrays: dict, sim_cfg: dict | None = None, mj=N
         "max_relative": max_rel,
         "per_knot_relative": [float(x) for x in per_knot],
         "wrench_without_contact_knots": _wrench_without_contact(arrays, soles, N),
+        "nonfinite_knots": nonfinite,
         "passed": bool(max_rel <= tolerance),
     }
