@@ -10,8 +10,8 @@ with MuJoCo's own rigid-body algorithms (none of Pinocchio's dynamics), that
 
   with ``qacc_k`` the plan's (symplectic Euler) acceleration ``a_k = (v_{k+1} - v_k) / dt_k``
   expressed in MuJoCo's coordinates, the left side from ``mj_inverse`` (contacts, constraints
-  and passive spring/damper forces disabled) and the right side from the planned torques on the actuated dofs
-  plus each saved sole wrench applied at its sole frame with ``mj_applyFT``;
+  and passive spring/damper forces disabled) and the right side from the planned torques on
+  the actuated dofs plus each saved sole wrench applied at its sole frame with ``mj_applyFT``;
 * every impulse knot (``dt_k = 0``) satisfies ``M(q_k) (qvel+ - qvel-) = sum_feet J' Lambda``
   with ``qvel-`` / ``qvel+`` from ``xs[k]`` / ``xs[k+1]`` (``mj_mulM``).
 
