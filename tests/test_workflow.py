@@ -119,7 +119,7 @@ def test_default_configs_are_valid():
     (lambda d: d["jump"].__setitem__("height", -1), "jump.height", ["-1", "must be > 0"]),
     (lambda d: d.__setitem__("dt", "abc"), "dt", ["'abc'", "must be a number"]),
     (lambda d: d.__setitem__("dt", 0), "dt", ["0", "must be > 0"]),
-    (lambda d: d["phases"][2].__setitem__("duration", -0.1), "phases[2].duration",
+    (lambda d: d["phases"][0].__setitem__("duration", -0.1), "phases[0].duration",
      ["-0.1", "must be > 0"]),
     (lambda d: d["phases"][0].__setitem__("contacts", ["left", "middle"]),
      "phases[0].contacts[1]", ["'middle'", "one of left, right"]),

@@ -1,6 +1,16 @@
-# Forward jump (thesis chapter 5): arms free, dt 0.01 s, 0.9 s in total, length 0.30 m, height 0.10 m.
-# Contact timings are fixed by hand to match a ballistic flight: a 0.10 m rise of the feet takes
-# sqrt(2 h / g) = 0.143 s, so the flight lasts 0.29 s (rounded to the time step).
+# Forward jump (thesis chapter 5), with the thesis's published settings (its Crocoddyl scripts,
+# ../shared/docs/thesis-experiments.md, last section): arms free (shoulders free; elbows, wrists
+# and head locked), dt 0.01 s, length 0.30 m, apex height of the feet 0.10 m.
+# Knots: 45 double support (descent and take-off in one phase: the solver shapes them), flight
+# round(2 sqrt(2 h / g) / dt) = 29, the touchdown impulse, 25 recovery knots.
+# Deviations of wbto (deliberate):
+# - a final standing phase (`standing`, 30 knots) and terminal rest terms, so that the plan ends
+#   at rest (the thesis's plans end 0.25 s after touchdown, still moving);
+# - the torque limits are a hard box on u in both modes (the thesis: Box-FDDP's box as well);
+# - mode constrained makes the friction, CoP, touchdown placement and terminal rest terms hard
+#   constraints (the thesis: penalties);
+# - torque regularisation towards the quasi-static standing torques (not zero), so that a plan at
+#   rest carries no internal squeeze between the feet.
 id: jump_forward
 chapter: 5
 motion: jump
@@ -10,35 +20,48 @@ jump:
   length: 0.30       # (m) forward displacement of the feet
   height: 0.10       # (m) apex height of the feet above the ground
 phases:              # in order; `contacts`: feet in contact; `impulse`: touchdown impact
-  - {name: initial, duration: 0.10, contacts: [left, right]}
-  - {name: descent, duration: 0.15, contacts: [left, right]}
-  - {name: take_off, duration: 0.10, contacts: [left, right]}
-  - {name: flight, duration: 0.29, contacts: []}
+  - {name: ground, duration: 0.45, contacts: [left, right]}            # 45 knots
+  - {name: flight, duration: ballistic, contacts: []}                  # 29 knots for h = 0.10 m
   - {name: touchdown, impulse: true, contacts: [left, right]}
-  - {name: recovery, duration: 0.26, contacts: [left, right]}
+  - {name: recovery, duration: 0.25, contacts: [left, right], tasks: [com, feet, joint_posture]}
+  - {name: standing, duration: 0.30, contacts: [left, right], tasks: [com, feet, joint_posture, rest]}
 baumgarte: {alpha: 0.0, beta: 100.0}   # thesis (grid search): position gain 0, velocity gain 100
 restitution: 0.0
-applied_limits: [torque]               # hard in both modes: box on u
+applied_limits: [torque]               # thesis: torques only in the jumps (hard box on u)
 stability: [cop, friction]             # penalised in mode `penalty`, hard in mode `constrained`
-cop_fraction: 1.0                      # CoP rectangle = this fraction of the sole
+cop_fraction: 1.0                      # CoP rectangle = the whole 0.20 x 0.08 m (RH5) sole
 min_normal_force: 0.0                  # (N) unilaterality f_z >= this
-weights:                               # choose (thesis: Crocoddyl jumping defaults, tuned)
-  foot_tracking: 1.0e+4                # swing feet in flight, piecewise-linear reference
-  posture: 1.0e+1                      # state regularisation towards the nominal posture
-  torque: 1.0e-2                       # control regularisation
-  terminal: 1.0e+3                     # terminal state cost towards the (shifted) nominal pose
-  touchdown_posture: 1.0e+1            # state regularisation at the impulse knot
-  friction_penalty: 1.0e+1             # quadratic penalty outside the friction pyramid (mode penalty)
-  cop_penalty: 1.0e+2                  # quadratic penalty outside the CoP rectangle (mode penalty)
-posture_weights:                       # per-component weights of the posture (state) residual
+weights:                               # Crocoddyl weights: w * 0.5 |W r|^2 (thesis values)
+  friction_penalty: 1.0e+2             # friction pyramid, 4 facets (mu of the robot config)
+  cop_penalty: 1.0e+3                  # CoP rectangle
+  posture: 1.0e+1                      # state regularisation towards the nominal state
+  torque: 1.0e-1                       # control regularisation
+  foot_tracking: 1.0e+6                # swing feet in flight, piecewise-linear reference
+  touchdown_placement: 1.0e+8          # impulse knot: sole translation to the landing point
+  touchdown_posture: 1.0e+1            # impulse knot: state regularisation
+  com: 1.0e+6                          # recovery: CoM to the nominal CoM moved by `length`
+  feet_placement: 1.0e+6               # recovery: soles at the landing placement
+  joint_posture: 1.0e+5                # recovery: joint angles to the nominal ones
+  rest_velocity: 1.0e+2                # wbto, standing: all velocities to zero
+  rest_wrench: 1.0e-1                  # wbto, standing: tangential forces and moments to zero
+  terminal: 1.0e+3                     # wbto: terminal state cost towards the shifted nominal
+  terminal_velocity: 1.0e+4            # wbto: terminal rest (penalty; equality when constrained)
+posture_weights:                       # activation weights of the posture residual (thesis)
   base_position: 0.0
-  base_orientation: 500.0
+  base_orientation: 10.0
   joint_position: 0.01
+  joint_overrides: {"torso_.*|Body.*": 50.0}   # torso joints (Talos torso_*, RH5 Body*)
   base_velocity: 10.0
-  joint_velocity: 1.0
-terminal_weights:
+  joint_velocity: 10.0
+touchdown_weights:                     # activation weights at the impulse knot (thesis)
   base_position: 1.0
-  base_orientation: 500.0
+  base_orientation: 1.0
+  joint_position: 0.1
+  base_velocity: 10.0
+  joint_velocity: 10.0
+terminal_weights:                      # wbto
+  base_position: 1.0
+  base_orientation: 10.0
   joint_position: 1.0
   base_velocity: 10.0
-  joint_velocity: 1.0
+  joint_velocity: 10.0

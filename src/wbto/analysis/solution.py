@@ -91,3 +91,98 @@ def stability_violation(wrenches: dict, robot, cop_fraction: float, min_normal_f
                 p = center_of_pressure(f)
                 dist = max(dist, abs(p[0]) - X, abs(p[1]) - Y)
     return {"friction": max(fric, 0.0), "cop": max(cop, 0.0), "cop_distance": float(max(dist, 0.0))}
+
+
+def touchdown_report(robot, desc: dict, xs) -> list:
+    """Per touchdown (impulse knot): per foot the sole's height above the ground (m), its
+    horizontal placement error against the planned landing placement (m) and its orientation
+    error (rad, angle of ``R_plan' R``), computed from the saved states."""
+    model = robot.model
+    data = model.createData()
+    out = []
+    for k, knot in enumerate(desc["knots"]):
+        if knot["kind"] != "impulse":
+            continue
+        pin.framesForwardKinematics(model, data, np.asarray(xs[k])[:model.nq])
+        feet = {}
+        for foot, plan in knot["placements"].items():
+            M = data.oMf[robot.feet[foot].frame_id]
+            p_plan = np.array(plan["translation"], float)
+            R_plan = np.array(plan["rotation"], float)
+            feet[foot] = {
+                "height_m": float(M.translation[2]),
+                "placement_error_m": float(np.linalg.norm(M.translation[:2] - p_plan[:2])),
+                "position_error_m": float(np.linalg.norm(M.translation - p_plan)),
+                "orientation_error_rad": float(np.linalg.norm(pin.log3(R_plan.T @ M.rotation)))}
+        out.append({"knot": k, "phase": knot["phase"], "feet": feet})
+    return out
+
+
+def final_state_report(robot, xs, wrenches: dict) -> dict:
+    """Is the last knot a standing state? Largest |v| (m/s, rad/s), CoM offset from the centre
+    of the soles in contact (m, horizontal), and per foot in contact at the last running knot the
+    CoP (m, sole frame), its fraction of the half sole (``|p_x| / X``, ``|p_y| / Y``) and the
+    tangential force (N)."""
+    model = robot.model
+    data = model.createData()
+    x = np.asarray(xs[-1])
+    q, v = x[:model.nq], x[model.nq:]
+    com = pin.centerOfMass(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    last = {f: w for f, w in wrenches.items() if w["contact"][-1]}
+    centre = (np.mean([data.oMf[robot.feet[f].frame_id].translation for f in last], axis=0)
+              if last else np.full(3, np.nan))
+    feet = {}
+    for foot, w in last.items():
+        spec = robot.feet[foot]
+        f = w["wrench"][-1]
+        cop = center_of_pressure(f) if f[2] > 1e-9 else np.full(2, np.nan)
+        feet[foot] = {"cop_m": cop.tolist(),
+                      "cop_fraction": [float(abs(cop[0]) / (0.5 * spec.length)),
+                                       float(abs(cop[1]) / (0.5 * spec.width))],
+                      "tangential_force_n": float(np.hypot(f[0], f[1])),
+                      "normal_force_n": float(f[2])}
+    inner = bool(feet) and all(max(ft["cop_fraction"]) <= 0.5 for ft in feet.values())
+    return {"max_abs_velocity": float(np.max(np.abs(v))),
+            "max_base_velocity": float(np.max(np.abs(v[:6]))),
+            "max_joint_velocity": float(np.max(np.abs(v[6:]))) if v.size > 6 else 0.0,
+            "com_offset_m": float(np.linalg.norm(com[:2] - centre[:2])),
+            "feet": feet, "cop_in_inner_half": inner}
+
+
+def jump_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
+    """Jump characteristics from the saved plan: flight time (s), apex height of the soles above
+    the ground (m), landing error (m, largest horizontal placement error at a touchdown), peak
+    summed vertical ground-reaction force (N and multiples of the weight, running knots only:
+    forces, not impulses), per joint the time spent within 1 % of its torque limit (ms), and
+    the joints whose velocity limit is exceeded with the largest excess (rad/s)."""
+    task = desc["task"]
+    kinds = np.asarray(arrays["knot_kind"])
+    running = kinds != "impulse"
+    dts = np.diff(np.asarray(arrays["t"], float))
+    feet = [f for f in robot.feet]
+    airborne = running & ~np.any([arrays[f"in_contact_{f}"] for f in feet], axis=0)
+    fz = sum(np.asarray(arrays[f"wrench_{f}"])[:, 2] for f in feet)
+    weight = robot.mass * 9.81
+    peak = float(np.max(np.where(running, fz, 0.0)))
+    us = np.asarray(arrays["us"])
+    near = (np.abs(us) >= 0.99 * robot.torque_limits[None, :]) & running[:, None]
+    at_limit = {j: float(1e3 * dts[near[:, i]].sum()) for i, j in enumerate(robot.actuated_joints)
+                if near[:, i].any()}
+    v = np.asarray(arrays["xs"])[:, robot.model.nq + 6:]
+    excess = np.max(np.abs(v) - robot.velocity_limits[None, :], axis=0)
+    over = {j: float(e) for j, e in zip(robot.actuated_joints, excess) if e > 1e-9}
+    apex = max(float(np.max(np.asarray(arrays[f"foot_{f}"])[:, 2])) for f in feet)
+    landing = max((ft["placement_error_m"] for td in touchdown for ft in td["feet"].values()),
+                  default=float("nan"))
+    return {"planned": {"length_m": task["length"], "height_m": task["height"],
+                        "flight_time_s": task["flight_time"]},
+            "flight_time_s": float(dts[airborne].sum()),
+            "apex_height_m": apex,
+            "landing_error_m": float(landing),
+            "peak_vertical_grf_n": peak,
+            "peak_vertical_grf_bw": peak / weight,
+            "time_at_torque_limit_ms": at_limit,
+            "velocity_limit_exceeded": over,
+            "largest_velocity_excess": (max(over.items(), key=lambda kv: kv[1]) if over
+                                        else None)}

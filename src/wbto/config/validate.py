@@ -142,11 +142,15 @@ def _properties_at(root: dict, path) -> set:
 
 
 def check(data, kind: str, file="<config>") -> dict:
-    """Validate an already-loaded config; return it or raise :class:`ConfigError`."""
+    """Validate an already-loaded config against its schema (and, for an experiment, its phase
+    sequence and required weights); return it or raise :class:`ConfigError`."""
     validator = jsonschema.Draft202012Validator(schema(kind))
     errors = sorted(validator.iter_errors(data),
                     key=lambda e: (list(map(str, e.absolute_path)), e.validator))
     if not errors:
+        if kind == "experiment":  # what a schema cannot express
+            _check_phases(data, file)
+            _check_weights(data, file)
         return data
     problems = [_problem(e, kind) for e in errors]
     unique = list(dict.fromkeys(p[3] for p in problems))
@@ -207,6 +211,16 @@ def _check_phases(exp: dict, file) -> None:
                 _fail(file, f"phases[{i}].impulse", True,
                       "an impulse must follow a phase with a duration")
             continue
+        if isinstance(phase["duration"], str) and phase["duration"] != "ballistic":
+            _fail(file, f"phases[{i}].duration", phase["duration"],
+                  "must be a number > 0 (s) or 'ballistic' (the flight time of jump.height)")
+        if not isinstance(phase["duration"], str) and not phase["duration"] > 0:
+            _fail(file, f"phases[{i}].duration", phase["duration"], "must be > 0")
+        if phase["duration"] == "ballistic":
+            if exp.get("motion") != "jump" or phase["contacts"]:
+                _fail(file, f"phases[{i}].duration", "ballistic",
+                      "only a flight phase (no contacts) of a jump has a ballistic duration")
+            continue
         steps = phase["duration"] / dt
         if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
             _fail(file, f"phases[{i}].duration", phase["duration"],
@@ -219,7 +233,15 @@ def _check_phases(exp: dict, file) -> None:
 # weights each part of an experiment needs: (condition on the experiment, weight key)
 REQUIRED_WEIGHTS = (
     (lambda e: e.get("motion") == "jump", ("foot_tracking", "posture", "torque", "terminal",
-                                           "touchdown_posture")),
+                                           "terminal_velocity", "touchdown_posture",
+                                           "touchdown_placement")),
+    (lambda e: any("com" in p.get("tasks", []) for p in e.get("phases", [])), ("com",)),
+    (lambda e: any("feet" in p.get("tasks", []) for p in e.get("phases", [])),
+     ("feet_placement",)),
+    (lambda e: any("joint_posture" in p.get("tasks", []) for p in e.get("phases", [])),
+     ("joint_posture",)),
+    (lambda e: any("rest" in p.get("tasks", []) for p in e.get("phases", [])),
+     ("rest_velocity", "rest_wrench")),
     (lambda e: "friction" in e.get("stability", []), ("friction_penalty",)),
     (lambda e: "cop" in e.get("stability", []), ("cop_penalty",)),
     (lambda e: {"joint_position", "joint_velocity"} & set(e.get("applied_limits", [])),
@@ -265,8 +287,6 @@ def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = N
     for i, name in enumerate(project["experiments"]):
         exp = sub("experiments", name, "experiment", f"experiments[{i}]")
         path = cdir / "experiments" / f"{name}.yaml"
-        _check_phases(exp, path)
-        _check_weights(exp, path)
         for robot, rcfg in out["robots"].items():
             if exp["reduction"] not in rcfg["reductions"]:
                 _fail(path, "reduction", exp["reduction"],

@@ -20,7 +20,7 @@ class Constraint:
     residual: Residual
     lower: np.ndarray  # (nr,)
     upper: np.ndarray  # (nr,)
-    kind: str  # torque, joint_position, joint_velocity, friction, cop
+    kind: str  # joint_position, joint_velocity, friction, cop, touchdown, rest
 
     @property
     def nr(self) -> int:

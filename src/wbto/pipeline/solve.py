@@ -8,12 +8,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.solution import kinematics, limit_excess, stability_violation, stage_wrenches
+from ..analysis.solution import (final_state_report, jump_report, kinematics, limit_excess,
+                                 stability_violation, stage_wrenches, touchdown_report)
 from ..config import load_config
 from ..problems import build_problem, initial_guess
 from ..provenance import provenance
 from ..robots import load_robot
 from ..solvers import BoxFDDP, SolverSettings
+from ..simulation.physics_check import newton_euler_residual
 from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
 from .io import write_json, write_npz
 
@@ -34,11 +36,12 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         raise ValueError(f"solver.name: '{mode}' is not available (allowed: {list(MODES)})")
     robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
     penalised = build_problem(desc, robot, roles=("cost", "penalty"))
-    xs, us = initial_guess(desc, penalised)
+    penalty_cfg = penalty_cfg or load_config(PENALTY_CONFIG, "solver")
+    start = (solver_cfg if mode == "penalty" else penalty_cfg).get("initial_guess", "rollout")
+    xs, us = initial_guess(desc, penalised, start)
     if mode == "penalty":
         settings = SolverSettings.from_config(solver_cfg)
         return robot, penalised, BoxFDDP(penalised, settings).solve(xs, us)
-    penalty_cfg = penalty_cfg or load_config(PENALTY_CONFIG, "solver")
     penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
     warm = BoxFDDP(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
     problem = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
@@ -92,8 +95,15 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         "experiment": desc["experiment"], "chapter": desc["chapter"], "solver": solver_cfg["name"],
         "dt": desc["dt"], "knots": N,
         "dual_infeasibility": getattr(result, "dual_infeasibility", float(np.sqrt(result.stop))),
+        "touchdown": touchdown_report(robot, desc, xs),
+        "final_state": final_state_report(robot, xs, wrenches),
         "history": result.history,
     }
+    if desc.get("task", {}).get("kind") == "jump":
+        meta["jump"] = jump_report(robot, desc, arrays, meta["touchdown"])
+    physics = newton_euler_residual(robot, arrays)
+    physics.pop("per_knot_relative", None)
+    meta["physics_check"] = physics
     if hasattr(result, "qp_iterations"):
         meta["qp_iterations"] = result.qp_iterations
         meta["warm_start"] = result.warm_start

@@ -7,9 +7,9 @@ import pinocchio as pin
 from ..constraints import Constraint
 from ..costs import Cost, QuadraticBarrier, WeightedQuadratic
 from ..dynamics import ContactDynamicsModel, ImpulseDynamicsModel, MultibodyState
-from ..residuals import (ControlResidual, FramePlacementResidual, JointPositionResidual,
-                         JointVelocityResidual, StateResidual, WrenchLinearResidual, cop_matrix,
-                         friction_matrix)
+from ..residuals import (CoMPositionResidual, ControlResidual, FramePlacementResidual,
+                         JointPositionResidual, JointVelocityResidual, StateResidual,
+                         VelocityResidual, WrenchLinearResidual, cop_matrix, friction_matrix)
 from ..robots import Robot
 from ..solvers.problem import ShootingProblem
 from .stages import ContactStage, ImpulseStage, TerminalStage
@@ -37,6 +37,13 @@ def residual(spec: dict, robot: Robot, state: MultibodyState, nu: int):
         return ControlResidual(spec["reference"], ndx)
     if kind == "frame_placement":
         return FramePlacementResidual(model, model.getFrameId(spec["frame"]), se3(spec), nu)
+    if kind == "com_position":
+        return CoMPositionResidual(model, spec["reference"], nu)
+    if kind == "velocity":
+        return VelocityResidual(model.nq, model.nv, spec["indices"], nu)
+    if kind == "wrench_linear":
+        fid = robot.feet[spec["foot"]].frame_id
+        return WrenchLinearResidual(np.array(spec["matrix"], float), fid, ndx, nu, "wrench")
     if kind == "joint_position":
         return JointPositionResidual(model.nq, model.nv)
     if kind == "joint_velocity":
@@ -57,15 +64,28 @@ def costs_of(terms, robot, state, nu, roles=("cost", "penalty")):
             for t in terms if t["role"] in roles]
 
 
+def constraint_set(term: dict) -> tuple:
+    """(lower, upper) of a term made hard: its ``set`` (e.g. an equality ``r = 0``), else the
+    bounds of its quadratic barrier."""
+    if "set" in term:
+        bound = lambda a, v: np.array([v if e is None else e for e in a], float)
+        return bound(term["set"]["lower"], -np.inf), bound(term["set"]["upper"], np.inf)
+    act = activation(term["activation"])
+    if not isinstance(act, QuadraticBarrier):
+        raise ValueError(f"term '{term['name']}': a hard constraint needs a 'set' or a "
+                         "quadratic_barrier activation")
+    return act.lower, act.upper
+
+
 def constraints_of(terms, robot, state, nu, roles):
-    """Terms of ``roles`` as hard constraints: residual + the box of their barrier bounds."""
+    """Terms of ``roles`` as hard constraints: residual + set (:func:`constraint_set`)."""
     out = []
     for t in terms:
         if t["role"] not in roles:
             continue
-        act = activation(t["activation"])
+        lower, upper = constraint_set(t)
         out.append(Constraint(t["name"], residual(t["residual"], robot, state, nu),
-                              act.lower, act.upper, t.get("kind", t["residual"]["type"])))
+                              lower, upper, t.get("kind", t["residual"]["type"])))
     return out
 
 
@@ -98,18 +118,28 @@ def build_problem(description: dict, robot: Robot, roles=("cost", "penalty"),
                                        float(knot["dt"]), lo, hi,
                                        constraints_of(knot["terms"], robot, state, nu,
                                                       constraint_roles)))
-    terminal = TerminalStage(state, costs_of(description["terminal"]["terms"], robot, state, 0,
-                                             roles))
+    terms = description["terminal"]["terms"]
+    terminal = TerminalStage(state, costs_of(terms, robot, state, 0, roles),
+                             constraints_of(terms, robot, state, 0, constraint_roles))
     return ShootingProblem(np.array(description["x0"], float), tuple(stages), terminal, state)
 
 
-def initial_guess(description: dict, problem: ShootingProblem):
-    """(xs, us): the quasi-static torques of the description (zeros at impulses and in flight)
-    and the states of their nonlinear rollout from ``x0``, a dynamically feasible start.
+INITIAL_GUESSES = ("nominal", "rollout")
 
-    (Starting instead from ``x0`` repeated, with gaps, made the forward jump on Talos accept a
-    gap-closing step whose cost grew by orders of magnitude; the feasible start converged on
-    every jump.)"""
+
+def initial_guess(description: dict, problem: ShootingProblem, kind: str = "rollout"):
+    """(xs, us) to start a solve: the quasi-static torques of the description (zeros at impulses
+    and in flight) and, for ``kind``
+
+    - ``nominal`` (the thesis's): the initial state repeated at every knot (with gaps, which the
+      feasibility-driven solver closes);
+    - ``rollout``: the states of the nonlinear rollout of those torques from ``x0``, a
+      dynamically feasible start.
+    """
+    if kind not in INITIAL_GUESSES:
+        raise ValueError(f"initial_guess: '{kind}' is not allowed (allowed: {list(INITIAL_GUESSES)})")
     us_contact = iter(description["initial_guess"]["us"])
     us = [np.array(next(us_contact)) if s.nu else np.zeros(0) for s in problem.stages]
+    if kind == "nominal":
+        return [np.array(problem.x0, float) for _ in range(problem.horizon + 1)], us
     return problem.rollout(us), us

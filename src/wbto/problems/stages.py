@@ -174,11 +174,14 @@ class ImpulseStage(ConstrainedMixin, StageModel):
         _constraint_jacobians(self.constraints, ctx, data, 0)
 
 
-class TerminalStage(TerminalModel):
+class TerminalStage(ConstrainedMixin, TerminalModel):
+    """Terminal cost and optional pure-state constraints (``g`` (nc,), ``Gx`` (nc, ndx))."""
+
     kind = "terminal"
 
-    def __init__(self, state: MultibodyState, costs):
+    def __init__(self, state: MultibodyState, costs, constraints=()):
         self.state, self.costs, self.model = state, tuple(costs), state.model
+        self._init_constraints(constraints)
         self.nx, self.ndx = state.nx, state.ndx
         self.contact_frames = ()
 
@@ -192,6 +195,7 @@ class TerminalStage(TerminalModel):
         pin.framesForwardKinematics(self.model, data.kin, x[:self.state.nq])
         data.ctx.x = x
         data.cost = sum(c.value(data.ctx) for c in self.costs)
+        _constraint_values(self.constraints, data.ctx, data)
 
     def calc_diff(self, data, x):
         q = x[:self.state.nq]
@@ -199,3 +203,4 @@ class TerminalStage(TerminalModel):
         pin.updateFramePlacements(self.model, data.kin)
         data.ctx.x = x
         _accumulate_costs(self.costs, data.ctx, data, 1.0, with_u=False)
+        _constraint_jacobians(self.constraints, data.ctx, data, 0)

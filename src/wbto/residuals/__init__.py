@@ -1,9 +1,11 @@
-"""Residuals (what is measured): state, control, joints, frame placement, contact wrench."""
+"""Residuals (what is measured): state, control, joints, CoM, frame placement, contact wrench."""
 from .base import KnotContext, Residual
+from .com import CoMPositionResidual
 from .contact_wrench import WrenchLinearResidual, center_of_pressure, cop_matrix, friction_matrix
 from .frame import FramePlacementResidual
-from .state import ControlResidual, JointPositionResidual, JointVelocityResidual, StateResidual
+from .state import (ControlResidual, JointPositionResidual, JointVelocityResidual, StateResidual,
+                    VelocityResidual)
 
-__all__ = ["ControlResidual", "FramePlacementResidual", "JointPositionResidual",
+__all__ = ["CoMPositionResidual", "ControlResidual", "FramePlacementResidual", "JointPositionResidual",
            "JointVelocityResidual", "KnotContext", "Residual", "StateResidual",
-           "WrenchLinearResidual", "center_of_pressure", "cop_matrix", "friction_matrix"]
+           "VelocityResidual", "WrenchLinearResidual", "center_of_pressure", "cop_matrix", "friction_matrix"]

@@ -68,3 +68,21 @@ class JointVelocityResidual(Residual):
         Rx = np.zeros((self.nr, self.ndx))
         Rx[:, self.nv + 6:] = np.eye(self.nr)
         return Rx, np.zeros((self.nr, self.nu))
+
+
+class VelocityResidual(Residual):
+    """``r = v[indices]`` (nr,): selected components of the generalized velocity (nv,)
+    (base rows 0..5 in the local base frame, joints 6..); used to bring a motion to rest."""
+
+    def __init__(self, nq: int, nv: int, indices, nu: int):
+        self.nq, self.nv = nq, nv
+        self.indices = np.asarray(indices, int)
+        self.nr, self.ndx, self.nu = self.indices.shape[0], 2 * nv, nu
+
+    def calc(self, ctx):
+        return ctx.x[self.nq + self.indices]
+
+    def calc_diff(self, ctx):
+        Rx = np.zeros((self.nr, self.ndx))
+        Rx[np.arange(self.nr), self.nv + self.indices] = 1.0
+        return Rx, np.zeros((self.nr, self.nu))

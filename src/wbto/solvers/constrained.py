@@ -83,10 +83,12 @@ class ConstrainedFDDP(BoxFDDP):
         self.qp_iterations = 0
 
     # ----- constraint bookkeeping ----------------------------------------------------------
-    def _violation(self, datas) -> tuple:
-        """(sum of violations, max violation, per-kind max) of stage data ``datas``."""
+    def _violation(self, datas, terminal_data) -> tuple:
+        """(sum of violations, max violation, per-kind max) of stage data ``datas`` and the
+        terminal data."""
         total, worst, kinds = 0.0, 0.0, {}
-        for stage, d in zip(self.problem.stages, datas):
+        models = self.problem.stages + (self.problem.terminal,)
+        for stage, d in zip(models, list(datas) + [terminal_data]):
             if not stage.nc:
                 continue
             v = np.maximum(d.g - stage.g_upper, 0.0) + np.maximum(stage.g_lower - d.g, 0.0)
@@ -107,7 +109,8 @@ class ConstrainedFDDP(BoxFDDP):
         """Constraint rows of the QP at knot ``t``: (Cu, Cx, lower, upper, kinds).
 
         The knot's own rows that depend on ``u_t``, and the pure state rows of knot ``t + 1``
-        (for example joint bounds, or the impulse conditions of an impact knot), expressed in
+        (for example joint bounds, the impulse conditions of an impact knot, or the terminal
+        constraints of the last knot), expressed in
         ``du`` through the linearised dynamics ``dx' = Fx dx + Fu du + f'``.
         """
         stage, d = self.problem.stages[t], self.datas[t]
@@ -120,8 +123,10 @@ class ConstrainedFDDP(BoxFDDP):
                 lo.append(stage.g_lower[own] - d.g[own])
                 hi.append(stage.g_upper[own] - d.g[own])
                 kinds += [kd for kd, o in zip(stage.g_kinds, own) if o]
-        if t + 1 < self.problem.horizon:
-            nxt, dn = self.problem.stages[t + 1], self.datas[t + 1]
+        if t + 1 <= self.problem.horizon:
+            nxt, dn = ((self.problem.stages[t + 1], self.datas[t + 1])
+                       if t + 1 < self.problem.horizon
+                       else (self.problem.terminal, self.terminal_data))
             if nxt.nc:
                 rows = self._state_rows(nxt, dn)
                 if rows.any():
@@ -292,7 +297,7 @@ class ConstrainedFDDP(BoxFDDP):
         prob = self.problem
         xs, us, cost, fs, max_gap, feasible = self._start(xs_init, us_init)
         reg = s.reg_initial
-        viol_sum, viol_max, _ = self._violation(self.datas)
+        viol_sum, viol_max, _ = self._violation(self.datas, self.terminal_data)
         nu_merit = s.penalty_initial
         history, status, message = [], "max_iterations", ""
         stop = np.inf
@@ -327,7 +332,7 @@ class ConstrainedFDDP(BoxFDDP):
                 with np.errstate(all="ignore"):  # diverging trials are rejected below
                     xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha)
                 if xs_try is not None and np.isfinite(cost_try):
-                    vs_try, vm_try, _ = self._violation(self.try_datas)
+                    vs_try, vm_try, _ = self._violation(self.try_datas, self.try_terminal)
                     merit_try = cost_try + nu_merit * vs_try
                     if merit_try <= merit + s.merit_decrease * alpha * min(slope, 0.0) or (
                             slope > -1e-12 and merit_try <= merit + 1e-12 * (1 + abs(merit))):
@@ -369,7 +374,7 @@ class ConstrainedFDDP(BoxFDDP):
                 break
         else:
             message = f"no convergence within {s.max_iterations} iterations"
-        _, viol_max, per_kind = self._violation(self.datas)
+        _, viol_max, per_kind = self._violation(self.datas, self.terminal_data)
         if status == "infeasible":
             where = sorted({(t, kk) for t, _, kinds in self.qp_failures for kk in kinds})
             knots = sorted({t for t, *_ in self.qp_failures})

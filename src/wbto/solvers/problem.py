@@ -112,11 +112,18 @@ class StageModel(ABC):
 
 
 class TerminalModel(ABC):
-    """Terminal cost ``l_N(x_N)``; its data uses ``cost``, ``Lx`` and ``Lxx``."""
+    """Terminal cost ``l_N(x_N)``; its data uses ``cost``, ``Lx`` and ``Lxx``.
+
+    Optional pure-state constraints ``g_lower <= g(x_N) <= g_upper`` (``nc`` rows) as for a
+    stage: ``calc`` fills ``data.g`` (nc,), ``calc_diff`` ``data.Gx`` (nc, ndx)."""
 
     nx: int
     ndx: int
     nu = 0
+    nc: int = 0
+    g_lower = np.zeros(0)
+    g_upper = np.zeros(0)
+    g_kinds: tuple = ()
 
     def create_data(self) -> StageData:
         return StageData(self.ndx, 0, self.nx)
