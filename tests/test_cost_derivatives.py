@@ -15,9 +15,10 @@ def problem(talos, jump_cfg):
     return desc, build_problem(desc, talos)
 
 
-def knot_index(desc, kind, contacts):
+def knot_index(desc, kind, contacts, phase=None):
     return next(i for i, k in enumerate(desc["knots"])
-                if k["kind"] == kind and len(k["contacts"]) == contacts)
+                if k["kind"] == kind and len(k["contacts"]) == contacts
+                and phase in (None, k["phase"]))
 
 
 def random_point(problem, stage, seed):
@@ -31,13 +32,15 @@ def rel_err(A, B):
     return np.abs(A - B).max() / max(np.abs(B).max(), 1.0)
 
 
-CASES = [("contact", 2), ("contact", 0), ("impulse", 2)]
+# first knot of: support, flight, touchdown, standing (CoM, feet, joint posture, rest terms)
+CASES = [("contact", 2, None), ("contact", 0, None), ("impulse", 2, None),
+         ("contact", 2, "standing")]
 
 
-@pytest.mark.parametrize("kind,contacts", CASES)
-def test_residual_jacobians(problem, kind, contacts):
+@pytest.mark.parametrize("kind,contacts,phase", CASES)
+def test_residual_jacobians(problem, kind, contacts, phase):
     desc, prob = problem
-    stage = prob.stages[knot_index(desc, kind, contacts)]
+    stage = prob.stages[knot_index(desc, kind, contacts, phase)]
     x, u = random_point(prob, stage, 0)
     data = stage.create_data()
     stage.calc(data, x, u)
@@ -90,11 +93,11 @@ def test_barrier_is_zero_inside_and_quadratic_outside():
     assert act.value(np.array([-2.0])) == pytest.approx(0.5 * 2.0 * 1.0)
 
 
-@pytest.mark.parametrize("kind,contacts", CASES)
-def test_stage_derivatives(problem, kind, contacts):
+@pytest.mark.parametrize("kind,contacts,phase", CASES)
+def test_stage_derivatives(problem, kind, contacts, phase):
     """Dynamics Fx, Fu and the summed cost gradient Lx, Lu of a whole knot."""
     desc, prob = problem
-    stage = prob.stages[knot_index(desc, kind, contacts)]
+    stage = prob.stages[knot_index(desc, kind, contacts, phase)]
     state = prob.state
     x, u = random_point(prob, stage, 2)
     x[state.nq:] = 0.0  # inside the friction/CoP sets: no barrier kink under the perturbation

@@ -49,6 +49,18 @@ def test_forward_jump_both_modes(tmp_path, robot):
     assert np.isfinite(c["dual_infeasibility"])
     # the hard constraints are not looser than the penalties
     assert c["max_violation"]["cop"] <= metas["penalty"]["max_violation"]["cop"] + 1e-9
+    # touchdown equalities: the soles land on the ground at the planned placement (issue 6)
+    (touch,) = c["touchdown"]
+    for foot in ("left", "right"):
+        assert abs(touch["feet"][foot]["height_m"]) <= 1e-4
+        assert touch["feet"][foot]["placement_error_m"] <= 1e-3
+        assert touch["feet"][foot]["orientation_error_rad"] <= 1e-3
+    assert abs(c["jump"]["landing_error_m"]) <= 1e-3
+    # terminal rest equality: the plan ends standing, CoP in the inner half of each sole
+    assert c["final_state"]["max_abs_velocity"] <= 1e-4
+    assert c["final_state"]["cop_in_inner_half"]
+    for meta in metas.values():
+        assert meta["physics_check"]["passed"], meta["physics_check"]
 
 
 def test_constraint_rows_derivatives(talos):
@@ -81,7 +93,8 @@ def test_constraint_rows_derivatives(talos):
             d2 = stage.create_data()
             stage.calc(d2, x, u + e)
             assert np.allclose((d2.g - d.g) / EPS, d.Gu[:, i], rtol=1e-4, atol=1e-4)
-        assert set(stage.g_kinds) == {"friction", "cop"}
+        expected = {"friction", "cop"} | ({"touchdown"} if stage.kind == "impulse" else set())
+        assert set(stage.g_kinds) == expected
     assert kinds_seen == {"contact", "impulse"}
 
 
@@ -101,3 +114,27 @@ def test_joint_bound_residuals(talos):
             ctx2 = KnotContext(model, model.createData(), state.integrate(x, e), np.zeros(talos.nu))
             assert np.allclose((res.calc(ctx2) - r0) / EPS, Rx[:, i], atol=1e-6)
         assert not Ru.any()
+
+
+def test_terminal_rest_rows(talos):
+    """The terminal rest equality: base velocity and the velocities of the joints off the
+    support legs (14 rows on Talos with free arms); Jacobian vs finite differences."""
+    cfg = yaml.safe_load((ROOT / "configs/experiments/jump_forward.yaml").read_text())
+    desc = build_jump(talos, cfg)
+    prob = build_problem(desc, talos, roles=("cost",), constraint_roles=("penalty",))
+    term, state = prob.terminal, prob.state
+    assert term.nc == talos.model.nv - 12 and set(term.g_kinds) == {"rest"}
+    assert np.all(term.g_lower == 0.0) and np.all(term.g_upper == 0.0)
+    rng = np.random.default_rng(3)
+    x = state.integrate(prob.x0, 0.1 * rng.standard_normal(state.ndx))
+    d = term.create_data()
+    term.calc(d, x)
+    term.calc_diff(d, x)
+    Gx = np.zeros_like(d.Gx)
+    for i in range(state.ndx):
+        e = np.zeros(state.ndx)
+        e[i] = EPS
+        d2 = term.create_data()
+        term.calc(d2, state.integrate(x, e))
+        Gx[:, i] = (d2.g - d.g) / EPS
+    assert np.abs(Gx - d.Gx).max() < 1e-5

@@ -105,7 +105,7 @@ def test_physical_consistency_from_the_data(solved):
 def test_same_inputs_give_the_same_files(tmp_path, jump_cfg):
     """Problem JSON and solution npz are byte-identical across runs (timings live in the JSON)."""
     cfg = ROOT / "configs"
-    short = dict(jump_cfg, phases=jump_cfg["phases"][:2])
+    short = dict(jump_cfg, phases=[dict(jump_cfg["phases"][0], duration=0.1)])
     exp_path = tmp_path / "jump_vertical.yaml"
     exp_path.write_text(yaml.safe_dump(short))
     files = []
@@ -116,3 +116,59 @@ def test_same_inputs_give_the_same_files(tmp_path, jump_cfg):
                   tmp_path / f"s{i}.json")
         files.append(((tmp_path / f"p{i}.json").read_bytes(), (tmp_path / f"s{i}.npz").read_bytes()))
     assert files[0] == files[1]
+
+
+def test_thesis_timing(solved):
+    """45 ground knots, round(2 sqrt(2 h / g) / dt) flight knots, the touchdown impulse, 25
+    recovery knots and the final standing phase."""
+    desc, arrays, _, _ = solved
+    knots = {p["name"]: p["knots"] for p in desc["phases"]}
+    h, dt = desc["experiment_config"]["jump"]["height"], desc["dt"]
+    assert knots["ground"] == 45 and knots["recovery"] == 25 and knots["touchdown"] == 1
+    assert knots["flight"] == round(2 * np.sqrt(2 * h / G) / dt) == 29
+    assert list(arrays["knot_kind"]).count("impulse") == 1
+
+
+def test_touchdown_on_the_ground_and_plan_ends_at_rest(solved, talos):
+    """Penalty formulation (thesis weight 1e8): the soles touch down within a millimetre of the
+    ground at the planned placement; the last knot is a standing state, recomputed here from
+    the saved arrays and compared with the JSON report."""
+    _, arrays, meta, _ = solved
+    (touch,) = meta["touchdown"]
+    for foot in ("left", "right"):
+        assert abs(touch["feet"][foot]["height_m"]) < 1e-3
+        assert touch["feet"][foot]["placement_error_m"] < 1e-3
+        k = touch["knot"]
+        assert np.isclose(arrays[f"foot_{foot}"][k, 2], touch["feet"][foot]["height_m"])
+    final = meta["final_state"]
+    v_last = arrays["xs"][-1, talos.model.nq:]
+    assert np.isclose(np.abs(v_last).max(), final["max_abs_velocity"])
+    assert final["max_abs_velocity"] < 1e-2
+    assert final["com_offset_m"] < 0.01
+    assert final["cop_in_inner_half"]
+    weight = talos.mass * G
+    for foot in ("left", "right"):
+        w = arrays[f"wrench_{foot}"][-1]
+        assert np.hypot(w[0], w[1]) < 0.01 * weight
+        assert np.all(np.abs(arrays[f"cop_{foot}"][-1]) <= 0.25 * np.array([0.20, 0.10]))
+
+
+def test_physics_check_in_the_solution(solved):
+    """The solve stage records MuJoCo's independent Newton-Euler check of the saved plan."""
+    _, _, meta, _ = solved
+    check = meta["physics_check"]
+    assert check["passed"] and check["max_relative"] < 1e-6
+    assert check["running_knots"] == meta["knots"] - 1 and check["impulse_knots"] == 1
+
+
+def test_jump_characteristics_from_the_data(solved, talos):
+    desc, arrays, meta, _ = solved
+    jump = meta["jump"]
+    assert np.isclose(jump["flight_time_s"], 29 * desc["dt"])
+    feet_z = np.maximum(arrays["foot_left"][:, 2], arrays["foot_right"][:, 2])
+    assert np.isclose(jump["apex_height_m"], feet_z.max())
+    assert jump["apex_height_m"] > 0.8 * desc["experiment_config"]["jump"]["height"]
+    running = arrays["knot_kind"] == "contact"
+    fz = (arrays["wrench_left"][:, 2] + arrays["wrench_right"][:, 2])[running]
+    assert np.isclose(jump["peak_vertical_grf_n"], fz.max())
+    assert jump["peak_vertical_grf_bw"] > 1.5  # a jump pushes off harder than standing

@@ -65,11 +65,17 @@ def chapter_targets(chapter):
             name=FIGURES_TRAJECTORY,
             suffix=suffixes(),
         )
-    if chapter == 5 and ROBOTS:
+    if exps and ROBOTS:  # the physics check of every plan of the chapter
         targets += expand(
-            "thesis/generated/chapter5/{experiment}_table.tex",
-            experiment=[e for e in exps if CFG["experiments"][e]["motion"] == "jump"],
+            "data/checks/{robot}/{experiment}/{solver}.json",
+            robot=ROBOTS,
+            experiment=exps,
+            solver=SOLVERS,
         )
+    jumps = [e for e in exps if CFG["experiments"][e]["motion"] == "jump"]
+    if chapter == 5 and ROBOTS and jumps:
+        targets += expand("thesis/generated/chapter5/{experiment}_table.tex", experiment=jumps)
+        targets.append("thesis/generated/chapter5/macros.tex")
     if chapter == 6 and ROBOTS and CONTROLLERS:
         targets += expand(
             "figures/chapter6/{robot}/{experiment}/{name}.pdf",

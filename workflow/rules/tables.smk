@@ -52,6 +52,9 @@ rule table_jump:
         solutions=expand(
             "data/solutions/{robot}/{{experiment}}/{solver}.json", robot=ROBOTS, solver=SOLVERS
         ),
+        checks=expand(
+            "data/checks/{robot}/{{experiment}}/{solver}.json", robot=ROBOTS, solver=SOLVERS
+        ),
     output:
         tex="thesis/generated/chapter5/{experiment}_table.tex",
     params:
@@ -92,3 +95,34 @@ rule table_validation:
         "logs/benchmarks/tables/chapter6/validation_table.tsv"
     script:
         "../scripts/tables/validation_table.py"
+
+
+rule macros_chapter5:
+    """Chapter 5: the jump numbers the thesis text quotes, as LaTeX macros (from the data)."""
+    input:
+        solutions=expand(
+            "data/solutions/{robot}/{experiment}/{solver}.json",
+            robot=ROBOTS,
+            experiment=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],
+            solver=SOLVERS,
+        ),
+        checks=expand(
+            "data/checks/{robot}/{experiment}/{solver}.json",
+            robot=ROBOTS,
+            experiment=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],
+            solver=SOLVERS,
+        ),
+    output:
+        tex="thesis/generated/chapter5/macros.tex",
+    params:
+        robots=ROBOTS,
+        experiments=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],
+        solvers=SOLVERS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter5/macros.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter5/macros.tsv"
+    script:
+        "../scripts/tables/chapter5_macros.py"

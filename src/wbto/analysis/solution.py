@@ -136,17 +136,22 @@ def final_state_report(robot, xs, wrenches: dict) -> dict:
     for foot, w in last.items():
         spec = robot.feet[foot]
         f = w["wrench"][-1]
-        cop = center_of_pressure(f) if f[2] > 1e-9 else np.full(2, np.nan)
+        if f[2] <= 1e-9:  # no normal force: no CoP
+            feet[foot] = {"cop_m": None, "cop_fraction": None, "normal_force_n": float(f[2]),
+                          "tangential_force_n": float(np.hypot(f[0], f[1]))}
+            continue
+        cop = center_of_pressure(f)
         feet[foot] = {"cop_m": cop.tolist(),
                       "cop_fraction": [float(abs(cop[0]) / (0.5 * spec.length)),
                                        float(abs(cop[1]) / (0.5 * spec.width))],
                       "tangential_force_n": float(np.hypot(f[0], f[1])),
                       "normal_force_n": float(f[2])}
-    inner = bool(feet) and all(max(ft["cop_fraction"]) <= 0.5 for ft in feet.values())
+    inner = bool(feet) and all(ft["cop_fraction"] is not None and max(ft["cop_fraction"]) <= 0.5
+                               for ft in feet.values())
     return {"max_abs_velocity": float(np.max(np.abs(v))),
             "max_base_velocity": float(np.max(np.abs(v[:6]))),
             "max_joint_velocity": float(np.max(np.abs(v[6:]))) if v.size > 6 else 0.0,
-            "com_offset_m": float(np.linalg.norm(com[:2] - centre[:2])),
+            "com_offset_m": (float(np.linalg.norm(com[:2] - centre[:2])) if last else None),
             "feet": feet, "cop_in_inner_half": inner}
 
 
@@ -174,12 +179,12 @@ def jump_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
     over = {j: float(e) for j, e in zip(robot.actuated_joints, excess) if e > 1e-9}
     apex = max(float(np.max(np.asarray(arrays[f"foot_{f}"])[:, 2])) for f in feet)
     landing = max((ft["placement_error_m"] for td in touchdown for ft in td["feet"].values()),
-                  default=float("nan"))
+                  default=None)
     return {"planned": {"length_m": task["length"], "height_m": task["height"],
                         "flight_time_s": task["flight_time"]},
             "flight_time_s": float(dts[airborne].sum()),
             "apex_height_m": apex,
-            "landing_error_m": float(landing),
+            "landing_error_m": landing,
             "peak_vertical_grf_n": peak,
             "peak_vertical_grf_bw": peak / weight,
             "time_at_torque_limit_ms": at_limit,

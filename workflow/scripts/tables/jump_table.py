@@ -11,11 +11,34 @@ STATUS = {"converged": "converged", "max_iterations": "max.\\ iter.", "diverged"
           "infeasible": "infeasible"}
 
 
-def phase_text(phase):
+def phase_text(phase, dt):
+    """A phase of the problem description: name, knots and duration, feet in contact, tasks."""
     feet = "+".join(phase.get("contacts", [])) or "none"
     if phase.get("impulse"):
         return f"{latex.escape(phase['name'])} (impulse, {feet})"
-    return f"{latex.escape(phase['name'])} {phase['duration']:.2f}\\,s ({feet})"
+    tasks = ", ".join(phase.get("tasks", []))
+    return (f"{latex.escape(phase['name'])} {phase['knots']} knots = "
+            f"{phase['knots'] * dt:.2f}\\,s ({feet}{'; ' + latex.escape(tasks) if tasks else ''})")
+
+
+def characteristics_row(robot, solver, meta):
+    """Jump characteristics computed from a saved plan (solution JSON keys ``jump``,
+    ``touchdown``, ``final_state``)."""
+    jump = meta.get("jump") or {}
+    touch = [ft for td in meta.get("touchdown") or [] for ft in td["feet"].values()]
+    limit = jump.get("time_at_torque_limit_ms") or {}
+    over = jump.get("velocity_limit_exceeded") or {}
+    worst = jump.get("largest_velocity_excess")
+    return [latex.escape(robot), latex.escape(solver),
+            latex.num(jump.get("flight_time_s")),
+            latex.num(jump.get("apex_height_m")),
+            latex.num(jump.get("landing_error_m")),
+            latex.num(max(abs(f["height_m"]) for f in touch) if touch else None),
+            f"{latex.num(jump.get('peak_vertical_grf_n'), 4)} "
+            f"({latex.num(jump.get('peak_vertical_grf_bw'), 2)})",
+            ", ".join(f"{latex.escape(j)} {v:.0f}" for j, v in sorted(limit.items())) or "none",
+            (f"{len(over)}: {latex.escape(worst[0])} +{worst[1]:.2f}" if worst else "none"),
+            latex.num((meta.get("final_state") or {}).get("max_abs_velocity"))]
 
 
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
@@ -27,7 +50,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         p = Path(path)
         solutions[(p.parent.parent.name, p.stem)] = load_json(p)
 
-    total = sum(ph.get("duration", 0.0) for ph in exp["phases"])
+    first = problems[robots[0]] if robots else {"phases": [], "dt": exp["dt"]}
+    total = sum(ph["knots"] for ph in first["phases"] if not ph.get("impulse")) * exp["dt"]
     jump = exp.get("jump", {})
     knots = {r: len(problems[r].get("knots", [])) for r in robots}
     nu = {r: len(next((solutions[(r, s)].get("actuated_joints") or [] for s in solvers), []))
@@ -41,7 +65,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         ["knots (robot: N)", ", ".join(f"{r}: {knots[r]}" for r in robots) or "--"],
         ["model reduction", latex.escape(exp["reduction"]) + (
             " (" + ", ".join(f"{r}: {nu[r]} joints" for r in robots) + ")" if robots else "")],
-        ["phases", "; ".join(phase_text(ph) for ph in exp["phases"])],
+        ["phases", "; ".join(phase_text(ph, exp["dt"]) for ph in first["phases"])],
         ["Baumgarte gains $(\\alpha, \\beta)$",
          f"({exp['baumgarte']['alpha']:g}, {exp['baumgarte']['beta']:g})"],
         ["restitution", f"{exp.get('restitution', 0.0):g}"],
@@ -69,6 +93,13 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
                          + [latex.num(viol.get(k)) for k in kinds]
                          + [latex.num(meta.get("max_dynamics_gap"))])
     statistics = latex.tabular("ll" + "l" + "r" * (len(header) - 3), header, stats)
+    data_header = ["robot", "solver", "flight (s)", "feet apex (m)", "landing error (m)",
+                   "touchdown height (m)", "peak $\\sum F_z$ (N (BW))",
+                   "within 1\\,\\% of torque limit (ms)", "velocity limit exceeded (rad/s)",
+                   "final $\\max|v|$"]
+    data_rows = [characteristics_row(r, s, solutions[(r, s)]) for r in robots for s in solvers]
+    measured = latex.tabular("ll" + "r" * 6 + "p{0.22\\linewidth}p{0.16\\linewidth}r",
+                             data_header, data_rows)
     name = latex.escape(exp["id"])
     text = "\n".join([
         "\\begin{table}[htbp]", "\\centering", "\\small", characteristics,
@@ -78,5 +109,13 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         statistics + "}",
         f"\\caption{{Solve statistics of \\texttt{{{name}}}: status, iterations, final cost, "
         "solve time, largest violation of each constraint kind (SI units) and largest dynamics "
-        "gap.}", f"\\label{{tab:{exp['id']}:solve}}", "\\end{table}"])
+        "gap.}", f"\\label{{tab:{exp['id']}:solve}}", "\\end{table}", "",
+        "\\begin{table}[htbp]", "\\centering", "\\small", "\\resizebox{\\linewidth}{!}{%",
+        measured + "}",
+        f"\\caption{{Jump characteristics of \\texttt{{{name}}} computed from the saved plans: "
+        "flight time, apex height of the soles, landing error (horizontal, at the touchdown), "
+        "largest sole height at the touchdown, peak summed vertical ground-reaction force "
+        "(forces, not impulses; in body weights), time per joint within 1\\,\\% of its torque "
+        "limit, joints whose velocity limit is exceeded (largest excess), largest velocity at "
+        "the last knot.}", f"\\label{{tab:{exp['id']}:measured}}", "\\end{table}"])
     latex.write(snakemake.output.tex, text)
