@@ -20,9 +20,10 @@ def run_modes(tmp, robot):
     generate.run(cfg / "config.yaml", cfg / f"robots/{robot}.yaml",
                  cfg / "experiments/jump_forward.yaml", tmp / "problem.json")
     metas = {}
-    for mode in ("penalty", "constrained"):
+    for mode in ("penalty", "constrained"):  # constrained starts from the saved penalty plan
         solve.run(tmp / "problem.json", cfg / f"solvers/{mode}.yaml", tmp / f"{mode}.npz",
-                  tmp / f"{mode}.json")
+                  tmp / f"{mode}.json",
+                  warm_start_solution=(tmp / "penalty.npz", tmp / "penalty.json"))
         metas[mode] = json.loads((tmp / f"{mode}.json").read_text())
     return metas
 
@@ -46,6 +47,8 @@ def test_forward_jump_both_modes(tmp_path, robot):
     for kind, value in c["constraint_violation_per_kind"].items():
         assert value <= TOL, kind
     assert c["qp_iterations"] > 0 and c["warm_start"]["status"] == "converged"
+    assert c["warm_start"]["from_file"]
+    assert c["warm_start"]["iterations"] == metas["penalty"]["iterations"]
     assert np.isfinite(c["dual_infeasibility"])
     # the hard constraints are not looser than the penalties
     assert c["max_violation"]["cop"] <= metas["penalty"]["max_violation"]["cop"] + 1e-9

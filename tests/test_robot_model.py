@@ -311,3 +311,16 @@ def test_joint_limits_apply_to_any_robot():
     ref = robot("talos", "fixed_arms")
     j = rob.actuated_joints.index("leg_right_4_joint")  # untouched joint keeps its URDF limits
     assert rob.torque_limits[j] == ref.torque_limits[j]
+
+
+
+def test_rh5_mujoco_joint_ranges_are_the_thesis_limits():
+    """MuJoCo enforces the same (thesis) joint ranges as the planner, not the URDF's."""
+    rob = robot("rh5")
+    model = mujoco_robot("rh5").model
+    lo, hi = rob.position_limits
+    for i, name in enumerate(rob.actuated_joints):
+        j = model.joint(name)
+        assert j.limited[0] if np.ndim(j.limited) else j.limited
+        np.testing.assert_allclose(j.range, [lo[i], hi[i]], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(j.range, THESIS_RH5_LIMITS[name][0], rtol=0, atol=1e-12)

@@ -87,6 +87,13 @@ def chapter_targets(chapter):
     return targets
 
 
+def warm_start_of(wildcards, ext):
+    """The penalty solution that starts a solve in mode constrained (none for mode penalty)."""
+    if wildcards.solver != "constrained":
+        return []
+    return f"data/solutions/{wildcards.robot}/{wildcards.experiment}/penalty.{ext}"
+
+
 def solution(ext):
     def inner(wildcards):
         return f"data/solutions/{wildcards.robot}/{wildcards.experiment}/{solver_of(wildcards.suffix)}.{ext}"

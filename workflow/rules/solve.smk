@@ -4,6 +4,9 @@ rule solve:
         problem="data/problems/{robot}/{experiment}.json",
         solver=cfg_path("solvers", "{solver}"),
         warm_start=cfg_path("solvers", "penalty"),  # mode constrained starts from it
+        # mode constrained: the saved penalty solution of the same problem is its warm start
+        warm_npz=lambda w: warm_start_of(w, "npz"),
+        warm_json=lambda w: warm_start_of(w, "json"),
         code=CODE_SOLVE,
     output:
         npz="data/solutions/{robot}/{experiment}/{solver}.npz",

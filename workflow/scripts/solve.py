@@ -9,4 +9,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         snakemake.output.npz,
         snakemake.output.json,
         warm_start_cfg_path=snakemake.input.warm_start,
+        warm_start_solution=(
+            (snakemake.input.warm_npz, snakemake.input.warm_json)
+            if snakemake.input.get("warm_npz") else None),
     )

@@ -23,13 +23,26 @@ MODES = ("penalty", "constrained")
 PENALTY_CONFIG = Path(__file__).resolve().parents[3] / "configs" / "solvers" / "penalty.yaml"
 
 
-def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = None):
+def load_warm_start(npz_path, json_path, desc: dict) -> dict:
+    """A saved penalty solution of the same problem as warm start: {xs, us, meta}."""
+    meta = json.loads(Path(json_path).read_text())
+    if meta.get("problem_config_sha256") != desc["provenance"]["config_sha256"]:
+        raise ValueError(f"warm start {json_path} solves another problem (config hash "
+                         f"{meta.get('problem_config_sha256')} != "
+                         f"{desc['provenance']['config_sha256']}): rebuild it first")
+    with np.load(npz_path, allow_pickle=False) as npz:
+        return {"xs": np.array(npz["xs"]), "us": np.array(npz["us"]), "meta": meta}
+
+
+def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = None,
+                      warm_start: dict | None = None):
     """(robot, problem, result) of a problem description in the mode ``solver_cfg['name']``.
 
     Mode ``penalty``: Box-FDDP with the penalised terms as costs. Mode ``constrained``: the
-    penalised terms become hard constraints; the solve is warm-started by the penalty solution
-    (``penalty_cfg``, default ``configs/solvers/penalty.yaml``), whose iterations are reported in
-    ``result.warm_start``.
+    penalised terms become hard constraints; the solve is warm-started by the penalty solution:
+    the saved one (``warm_start``, :func:`load_warm_start`) or a new penalty solve
+    (``penalty_cfg``, default ``configs/solvers/penalty.yaml``); its status and iterations are
+    reported in ``result.warm_start``.
     """
     mode = solver_cfg["name"]
     if mode not in MODES:
@@ -42,13 +55,22 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
     if mode == "penalty":
         settings = SolverSettings.from_config(solver_cfg)
         return robot, penalised, BoxFDDP(penalised, settings).solve(xs, us)
-    penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
-    warm = BoxFDDP(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
     problem = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
+    if warm_start is not None:
+        w = warm_start["meta"]
+        xs0 = list(warm_start["xs"])
+        us0 = [u if st.nu else np.zeros(0) for u, st in zip(warm_start["us"], problem.stages)]
+        info = {"solver": "penalty", "status": w["status"], "iterations": w["iterations"],
+                "solve_time_s": w["solve_time_s"], "from_file": True}
+    else:
+        penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
+        warm = BoxFDDP(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
+        xs0, us0 = warm.xs, warm.us
+        info = {"solver": "penalty", "status": warm.status, "iterations": warm.iterations,
+                "solve_time_s": warm.timings["total"], "from_file": False}
     result = ConstrainedFDDP(problem, ConstrainedSettings.from_config(solver_cfg)).solve(
-        warm.xs, warm.us)
-    result.warm_start = {"solver": "penalty", "status": warm.status,
-                         "iterations": warm.iterations, "solve_time_s": warm.timings["total"]}
+        xs0, us0)
+    result.warm_start = info
     return robot, problem, result
 
 
@@ -113,16 +135,22 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
     return arrays, meta
 
 
-def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=None) -> dict:
-    """Solve a problem description; ``warm_start_cfg_path``: settings of the penalty solve
-    that starts mode ``constrained`` (default ``configs/solvers/penalty.yaml``)."""
+def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=None,
+        warm_start_solution=None) -> dict:
+    """Solve a problem description; mode ``constrained`` starts from the saved penalty
+    solution ``warm_start_solution`` = (npz, json) of the same problem, or else from a new
+    penalty solve with the settings ``warm_start_cfg_path`` (default
+    ``configs/solvers/penalty.yaml``)."""
     desc = json.loads(Path(problem_json).read_text())
     solver_cfg = load_config(solver_cfg_path, "solver")
     penalty_cfg = load_config(warm_start_cfg_path or PENALTY_CONFIG, "solver")
     print(f"[solve] {desc['robot']['name']}/{desc['experiment']} mode {solver_cfg['name']}: "
           f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
     start = time.perf_counter()
-    robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg)
+    warm = None
+    if solver_cfg["name"] == "constrained" and warm_start_solution:
+        warm = load_warm_start(*warm_start_solution, desc)
+    robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg, warm)
     arrays, meta = results(desc, solver_cfg, robot, problem, result)
     used = [solver_cfg] + ([penalty_cfg] if solver_cfg["name"] == "constrained" else [])
     meta.update(provenance(desc["provenance"]["config_sha256"], *used))

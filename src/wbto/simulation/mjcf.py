@@ -202,9 +202,14 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
         joint.damping = np.zeros_like(np.asarray(joint.damping, float))
         joint.stiffness = np.zeros_like(np.asarray(joint.stiffness, float))
         joint.frictionloss = 0.0
-        joint.armature = float(model.armature[model.joints[model.getJointId(joint.name)].idx_v])
+        jmodel = model.joints[model.getJointId(joint.name)]
+        joint.armature = float(model.armature[jmodel.idx_v])
         if not cfg.get("joint_limits", True):
             joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+        else:  # the robot's limits, with its config's overrides (e.g. RH5: the thesis's)
+            joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+            joint.range = [float(model.lowerPositionLimit[jmodel.idx_q]),
+                           float(model.upperPositionLimit[jmodel.idx_q])]
 
     # geoms: URDF geoms are visual only
     for geom in spec.geoms:
