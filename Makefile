@@ -6,6 +6,9 @@
 #   make chapter3 | chapter4 | chapter5 | chapter6     one chapter's figures and tables
 #   make thesis      only the PDF (with what is built)
 #   make lint        snakemake --lint
+#   make verify      check that every output in data/ loads and matches its metadata; lists
+#                    what to rebuild
+# An interrupted `make` is resumed by the next `make` (--rerun-incomplete, stale lock removed).
 #   make constraints regenerate constraints.txt from the current .venv
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
@@ -14,13 +17,17 @@ SHELL := /bin/bash
 VENV ?= .venv
 PYTHON := $(VENV)/bin/python
 PIP := $(PYTHON) -m pip
-SNAKEMAKE := $(VENV)/bin/snakemake
+SNAKEMAKE_BIN := $(VENV)/bin/snakemake
+# an interrupted run leaves incomplete outputs: rebuild them instead of stopping
+SNAKEMAKE := $(SNAKEMAKE_BIN) --rerun-incomplete
+# a lock that no running Snakemake owns is removed first (workflow/tools/stale_lock.py)
+UNLOCK = $(PYTHON) workflow/tools/stale_lock.py $(SNAKEMAKE_BIN)
 CORES ?= 2
 TEX_PACKAGES := latexmk texlive-latex-base texlive-latex-recommended
 INSTALLED := $(VENV)/.wbto-installed
 INSTALLED_TEST := $(VENV)/.wbto-installed-test
 
-.PHONY: all results thesis test lint venv install latex constraints clean \
+.PHONY: all results thesis test lint verify venv install latex constraints clean \
         chapter3 chapter4 chapter5 chapter6
 
 $(PYTHON):
@@ -55,6 +62,7 @@ latex:
 	fi
 
 all: $(INSTALLED) latex
+	@$(UNLOCK)
 	@if command -v latexmk >/dev/null 2>&1; then \
 	  $(SNAKEMAKE) --cores $(CORES) all; \
 	else \
@@ -63,16 +71,21 @@ all: $(INSTALLED) latex
 	fi
 
 results chapter3 chapter4 chapter5 chapter6: $(INSTALLED)
+	@$(UNLOCK)
 	$(SNAKEMAKE) --cores $(CORES) $@
 
 thesis: $(INSTALLED) latex
+	@$(UNLOCK)
 	$(SNAKEMAKE) --cores $(CORES) thesis
 
 test: $(INSTALLED_TEST)
 	$(VENV)/bin/pytest -q
 
 lint: $(INSTALLED)
-	$(SNAKEMAKE) --lint
+	$(SNAKEMAKE_BIN) --lint
+
+verify: $(INSTALLED)
+	$(PYTHON) -m wbto.pipeline.verify
 
 constraints: $(PYTHON)
 	$(PIP) freeze --exclude-editable | grep -iv '^wbto\b' > constraints.txt

@@ -93,14 +93,17 @@ def test_pipeline_stage_with_feedback_gains(talos, tmp_path):
     out_npz, out_json = tmp_path / "out" / "feedback.npz", tmp_path / "out" / "feedback.json"
     simulate_stage.run(npz, meta, CONFIGS / "robots" / "talos.yaml",
                        CONFIGS / "controllers" / "feedback.yaml", out_npz, out_json,
-                       sim_cfg_path=sim_path)
+                       sim_cfg_path=sim_path, timing_json=tmp_path / "timing.json")
     result = json.loads(out_json.read_text())
+    # run times live in their own file, not in the (byte-reproducible) result
+    assert "real_time_factor" not in result and "wall_time_s" not in result
+    assert json.loads((tmp_path / "timing.json").read_text())["real_time_factor"] > 0
     assert result["plan_status"] == "max_iterations"
     assert result["plan_config_sha256"] == "abc"
     assert result["controller"] == "feedback" and result["upright"]
     for key in ("joint_rmse", "max_base_deviation", "final_base_drift_m", "final_tilt_deg",
                 "fallen_at_s", "hold_s", "damping", "flight_torque_sign_flips",
-                "real_time_factor", "sim_dt", "gains", "versions", "git_revision",
+                "sim_dt", "gains", "versions", "git_revision",
                 "config_sha256"):
         assert key in result
     assert set(result["joint_rmse"]["per_joint"]) == set(talos.actuated_joints)

@@ -10,6 +10,9 @@ rule simulate:
     output:
         npz="data/validation/{robot}/{experiment}/{solver}/{controller}.npz",
         json="data/validation/{robot}/{experiment}/{solver}/{controller}.json",
+    params:
+        # run times are kept out of the results (byte-identical rebuilds): docs/data-format.md
+        timing="logs/timings/simulate/{robot}/{experiment}/{solver}/{controller}.json",
     conda:
         "../envs/wbto.yaml"
     log:

@@ -10,4 +10,6 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         snakemake.input.controller,
         snakemake.output.npz,
         snakemake.output.json,
+        sim_cfg_path=snakemake.input.simulation,
+        timing_json=snakemake.params.timing,
     )

@@ -29,5 +29,23 @@ def write_json(path, obj) -> None:
     atomic_write(path, lambda f: f.write(text.encode()))
 
 
+def write_timing(path, timings: dict) -> None:
+    """Run times of a stage (wall-clock seconds, real-time factors) go to their own file
+    (``logs/timings/...`` in the workflow), so that the result files themselves are identical on
+    every rebuild. Nothing is written when ``path`` is None."""
+    if path is not None:
+        write_json(path, timings)
+
+
+def portable_path(path) -> str:
+    """``path`` relative to the working directory when it lies below it (results must not
+    depend on the folder the project was cloned into), else as given."""
+    path = Path(path)
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
 def write_npz(path, arrays: dict) -> None:
     atomic_write(path, lambda f: np.savez_compressed(f, **arrays))

@@ -13,7 +13,7 @@ from wbto.robots import load_robot
 from wbto.robots.loader import PROJECT_ROOT
 from wbto.simulation.run import simulate_plan
 
-from .io import atomic_write
+from .io import atomic_write, portable_path, write_timing
 
 PLAN_KEYS = ("t", "xs", "us", "K", "knot_kind")
 
@@ -30,8 +30,9 @@ def load_plan(solution_npz) -> dict:
 
 
 def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_npz, out_json,
-        sim_cfg_path=None) -> dict:
-    """Simulate one solution with one controller; writes ``out_npz`` and ``out_json``.
+        sim_cfg_path=None, timing_json=None) -> dict:
+    """Simulate one solution with one controller; writes ``out_npz`` and ``out_json`` (and the
+    wall-clock time and real-time factor to ``timing_json``, when given).
 
     Returns the JSON summary. ``sim_cfg_path`` defaults to the ``simulation.yaml`` next to the
     robot config's folder.
@@ -54,6 +55,8 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_np
     arrays, summary = simulate_plan(robot, plan, controller_cfg, sim_cfg)
 
     result = dict(summary)
+    timing = {"real_time_factor": result.pop("real_time_factor", None),
+              "wall_time_s": result.pop("wall_time_s", None)}
     result.update({
         "robot": {"name": robot.name, "reduction": robot.reduction},
         "experiment": meta.get("experiment"),
@@ -61,11 +64,12 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_np
         "plan_status": status,
         "plan_config_sha256": meta.get("config_sha256"),
         "actuated_joints": list(robot.actuated_joints),
-        "simulation_config": str(sim_path),
+        "simulation_config": portable_path(sim_path),
     })
     result.update(provenance(robot_cfg, controller_cfg, sim_cfg))
 
     atomic_write(Path(out_npz), lambda f: np.savez_compressed(f, **arrays))
     text = json.dumps(result, indent=2, sort_keys=False, allow_nan=False) + "\n"
     atomic_write(Path(out_json), lambda f: f.write(text.encode()))
+    write_timing(timing_json, {"output": portable_path(out_json), **timing})
     return result

@@ -149,7 +149,8 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
                             "min_base_height_fraction": float(
                                 fall_cfg.get("min_base_height_fraction", 0.5)),
                             "max_tilt_deg": float(np.rad2deg(max_tilt))},
-        "real_time_factor": float(m * dt / wall) if wall > 0 else None,
+        "real_time_factor": float(m * dt / wall) if wall > 0 else None,  # -> timing file
+        "wall_time_s": float(wall),
         "sim_dt": dt,
         "integrator": str(sim_cfg.get("integrator", "implicitfast")),
         "duration_s": float(m * dt),

@@ -26,10 +26,11 @@ def values(meta: dict, check: dict) -> dict:
         "iterations": str(meta.get("iterations", "--")),
         "flighttime": fixed(jump.get("flight_time_s"), 2),
         "apexcm": fixed(100 * jump["apex_height_m"] if "apex_height_m" in jump else None, 1),
-        "landingmm": latex.num(1e3 * jump["landing_error_m"] if "landing_error_m" in jump
-                               else None, 2),
+        "landingmm": latex.num(1e3 * jump["landing_error_m"]
+                               if jump.get("landing_error_m") is not None else None, 2,
+                               sci_below=1e-2),
         "touchdownheightmm": latex.num(1e3 * max(abs(f["height_m"]) for f in touch)
-                                       if touch else None, 2),
+                                       if touch else None, 2, sci_below=1e-2),
         "peakgrf": fixed(jump.get("peak_vertical_grf_n"), 0),
         "peakgrfbw": fixed(jump.get("peak_vertical_grf_bw"), 1),
         "torquelimitjoints": str(len(limit)),
