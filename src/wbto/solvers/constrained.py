@@ -37,13 +37,14 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import proxsuite
 from scipy.optimize import linprog
 
 from .fddp import BoxFDDP, SolverResult, SolverSettings
+from .qp_backend import BUILD as QP_BUILD
+from .qp_backend import proxqp
 
-QP = proxsuite.proxqp.dense.QP
-SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+QP = proxqp.dense.QP
+SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
 
 CONSTRAINED_STOP_CRITERION = (
     "feasible (all gaps < gap_tolerance), max constraint violation < violation_tolerance and "
