@@ -10,7 +10,7 @@
 import os
 import sys
 
-from wbto.config import ConfigError, validate_all
+from wbto.config import ConfigError, read_yaml, stop_message, validate_all
 from wbto.robots import is_available
 
 
@@ -19,14 +19,27 @@ from wbto.robots import is_available
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
-configfile: "configs/config.yaml"
-
-
 PROJECT_CFG = "configs/config.yaml"
+
+
+# configs/config.yaml is read by the project's reader first, so that a syntax error, a duplicate
+# key or a non-UTF-8 byte is reported with file, line and column (Snakemake's `configfile:` says
+# only "not valid JSON or YAML"); `configfile:` then merges --config/--configfile on top of it.
+try:
+    if os.path.exists(PROJECT_CFG):
+        read_yaml(PROJECT_CFG)
+except ConfigError as error:
+    sys.exit(stop_message(error))
+
+
+configfile: PROJECT_CFG
+
+
 try:
     CFG = validate_all(PROJECT_CFG, config=config)
 except ConfigError as error:
-    sys.exit(f"wbto: invalid configuration, nothing was run.\n{error}")
+    _overridden = bool(getattr(workflow.config_settings, "overwrite_config", None))
+    sys.exit(stop_message(error, PROJECT_CFG if _overridden else None))
 
 CONFIGS = config.get("paths", {}).get("configs", "configs")
 ALL_ROBOTS = list(CFG["robots"])

@@ -9,7 +9,10 @@ file, the key path (``jump.height``, ``phases[3].duration``), the bad value and 
 """
 from __future__ import annotations
 
+import difflib
 import json
+import math
+import re
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -29,8 +32,10 @@ class ConfigError(ValueError):
     of one-line messages, the first being the one above).
     """
 
-    def __init__(self, file, problems, key="", value=None, allowed=""):
+    def __init__(self, file, problems, key="", value=None, allowed="", line=None, column=None):
         self.file = str(file)
+        self.line = line
+        self.column = column
         self.problems = list(problems)
         self.key = key
         self.value = value
@@ -69,7 +74,15 @@ _TYPE_NAMES = {"number": "a number", "integer": "an integer", "string": "a strin
 
 
 def _show(value) -> str:
-    text = repr(value) if isinstance(value, str) else json.dumps(value, default=str)
+    if isinstance(value, float) and not math.isfinite(value):
+        text = repr(value)  # nan, inf, -inf (YAML .nan, .inf, -.inf)
+    elif isinstance(value, str):
+        text = repr(value)
+    else:
+        try:
+            text = json.dumps(value, default=str, allow_nan=True)
+        except (TypeError, ValueError):
+            text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
 
 
@@ -107,6 +120,11 @@ def _allowed(error: jsonschema.ValidationError) -> str:
     return error.message
 
 
+def _did_you_mean(name, known) -> str:
+    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'? " if close else ""
+
+
 def _problem(error: jsonschema.ValidationError, kind: str) -> tuple:
     """(key, value, allowed, message) of one schema error."""
     path = list(error.absolute_path)
@@ -117,59 +135,212 @@ def _problem(error: jsonschema.ValidationError, kind: str) -> tuple:
         key = key_path(path + [name])
         return key, None, "required", f"{key}: missing required key"
     if error.validator == "additionalProperties" and isinstance(error.instance, dict):
-        known = sorted(_properties_at(schema(kind), path))
-        extra = sorted(k for k in error.instance if k not in known)
+        declared = error.schema.get("properties") if isinstance(error.schema, dict) else None
+        known = sorted(declared) if declared else sorted(_properties_at(schema(kind), path))
+        extra = sorted((k for k in error.instance if k not in known), key=str)
         name = extra[0] if extra else "?"
         key = key_path(path + [name])
         allowed = ("allowed keys: " + ", ".join(known)) if known else "no further keys allowed"
-        return key, error.instance.get(name), allowed, f"{key}: unknown key ({allowed})"
+        hint = _did_you_mean(name, known)
+        return (key, error.instance.get(name), allowed,
+                f"{key}: unknown key ({hint}{allowed})")
     key = key_path(path) or "(top level)"
     allowed = _allowed(error)
-    return key, error.instance, allowed, f"{key} = {_show(error.instance)} is invalid: {allowed}"
+    value = error.instance
+    if isinstance(value, str) and error.validator == "type" and _FLOATISH.match(value.strip()):
+        allowed += (f" (YAML reads {value} as text: write it with a decimal point and a signed "
+                    f"exponent, e.g. 1.0e-3)")
+    return key, value, allowed, f"{key} = {_show(value)} is invalid: {allowed}"
+
+
+_FLOATISH = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
+
+
+def _resolve(root: dict, node):
+    """Follow ``$ref`` (``#/$defs/<name>``) until a plain sub-schema."""
+    seen = 0
+    while isinstance(node, dict) and "$ref" in node and seen < 20:
+        node = root.get("$defs", {}).get(node["$ref"].split("/")[-1], {})
+        seen += 1
+    return node if isinstance(node, dict) else {}
+
+
+def _schema_at(root: dict, path) -> dict:
+    """The sub-schema that applies at the instance ``path`` (follows ``properties``,
+    ``additionalProperties`` sub-schemas, ``items``/``prefixItems`` and ``$ref``)."""
+    node = _resolve(root, root)
+    for part in path:
+        if isinstance(part, int):
+            prefix = node.get("prefixItems") or []
+            node = prefix[part] if part < len(prefix) else node.get("items", {})
+        else:
+            props = node.get("properties", {})
+            if part in props:
+                node = props[part]
+            elif isinstance(node.get("additionalProperties"), dict):
+                node = node["additionalProperties"]
+            else:
+                node = {}
+        node = _resolve(root, node)
+    return node
 
 
 def _properties_at(root: dict, path) -> set:
-    """Property names that ``root`` declares at the instance ``path`` (best effort)."""
-    node = root
-    for part in path:
-        if isinstance(part, int):
-            node = node.get("items", {})
-        else:
-            node = node.get("properties", {}).get(part, {})
-        if "$ref" in node:
-            node = root["$defs"][node["$ref"].split("/")[-1]]
-    return set(node.get("properties", {}))
+    """Property names that ``root`` declares at the instance ``path``."""
+    return set(_schema_at(root, path).get("properties", {}))
+
+
+# numbers beyond this magnitude are typos or overflow in every config of this project
+MAX_MAGNITUDE = 1.0e12
+
+
+def _walk(data, path=()):
+    """(path, value, allowed) of every non-finite or absurdly large number and every non-text
+    mapping key, recursively."""
+    if isinstance(data, dict):
+        for k, v in data.items():
+            if not isinstance(k, str):
+                yield (list(path) + [str(k)], k,
+                       f"keys must be text, got {type(k).__name__} {k!r}: quote the key")
+                continue
+            yield from _walk(v, (*path, k))
+    elif isinstance(data, (list, tuple)):
+        for i, v in enumerate(data):
+            yield from _walk(v, (*path, i))
+    elif isinstance(data, bool):
+        return
+    elif isinstance(data, float) and not math.isfinite(data):
+        yield list(path), data, "must be a finite number (NaN and infinity are not allowed)"
+    elif isinstance(data, (int, float)) and abs(data) > MAX_MAGNITUDE:
+        shown = data if isinstance(data, float) else float(min(abs(data), 1e308))
+        yield list(path), shown, f"must be a finite number of magnitude <= {MAX_MAGNITUDE:g}"
+
+
+def _finite_problems(data) -> list:
+    out = []
+    for path, value, allowed in _walk(data):
+        key = key_path(path) or "(top level)"
+        out.append((key, value, allowed, f"{key} = {_show(value)} is invalid: {allowed}"))
+    return out
 
 
 def check(data, kind: str, file="<config>") -> dict:
-    """Validate an already-loaded config against its schema (and, for an experiment, its phase
-    sequence and required weights); return it or raise :class:`ConfigError`."""
-    validator = jsonschema.Draft202012Validator(schema(kind))
-    errors = sorted(validator.iter_errors(data),
-                    key=lambda e: (list(map(str, e.absolute_path)), e.validator))
-    if not errors:
-        if kind == "experiment":  # what a schema cannot express
-            _check_phases(data, file)
-            _check_weights(data, file)
+    """Validate an already-loaded config against its schema, for finite numbers and (what a
+    schema cannot express) its semantic rules; return it or raise :class:`ConfigError`."""
+    problems = _finite_problems(data)
+    bad = {p[0] for p in problems}
+    if not problems or isinstance(data, dict):
+        validator = jsonschema.Draft202012Validator(schema(kind))
+        try:
+            errors = sorted(validator.iter_errors(data),
+                            key=lambda e: (list(map(str, e.absolute_path)), e.validator))
+        except Exception as exc:  # noqa: BLE001  (e.g. a pattern applied to a non-text key)
+            raise ConfigError(file, [f"cannot be checked: {exc}"]) from exc
+        for error in errors:
+            problem = _problem(error, kind)
+            if problem[0] not in bad:
+                problems.append(problem)
+    if not problems:
+        _SEMANTIC.get(kind, lambda d, f: None)(data, file)
         return data
-    problems = [_problem(e, kind) for e in errors]
     unique = list(dict.fromkeys(p[3] for p in problems))
     key, value, allowed, _ = problems[0]
     raise ConfigError(file, unique[:MAX_REPORTED], key=key, value=value, allowed=allowed)
 
 
-def read_yaml(path) -> dict:
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """Safe YAML loader that rejects duplicate keys (naming both lines)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    hash(key)
+                except TypeError:
+                    continue  # reported by the base class as an unhashable key
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        f"while reading the mapping that starts at line "
+                        f"{node.start_mark.line + 1}", node.start_mark,
+                        f"duplicate key {key!r} (first given at line {seen[key] + 1}): each key "
+                        f"may appear once", key_node.start_mark)
+                seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+def _position(text: str, index: int) -> tuple:
+    line = text.count("\n", 0, index) + 1
+    return line, index - (text.rfind("\n", 0, index) + 1) + 1
+
+
+def parse_yaml(path):
+    """Read a YAML file (UTF-8, no duplicate keys) into Python data, or raise
+    :class:`ConfigError` naming the file, line and column of the problem."""
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(path, ["file not found"])
+        raise ConfigError(path, ["file not found" if not path.exists() else
+                                 "is not a file"])
     try:
-        data = yaml.safe_load(path.read_text())
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(path, [f"cannot be read: {exc.strerror or exc}"]) from exc
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        byte = raw[exc.start:exc.start + 1].hex()
+        raise ConfigError(path, [f"line {line}, column {column}: not valid UTF-8 (byte 0x{byte}):"
+                                 f" save the file as UTF-8"], value=f"0x{byte}",
+                          allowed="UTF-8 text", line=line, column=column) from None
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506  (a SafeLoader subclass)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        context = exc.context or ""
+        if context and exc.context_mark is not None and exc.context_mark is not mark \
+                and "line" not in context:
+            context += f" that starts at line {exc.context_mark.line + 1}"
+        what = " ".join(x for x in (exc.problem, f"({context})" if context else "") if x)
+        raise ConfigError(path, [f"{where}not valid YAML: {what}"],
+                          allowed="valid YAML", line=mark.line + 1 if mark else None,
+                          column=mark.column + 1 if mark else None) from None
+    except yaml.reader.ReaderError as exc:
+        line, column = _position(text, exc.position)
+        raise ConfigError(path, [f"line {line}, column {column}: not valid YAML: character "
+                                 f"{chr(exc.character) if isinstance(exc.character, int) else exc.character!r}"
+                                 f" is not allowed ({exc.reason})"],
+                          allowed="printable characters", line=line, column=column) from None
     except yaml.YAMLError as exc:
-        raise ConfigError(path, [f"not valid YAML: {exc}"]) from exc
+        raise ConfigError(path, [f"not valid YAML: {exc}"], allowed="valid YAML") from None
+    except RecursionError:
+        raise ConfigError(path, ["not valid YAML: nested too deeply"]) from None
+
+
+def read_yaml(path) -> dict:
+    """:func:`parse_yaml`, requiring a non-empty mapping at the top level."""
+    data = parse_yaml(path)
+    if data is None:
+        raise ConfigError(path, ["is empty: must be a mapping of keys to values"],
+                          allowed="a mapping")
     if not isinstance(data, dict):
         raise ConfigError(path, [f"must be a mapping of keys to values, got {_show(data)}"],
                           value=data, allowed="a mapping")
     return data
+
+
+def stop_message(error: ConfigError, merged_file=None) -> str:
+    """The one message the workflow stops with (no traceback). ``merged_file``: the project
+    config that --config/--configfile values were merged into, when that is the file."""
+    note = ""
+    if merged_file is not None and error.file == str(merged_file):
+        note = f"\n(checked: {merged_file} merged with --config/--configfile)"
+    return f"wbto: invalid configuration, nothing was run.\n{error}{note}"
 
 
 def load_config(path, kind: str) -> dict:
@@ -197,37 +368,102 @@ def config_dir(project_cfg: dict, project_cfg_path=None, root=None) -> Path:
     return (Path(root or Path.cwd()) / "configs").resolve()
 
 
+GRAVITY = 9.81
+MAX_KNOTS = 100000
+
+
+def _contacts_text(contacts) -> str:
+    return "[" + ", ".join(sorted(contacts)) + "]"
+
+
 def _check_phases(exp: dict, file) -> None:
+    """The phase sequence must be physically meaningful: it starts and ends in contact, a new
+    contact is made only by an impulse phase (touchdown) that keeps the previous contacts, and
+    durations are positive multiples of ``dt``."""
     dt = exp["dt"]
-    names = [p["name"] for p in exp["phases"]]
-    for i, phase in enumerate(exp["phases"]):
+    phases = exp["phases"]
+    names = [p["name"] for p in phases]
+    knots = 0
+    for i, phase in enumerate(phases):
+        here = f"phases[{i}]"
+        contacts = set(phase["contacts"])
+        prev = phases[i - 1] if i else None
+        prev_contacts = set(prev["contacts"]) if prev else set()
         if names.index(phase["name"]) != i:
-            _fail(file, f"phases[{i}].name", phase["name"], "phase names must be unique")
+            _fail(file, f"{here}.name", phase["name"], "phase names must be unique")
         if phase.get("impulse"):
             if "duration" in phase:
-                _fail(file, f"phases[{i}].duration", phase["duration"],
+                _fail(file, f"{here}.duration", phase["duration"],
                       "an impulse phase has no duration (it is one knot)")
-            if i == 0 or exp["phases"][i - 1].get("impulse"):
-                _fail(file, f"phases[{i}].impulse", True,
-                      "an impulse must follow a phase with a duration")
+            if i == 0:
+                _fail(file, f"{here}.impulse", True,
+                      "the motion cannot start with an impulse: an impulse must follow a "
+                      "phase with a duration")
+            if prev.get("impulse"):
+                _fail(file, f"{here}.impulse", True,
+                      f"two impulses in a row ({prev['name']}, {phase['name']}): an impulse "
+                      f"must follow a phase with a duration")
+            if not prev_contacts <= contacts:
+                _fail(file, f"{here}.contacts", sorted(contacts),
+                      f"an impulse keeps the contacts of the previous phase "
+                      f"'{prev['name']}' {_contacts_text(prev_contacts)} and adds the feet that "
+                      f"touch down: must include {_contacts_text(prev_contacts)}")
+            if contacts == prev_contacts:
+                _fail(file, f"{here}.contacts", sorted(contacts),
+                      f"an impulse must make a new contact: the previous phase "
+                      f"'{prev['name']}' is already in contact with {_contacts_text(contacts)}")
+            knots += 1
             continue
-        if isinstance(phase["duration"], str) and phase["duration"] != "ballistic":
-            _fail(file, f"phases[{i}].duration", phase["duration"],
+        duration = phase["duration"]
+        if isinstance(duration, str) and duration != "ballistic":
+            _fail(file, f"{here}.duration", duration,
                   "must be a number > 0 (s) or 'ballistic' (the flight time of jump.height)")
-        if not isinstance(phase["duration"], str) and not phase["duration"] > 0:
-            _fail(file, f"phases[{i}].duration", phase["duration"], "must be > 0")
-        if phase["duration"] == "ballistic":
+        if not isinstance(duration, str) and not duration > 0:
+            _fail(file, f"{here}.duration", duration, "must be > 0")
+        if duration == "ballistic":
             if exp.get("motion") != "jump" or phase["contacts"]:
-                _fail(file, f"phases[{i}].duration", "ballistic",
+                _fail(file, f"{here}.duration", "ballistic",
                       "only a flight phase (no contacts) of a jump has a ballistic duration")
-            continue
-        steps = phase["duration"] / dt
-        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
-            _fail(file, f"phases[{i}].duration", phase["duration"],
-                  f"must be a positive multiple of dt = {dt}")
-    if exp["phases"][-1].get("impulse"):
-        _fail(file, f"phases[{len(names) - 1}].impulse", True,
+            flight = 2.0 * math.sqrt(2.0 * exp["jump"]["height"] / GRAVITY)
+            steps = round(flight / dt)
+            if steps < 1:
+                _fail(file, f"{here}.duration", "ballistic",
+                      f"the flight time of jump.height = {exp['jump']['height']} "
+                      f"({flight:.4g} s) is shorter than dt = {dt}")
+        else:
+            steps = duration / dt
+            if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+                _fail(file, f"{here}.duration", duration,
+                      f"must be a positive multiple of dt = {dt} (and >= dt)")
+            steps = round(steps)
+        knots += steps
+        if knots > MAX_KNOTS:
+            _fail(file, f"{here}.duration", duration,
+                  f"the phases have more than {MAX_KNOTS} knots of dt = {dt}")
+        if i == 0 and not contacts:
+            _fail(file, f"{here}.contacts", [],
+                  "the motion must start in contact (the first phase is a flight phase)")
+        new = contacts - prev_contacts
+        if i and new:
+            if prev.get("impulse"):
+                _fail(file, f"{here}.contacts", sorted(contacts),
+                      f"after the impulse '{prev['name']}' the contacts must be among its "
+                      f"contacts {_contacts_text(prev_contacts)}")
+            _fail(file, f"{here}.contacts", sorted(contacts),
+                  f"a phase that makes a new contact ({_contacts_text(new)} after phase "
+                  f"'{prev['name']}' with {_contacts_text(prev_contacts)}) must follow an "
+                  f"impulse phase (touchdown), e.g. {{name: touchdown, impulse: true, "
+                  f"contacts: {_contacts_text(contacts)}}}")
+    last = len(phases) - 1
+    if phases[-1].get("impulse"):
+        _fail(file, f"phases[{last}].impulse", True,
               "the last phase must have a duration (an impulse cannot end the motion)")
+    if not phases[-1]["contacts"]:
+        _fail(file, f"phases[{last}].contacts", [],
+              "the motion must end in contact (the last phase is a flight phase: add a "
+              "touchdown impulse and a phase in contact)")
+    if exp.get("motion") == "jump" and all(p["contacts"] for p in phases):
+        _fail(file, "phases", names, "a jump needs a flight phase (contacts: [])")
 
 
 # weights each part of an experiment needs: (condition on the experiment, weight key)
@@ -249,7 +485,15 @@ REQUIRED_WEIGHTS = (
 )
 
 
+KNOWN_WEIGHTS = tuple(sorted({k for _, keys in REQUIRED_WEIGHTS for k in keys}))
+
+
 def _check_weights(exp: dict, file) -> None:
+    for key in exp.get("weights", {}):
+        if key not in KNOWN_WEIGHTS:
+            _fail(file, f"weights.{key}", exp["weights"][key],
+                  f"unknown weight ({_did_you_mean(key, KNOWN_WEIGHTS)}"
+                  f"allowed keys: {', '.join(KNOWN_WEIGHTS)})")
     for applies, keys in REQUIRED_WEIGHTS:
         if applies(exp):
             for key in keys:
@@ -258,19 +502,192 @@ def _check_weights(exp: dict, file) -> None:
                           "missing: a number >= 0 is required by the experiment's terms")
 
 
+def _check_regex(file, key, pattern) -> None:
+    try:
+        re.compile(pattern)
+    except re.error as exc:
+        _fail(file, key, pattern, f"must be a valid regular expression ({exc})")
+
+
+def _check_experiment(exp: dict, file) -> None:
+    try:
+        from wbto.problems import BUILDERS
+    except ImportError:  # pragma: no cover  (the solver stack is not installed)
+        BUILDERS = None
+    if BUILDERS is not None and exp["motion"] not in BUILDERS:
+        _fail(file, "motion", exp["motion"],
+              f"no problem builder for this motion (implemented: {', '.join(sorted(BUILDERS))})")
+    _check_phases(exp, file)
+    _check_weights(exp, file)
+    for block in ("posture_weights", "touchdown_weights", "terminal_weights"):
+        for pattern in (exp.get(block) or {}).get("joint_overrides", {}):
+            _check_regex(file, f"{block}.joint_overrides.{pattern}", pattern)
+
+
+def _check_robot(cfg: dict, file) -> None:
+    for joint, spec in (cfg.get("joint_limits") or {}).items():
+        pos = spec.get("position")
+        if pos is not None and pos[0] > pos[1]:
+            _fail(file, f"joint_limits.{joint}.position", pos, "must be [lower, upper] with "
+                  "lower <= upper (rad)")
+
+
+def _check_solver(cfg: dict, file) -> None:
+    reg = cfg.get("regularization") or {}
+    lo, hi = reg.get("min"), reg.get("max")
+    if lo is not None and hi is not None and lo > hi:
+        _fail(file, "regularization.min", lo, f"must be <= regularization.max = {hi}")
+    init = reg.get("initial")
+    if init is not None and hi is not None and init > hi:
+        _fail(file, "regularization.initial", init, f"must be <= regularization.max = {hi}")
+    armijo = (cfg.get("line_search") or {}).get("armijo")
+    if armijo is not None and armijo[0] >= armijo[1]:
+        _fail(file, "line_search.armijo", armijo, "must be [lower, upper] with lower < upper")
+
+
+def _check_controller(cfg: dict, file) -> None:
+    for robot, spec in ((cfg.get("gains") or {}).get("robots") or {}).items():
+        for pattern in spec.get("joints", {}):
+            _check_regex(file, f"gains.robots.{robot}.joints.{pattern}", pattern)
+
+
+_SEMANTIC = {"experiment": _check_experiment, "robot": _check_robot, "solver": _check_solver,
+             "controller": _check_controller}
+
+
+# ---------------------------------------------------------------- robot models
+
+_MODELS: dict = {}
+
+
+def _file_stamp(path: Path) -> tuple:
+    st = path.stat()
+    return (str(path), st.st_mtime_ns, st.st_size)
+
+
+def _urdf_model(urdf: Path, cfg_file, key: str):
+    """The full free-flyer Pinocchio model of ``urdf`` (loaded once per file version)."""
+    import pinocchio as pin
+
+    from wbto.robots.loader import _rename_clashing_fixed_joint_frames
+
+    stamp = _file_stamp(urdf)
+    if stamp not in _MODELS:
+        try:
+            model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+            _rename_clashing_fixed_joint_frames(model)
+        except Exception as exc:  # noqa: BLE001  (Pinocchio raises several kinds)
+            _MODELS[stamp] = exc
+        else:
+            _MODELS[stamp] = model
+    model = _MODELS[stamp]
+    if isinstance(model, Exception):
+        _fail(cfg_file, key, str(urdf), f"Pinocchio cannot load this URDF: "
+              f"{str(model).strip().splitlines()[0] if str(model).strip() else type(model).__name__}")
+    return model
+
+
+def _srdf_info(model, srdf: Path, cfg_file, need_rotor: bool):
+    """(reference configuration names) of the SRDF, after checking it loads."""
+    import pinocchio as pin
+
+    stamp = _file_stamp(srdf) + (id(model), need_rotor)
+    if stamp not in _MODELS:
+        try:
+            copy = pin.Model(model)
+            pin.loadReferenceConfigurations(copy, str(srdf), False)
+            names = [entry.key() for entry in copy.referenceConfigurations]
+            if need_rotor:
+                pin.loadRotorParameters(copy, str(srdf), False)
+        except Exception as exc:  # noqa: BLE001
+            _MODELS[stamp] = exc
+        else:
+            _MODELS[stamp] = names
+    info = _MODELS[stamp]
+    if isinstance(info, Exception):
+        _fail(cfg_file, "srdf", str(srdf), f"Pinocchio cannot load this SRDF: "
+              f"{str(info).strip().splitlines()[0] if str(info).strip() else type(info).__name__}")
+    return info
+
+
+def _one_dof_joints(model) -> list:
+    return [model.names[j] for j in range(2, model.njoints)
+            if model.joints[j].nq == 1 and model.joints[j].nv == 1]
+
+
+def _check_joint(file, key, name, joints) -> None:
+    if name not in joints:
+        hint = _did_you_mean(name, joints)
+        _fail(file, key, name, f"not a one-dof joint of the URDF ({hint}joints: "
+              f"{', '.join(joints[:8])}{', ...' if len(joints) > 8 else ''})")
+
+
+def check_robot_model(cfg: dict, file):
+    """Check the robot config against its URDF/SRDF: files exist and load, sole frames and
+    joint names exist, the SRDF configuration exists. Returns the full Pinocchio model, or None
+    when the robot's description is absent from this machine (it is then skipped)."""
+    from wbto.robots.loader import RobotUnavailable, robot_root
+
+    try:
+        root = robot_root(cfg)
+    except RobotUnavailable:
+        return None
+    except OSError as exc:
+        key = "dir_env" if cfg.get("source") == "directory" else "urdf"
+        raise ConfigError(file, [f"{key}: {exc}"], key=key, value=None,
+                          allowed="the folder of the robot description") from None
+    urdf = root / cfg["urdf"]
+    if not urdf.is_file():
+        _fail(file, "urdf", cfg["urdf"], f"no such file {urdf}")
+    model = _urdf_model(urdf, file, "urdf")
+    joints = _one_dof_joints(model)
+    frames = [f.name for f in model.frames]
+    for side, spec in cfg["feet"].items():
+        if not model.existFrame(spec["frame"]):
+            hint = _did_you_mean(spec["frame"], frames)
+            _fail(file, f"feet.{side}.frame", spec["frame"],
+                  f"not a frame of {urdf.name} ({hint}e.g. the link names)")
+    for name in (cfg["nominal"].get("joints") or {}):
+        _check_joint(file, f"nominal.joints.{name}", name, joints)
+    for name in (cfg.get("joint_limits") or {}):
+        _check_joint(file, f"joint_limits.{name}", name, joints)
+    for reduction, names in cfg["reductions"].items():
+        for i, name in enumerate(names):
+            _check_joint(file, f"reductions.{reduction}[{i}]", name, joints)
+    need_rotor = (cfg.get("rotor_inertia") or {}).get("source") == "srdf"
+    if "srdf" in cfg:
+        srdf = root / cfg["srdf"]
+        if not srdf.is_file():
+            _fail(file, "srdf", cfg["srdf"], f"no such file {srdf}")
+        configurations = _srdf_info(model, srdf, file, need_rotor)
+        wanted = cfg["nominal"].get("srdf_configuration")
+        if wanted is not None and wanted not in configurations:
+            _fail(file, "nominal.srdf_configuration", wanted,
+                  f"not a configuration of {srdf.name} (it has: "
+                  f"{', '.join(configurations) or 'none'})")
+    return model
+
+
 def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = None,
                  root=None) -> dict:
     """Validate config.yaml (or the already-merged ``config`` dict) and every config it names.
 
+    Besides each file's schema: ids match file names, the experiment's reduction exists for every
+    robot, the URDF/SRDF files load (Pinocchio, once per file) and name the configured frames and
+    joints, controller joint patterns are valid, the MuJoCo step is not longer than a knot.
+
     Returns ``{"project": ..., "robots": {name: cfg}, "experiments": {...}, "solvers": {...},
-    "controllers": {...}, "simulation": cfg or None, "config_dir": Path}``. Raises
-    :class:`ConfigError` on the first file with problems.
+    "controllers": {...}, "simulation": cfg or None, "config_dir": Path, "available": {robot:
+    bool}}``. Raises :class:`ConfigError` on the first file with problems.
     """
     file = str(project_cfg_path)
     project = check(read_yaml(project_cfg_path) if config is None else dict(config), "project", file)
     cdir = config_dir(project, project_cfg_path, root)
     out = {"project": project, "config_dir": cdir, "robots": {}, "experiments": {},
-           "solvers": {}, "controllers": {}, "simulation": None}
+           "solvers": {}, "controllers": {}, "simulation": None, "available": {}}
+    if not cdir.is_dir():
+        _fail(file, "paths.configs", str((project.get("paths") or {}).get("configs", cdir)),
+              f"the configs folder {cdir} does not exist")
 
     def sub(folder, name, kind, key):
         path = cdir / folder / f"{name}.yaml"
@@ -282,8 +699,11 @@ def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = N
             _fail(path, field, cfg.get(field), f"must equal the file name '{name}'")
         return cfg
 
+    models = {}
     for i, name in enumerate(project["robots"]):
-        out["robots"][name] = sub("robots", name, "robot", f"robots[{i}]")
+        cfg = out["robots"][name] = sub("robots", name, "robot", f"robots[{i}]")
+        models[name] = check_robot_model(cfg, cdir / "robots" / f"{name}.yaml")
+        out["available"][name] = models[name] is not None
     for i, name in enumerate(project["experiments"]):
         exp = sub("experiments", name, "experiment", f"experiments[{i}]")
         path = cdir / "experiments" / f"{name}.yaml"
@@ -295,13 +715,30 @@ def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = N
     for i, name in enumerate(project["solvers"]):
         out["solvers"][name] = sub("solvers", name, "solver", f"solvers[{i}]")
     for i, name in enumerate(project["controllers"]):
-        out["controllers"][name] = sub("controllers", name, "controller", f"controllers[{i}]")
+        ctrl = out["controllers"][name] = sub("controllers", name, "controller",
+                                              f"controllers[{i}]")
+        path = cdir / "controllers" / f"{name}.yaml"
+        for robot, spec in ((ctrl.get("gains") or {}).get("robots") or {}).items():
+            model = models.get(robot)
+            if model is None:
+                continue
+            joints = _one_dof_joints(model)
+            for pattern in spec.get("joints", {}):
+                if not any(re.fullmatch(pattern, j) for j in joints):
+                    _fail(path, f"gains.robots.{robot}.joints.{pattern}", pattern,
+                          f"matches no joint of {robot} (re.fullmatch; joints: "
+                          f"{', '.join(joints[:6])}, ...)")
     if project["controllers"]:
         sim = cdir / "simulation.yaml"
         if not sim.is_file():
             _fail(file, "controllers", project["controllers"],
                   f"simulating needs {sim}, which does not exist")
         out["simulation"] = load_config(sim, "simulation")
+        sim_dt = out["simulation"].get("dt")
+        for name, exp in out["experiments"].items():
+            if sim_dt is not None and sim_dt > exp["dt"]:
+                _fail(sim, "dt", sim_dt, f"must be <= the knot step dt = {exp['dt']} of "
+                      f"experiment {name}")
     vs = project.get("validation_solver")
     if vs is not None and vs not in project["solvers"]:
         _fail(file, "validation_solver", vs, "must be one of solvers: " + ", ".join(project["solvers"]))

@@ -102,32 +102,54 @@ def example_robot_data_dir() -> Path:
 def robot_root(robot_cfg: dict) -> Path:
     """Folder against which the config's ``urdf``/``srdf`` paths resolve.
 
-    Raises :class:`RobotUnavailable` when the folder does not exist.
+    Raises :class:`RobotUnavailable` when the description is absent from this machine (the
+    variable ``dir_env`` is unset or names a path that does not exist, and ``default_dir`` does
+    not exist): its targets are skipped. Raises :class:`FileNotFoundError` (or
+    :class:`NotADirectoryError`) when a folder is given but is not a robot description (no URDF
+    in it): that is a configuration error, not a skip.
     """
     source = robot_cfg["source"]
+    name = robot_cfg.get("name", "robot")
+    urdf = robot_cfg.get("urdf", "")
     if source == "example-robot-data":
-        return example_robot_data_dir()
+        path = example_robot_data_dir()
+        if urdf and not (path / urdf).is_file():
+            raise FileNotFoundError(f"robot '{name}': example-robot-data has no {urdf} "
+                                    f"({path / urdf} does not exist)")
+        return path
     if source == "directory":
         env = robot_cfg.get("dir_env")
         if env and os.environ.get(env):
-            path = Path(os.environ[env]).expanduser().resolve()
+            raw = os.environ[env]
+            path = Path(raw).expanduser().resolve()
+            if not path.exists():
+                raise RobotUnavailable(f"robot '{name}': {env}={raw} does not exist")
             if not path.is_dir():
-                raise RobotUnavailable(f"{env}={os.environ[env]} is not a folder")
-            return path
-        path = (PROJECT_ROOT / robot_cfg["default_dir"]).resolve()
-        if path.is_dir():
-            return path
-        raise RobotUnavailable(
-            f"robot '{robot_cfg['name']}': set {env} to the folder of its URDF "
-            f"(default {robot_cfg['default_dir']} does not exist)")
+                raise NotADirectoryError(f"robot '{name}': {env}={raw} is not a folder (set "
+                                         f"{env} to the folder that contains {urdf})")
+            origin = f"{env}={raw}"
+        else:
+            path = (PROJECT_ROOT / robot_cfg["default_dir"]).resolve()
+            if not path.is_dir():
+                raise RobotUnavailable(
+                    f"robot '{name}': set {env} to the folder of its URDF "
+                    f"(default {robot_cfg['default_dir']} does not exist)")
+            origin = f"the default folder {path} ({env} is not set)"
+        if urdf and not (path / urdf).is_file():
+            raise FileNotFoundError(
+                f"robot '{name}': {origin} has no {urdf} ({path / urdf} does not exist); set "
+                f"{env} to the folder that contains {urdf}, or unset it to skip {name}")
+        return path
     raise ValueError(f"robots.source: unknown value '{source}'")
 
 
 def is_available(robot_cfg: dict) -> bool:
+    """True when the robot's description folder and URDF exist. A folder that exists but has
+    no URDF is not available either; :func:`wbto.config.validate_all` reports it as an error."""
     try:
         robot_root(robot_cfg)
         return True
-    except RobotUnavailable:
+    except (RobotUnavailable, OSError):
         return False
 
 
