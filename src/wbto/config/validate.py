@@ -139,7 +139,7 @@ def _problem(error: jsonschema.ValidationError, kind: str) -> tuple:
         known = sorted(declared) if declared else sorted(_properties_at(schema(kind), path))
         extra = sorted((k for k in error.instance if k not in known), key=str)
         name = extra[0] if extra else "?"
-        key = key_path(path + [name])
+        key = key_path(path + [str(name)])
         allowed = ("allowed keys: " + ", ".join(known)) if known else "no further keys allowed"
         hint = _did_you_mean(name, known)
         return (key, error.instance.get(name), allowed,
