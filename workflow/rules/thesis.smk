@@ -35,6 +35,9 @@ rule thesis:
                  "figures and tables build without it: snakemake --cores 2 results" | tee {log} >&2
             exit 1
         fi
+        # reproducible output: the date of the last commit (or 0) instead of the build time
+        export SOURCE_DATE_EPOCH="$(git log -1 --format=%ct 2>/dev/null || echo 0)"
+        export FORCE_SOURCE_DATE=1
         cd thesis && {params.latexmk} -outdir={params.outdir} thesis.tex > ../{log} 2>&1 \
             || {{ echo "wbto: latexmk failed, see {log}" >&2; tail -n 30 ../{log} >&2; exit 1; }}
         """
