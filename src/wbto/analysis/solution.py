@@ -191,3 +191,78 @@ def jump_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
             "velocity_limit_exceeded": over,
             "largest_velocity_excess": (max(over.items(), key=lambda kv: kv[1]) if over
                                         else None)}
+
+
+APEX_RELATIVE_TOLERANCE = 0.20
+"""Apex height of the soles: within 20 % of the requested ``jump.height``."""
+LANDING_TOLERANCE_M = 0.01
+"""Landing: horizontal displacement of the soles at the touchdown within 1 cm of
+``jump.length``, and every sole within 1 cm (horizontal) of its planned landing placement."""
+TOUCHDOWN_HEIGHT_TOLERANCE_M = 0.002
+"""Touchdown: every sole within 2 mm of the ground at the impulse knot."""
+FINAL_VELOCITY_TOLERANCE = 0.05
+"""The plan ends at rest: largest |v| of the last state below 0.05 (m/s, rad/s)."""
+
+
+def _entry(measured, requested, tolerance, ok, unit=""):
+    return {"measured": measured, "requested": requested, "tolerance": tolerance,
+            "unit": unit, "ok": bool(ok)}
+
+
+def _within(measured, requested, tolerance) -> bool:
+    return measured is not None and bool(np.isfinite(measured)) and \
+        abs(measured - requested) <= tolerance
+
+
+def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tuple:
+    """(``task_achieved``, ``task_errors``): what the plan achieves against what the config
+    asked, from the reports already in the solution metadata ``meta`` (``status``,
+    ``physics_check``, ``final_state``, ``touchdown``, ``jump``) and the saved sole positions.
+
+    Every task: the solver converged and the physics check passed. Jumps (``task.kind ==
+    "jump"``) also: the apex height of the soles (within :data:`APEX_RELATIVE_TOLERANCE` of
+    ``jump.height``), the horizontal displacement of the soles at the first touchdown against
+    ``jump.length`` and the largest placement error at a touchdown (both within
+    :data:`LANDING_TOLERANCE_M`), the largest sole height at a touchdown
+    (:data:`TOUCHDOWN_HEIGHT_TOLERANCE_M`) and the final rest (largest |v| below
+    :data:`FINAL_VELOCITY_TOLERANCE`). Each entry of ``task_errors``: ``measured``,
+    ``requested``, ``tolerance``, ``unit``, ``ok``; a value that is missing or not finite is not
+    ``ok``. ``task_achieved`` is true when every entry is ``ok``."""
+    errors = {"status": _entry(meta.get("status"), "converged", None,
+                               meta.get("status") == "converged")}
+    passed = (meta.get("physics_check") or {}).get("passed")
+    errors["physics_check_passed"] = _entry(passed, True, None, passed is True)
+    task = desc.get("task") or {}
+    if task.get("kind") == "jump":
+        jump = meta.get("jump") or {}
+        height = float(task["height"])
+        apex = jump.get("apex_height_m")
+        errors["apex_height_m"] = _entry(apex, height, APEX_RELATIVE_TOLERANCE * height,
+                                         _within(apex, height, APEX_RELATIVE_TOLERANCE * height),
+                                         "m")
+        touchdown = meta.get("touchdown") or []
+        disp = None
+        if touchdown and arrays is not None:
+            k = touchdown[0]["knot"]
+            feet = list(touchdown[0]["feet"])
+            disp = float(np.mean([np.asarray(arrays[f"foot_{f}"])[k, 0]
+                                  - np.asarray(arrays[f"foot_{f}"])[0, 0] for f in feet]))
+        length = float(task["length"])
+        errors["landing_displacement_m"] = _entry(disp, length, LANDING_TOLERANCE_M,
+                                                  _within(disp, length, LANDING_TOLERANCE_M),
+                                                  "m")
+        place = jump.get("landing_error_m")
+        errors["landing_placement_error_m"] = _entry(place, 0.0, LANDING_TOLERANCE_M,
+                                                     _within(place, 0.0, LANDING_TOLERANCE_M),
+                                                     "m")
+        heights = [ft["height_m"] for td in touchdown for ft in td["feet"].values()]
+        td_h = max(heights, key=abs) if heights else None
+        errors["touchdown_height_m"] = _entry(td_h, 0.0, TOUCHDOWN_HEIGHT_TOLERANCE_M,
+                                              _within(td_h, 0.0, TOUCHDOWN_HEIGHT_TOLERANCE_M),
+                                              "m")
+        vmax = (meta.get("final_state") or {}).get("max_abs_velocity")
+        errors["final_max_abs_velocity"] = _entry(
+            vmax, 0.0, FINAL_VELOCITY_TOLERANCE,
+            vmax is not None and bool(np.isfinite(vmax)) and vmax < FINAL_VELOCITY_TOLERANCE,
+            "m/s, rad/s")
+    return all(e["ok"] for e in errors.values()), errors

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import json
+import math
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -9,7 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.solution import (final_state_report, jump_report, kinematics, limit_excess,
-                                 stability_violation, stage_wrenches, touchdown_report)
+                                 stability_violation, stage_wrenches, task_achievement,
+                                 touchdown_report)
 from ..config import load_config
 from ..problems import build_problem, initial_guess
 from ..provenance import provenance
@@ -17,7 +20,8 @@ from ..robots import load_robot
 from ..solvers import BoxFDDP, SolverSettings
 from ..simulation.physics_check import newton_euler_residual
 from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
-from .io import write_json, write_npz
+from ..solvers.qp_backend import BUILD as QP_BUILD
+from .io import atomic_write, write_json, write_npz
 
 MODES = ("penalty", "constrained")
 PENALTY_CONFIG = Path(__file__).resolve().parents[3] / "configs" / "solvers" / "penalty.yaml"
@@ -128,11 +132,122 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
     meta["physics_check"] = physics
     if hasattr(result, "qp_iterations"):
         meta["qp_iterations"] = result.qp_iterations
+        meta["qp_backend"] = QP_BUILD
         meta["warm_start"] = result.warm_start
         meta["constraint_violation_per_kind"] = result.violation_per_kind
-        if result.diagnostics:
-            meta["diagnostics"] = result.diagnostics
+    if result.diagnostics:
+        meta["diagnostics"] = result.diagnostics
+    meta["task_achieved"], meta["task_errors"] = task_achievement(desc, meta, arrays)
     return arrays, meta
+
+
+def fallback_results(desc, solver_cfg, problem, result, error) -> tuple:
+    """(arrays, metadata) when the analysis of a failed solve raises (e.g. on a non-finite
+    trajectory): the solver's outcome, the states and torques, and the error."""
+    us = [u if len(u) else np.zeros(len(desc["torque_bounds"]["lower"])) for u in result.us]
+    arrays = {"t": np.concatenate([[0.0], np.cumsum([s.dt for s in problem.stages])]),
+              "xs": np.array(result.xs, float), "us": np.array(us, float),
+              "knot_kind": np.array([s.kind for s in problem.stages])}
+    meta = {"status": result.status, "iterations": result.iterations, "cost": result.cost,
+            "stop_criterion": {"text": result.message, "value": result.stop,
+                               "tolerance": float(solver_cfg["stop_tolerance"])},
+            "solve_time_s": result.timings.get("total", 0.0),
+            "max_dynamics_gap": result.max_gap,
+            "actuated_joints": desc["robot"]["actuated_joints"],
+            "robot": {"name": desc["robot"]["name"], "reduction": desc["robot"]["reduction"]},
+            "experiment": desc["experiment"], "chapter": desc["chapter"],
+            "solver": solver_cfg["name"], "dt": desc["dt"], "knots": problem.horizon,
+            "history": result.history, "diagnostics": dict(result.diagnostics),
+            "analysis_error": f"{type(error).__name__}: {error}"}
+    if getattr(result, "warm_start", None):
+        meta["warm_start"] = result.warm_start
+    meta["task_achieved"], meta["task_errors"] = task_achievement(desc, meta)
+    return arrays, meta
+
+
+def finite_json(obj, path="") -> tuple:
+    """(copy of ``obj`` with every non-finite float replaced by ``None``, the JSON paths of
+    those floats, e.g. ``cost`` or ``history[3].stop``): the solution JSON stays strict JSON."""
+    bad = []
+
+    def walk(o, p):
+        if isinstance(o, dict):
+            return {k: walk(v, f"{p}.{k}" if p else str(k)) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [walk(v, f"{p}[{i}]") for i, v in enumerate(o)]
+        if isinstance(o, np.ndarray):
+            return walk(o.tolist(), p)
+        if isinstance(o, (np.bool_,)):
+            return bool(o)
+        if isinstance(o, (np.integer,)):
+            return int(o)
+        if isinstance(o, (float, np.floating)):
+            if not math.isfinite(float(o)):
+                bad.append(p)
+                return None
+            return float(o)
+        return o
+
+    return walk(obj, path), bad
+
+
+def _converged_same(json_path, npz_path, meta) -> bool:
+    """Does ``json_path`` (with ``npz_path``) hold a converged solution of the same problem
+    with the same solver settings (``problem_config_sha256``, ``config_sha256``)?"""
+    try:
+        old = json.loads(Path(json_path).read_text())
+    except (OSError, ValueError):
+        return False
+    return (Path(npz_path).exists() and old.get("status") == "converged"
+            and old.get("problem_config_sha256") == meta["problem_config_sha256"]
+            and old.get("config_sha256") == meta["config_sha256"])
+
+
+def output_paths(out_npz, out_json) -> dict:
+    """Where a solve writes: the outputs, ``{solver}.failed.npz/.json`` next to them (a result
+    that did not converge while a valid one of the same problem exists), and the copy of the
+    last converged outputs in ``.valid/`` (Snakemake deletes a rule's outputs before running
+    it, so this copy is what a failed re-run restores)."""
+    out_npz, out_json = Path(out_npz), Path(out_json)
+    keep = out_json.parent / ".valid"
+    return {"npz": out_npz, "json": out_json,
+            "failed_npz": out_npz.with_name(f"{out_npz.stem}.failed.npz"),
+            "failed_json": out_json.with_name(f"{out_json.stem}.failed.json"),
+            "valid_npz": keep / out_npz.name, "valid_json": keep / out_json.name}
+
+
+def write_solution(out_npz, out_json, arrays, meta) -> str:
+    """Write a solve's outputs without overwriting a valid solution (docs/data-format.md).
+
+    A converged result (or one with no valid predecessor) goes to the outputs; a converged one
+    is also copied to ``.valid/`` and removes a stale ``.failed`` pair. A result that did not
+    converge while the outputs, or their copy in ``.valid/``, hold a converged solution of the
+    same problem and solver settings goes to ``{solver}.failed.npz/.json``; the valid one stays
+    (restored from ``.valid/`` when Snakemake has deleted the outputs). Returns ``outputs``,
+    ``failed`` (outputs kept) or ``failed, restored`` (outputs restored from ``.valid/``)."""
+    p = output_paths(out_npz, out_json)
+    meta, bad = finite_json(meta)
+    meta["nonfinite_fields"] = list(meta.get("nonfinite_fields") or []) + bad
+    if meta["status"] != "converged":
+        for src in ("", "valid_"):
+            if _converged_same(p[f"{src}json"], p[f"{src}npz"], meta):
+                meta["valid_solution_kept"] = str(p["json"])
+                write_npz(p["failed_npz"], arrays)
+                write_json(p["failed_json"], meta)
+                if src:
+                    for ext in ("npz", "json"):
+                        atomic_write(p[ext], lambda f, s=p[f"valid_{ext}"]: f.write(
+                            Path(s).read_bytes()))
+                    return "failed, restored"
+                return "failed"
+    write_npz(p["npz"], arrays)
+    write_json(p["json"], meta)
+    if meta["status"] == "converged":
+        p["valid_json"].parent.mkdir(parents=True, exist_ok=True)
+        for ext in ("npz", "json"):
+            atomic_write(p[f"valid_{ext}"], lambda f, s=p[ext]: f.write(Path(s).read_bytes()))
+            p[f"failed_{ext}"].unlink(missing_ok=True)
+    return "outputs"
 
 
 def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=None,
@@ -151,13 +266,30 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     if solver_cfg["name"] == "constrained" and warm_start_solution:
         warm = load_warm_start(*warm_start_solution, desc)
     robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg, warm)
-    arrays, meta = results(desc, solver_cfg, robot, problem, result)
+    try:
+        with np.errstate(all="ignore"):
+            arrays, meta = results(desc, solver_cfg, robot, problem, result)
+    except Exception as err:  # only a failed solve may break the analysis
+        if result.status == "converged":
+            raise
+        arrays, meta = fallback_results(desc, solver_cfg, problem, result, err)
     used = [solver_cfg] + ([penalty_cfg] if solver_cfg["name"] == "constrained" else [])
     meta.update(provenance(desc["provenance"]["config_sha256"], *used))
     meta["problem_config_sha256"] = desc["provenance"]["config_sha256"]
-    write_npz(out_npz, arrays)
-    write_json(out_json, meta)
+    raw = meta
+    meta, bad = finite_json(raw)
+    meta["nonfinite_fields"] = bad
+    where = write_solution(out_npz, out_json, arrays, meta)
+    cost, gap = float(raw["cost"]), float(raw["max_dynamics_gap"])
     print(f"[solve] status {meta['status']} after {meta['iterations']} iterations, cost "
-          f"{meta['cost']:.6g}, gap {meta['max_dynamics_gap']:.1e}, "
+          f"{cost:.6g}, gap {gap:.1e}, task achieved {meta['task_achieved']}, "
           f"{time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+    if meta.get("diagnostics"):
+        print(f"[solve] diagnostics: {meta['diagnostics']}", file=sys.stderr, flush=True)
+    if where != "outputs":
+        p = output_paths(out_npz, out_json)
+        print(f"[solve] not converged: written to {p['failed_json']} (+ npz); the converged "
+              f"solution of the same problem in {p['json']} is kept"
+              + (" (restored from .valid/)" if "restored" in where else ""),
+              file=sys.stderr, flush=True)
     return meta

@@ -28,7 +28,9 @@ of the stage Lagrangians with the QP multipliers) below ``stop_tolerance``. Stat
 ``infeasible`` needs a certificate: stage QPs that are primal infeasible (checked by an LP when
 ProxQP does not solve them) while the violation cannot be reduced; the result then names the
 knots and constraint kinds concerned. A line search that stalls without such a certificate
-raises the regularisation until it ends as ``diverged``.
+raises the regularisation until it ends as ``diverged``. Faults as in :mod:`wbto.solvers.fddp`
+(status ``numerical_failure``, :mod:`wbto.solvers.faults`), plus: non-finite stage-QP data or
+solution, and an exception raised by ProxQP or the LP check (``where: stage_qp``).
 """
 from __future__ import annotations
 
@@ -39,7 +41,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linprog
 
-from .fddp import BoxFDDP, SolverResult, SolverSettings
+from .faults import NUMERICAL_FAILURE, NumericalFailure, check_finite, check_settings
+from .fddp import SETTINGS_CHECKED, BoxFDDP, SolverResult, SolverSettings
 from .qp_backend import BUILD as QP_BUILD
 from .qp_backend import proxqp
 
@@ -233,7 +236,12 @@ class ConstrainedFDDP(BoxFDDP):
                 Quu = d.Luu + d.Fu.T @ Vxx_reg @ d.Fu + reg * np.eye(nu)
                 Qux = d.Lxu.T + d.Fu.T @ Vxx_reg @ d.Fx
                 Quu = 0.5 * (Quu + Quu.T)
-                np.linalg.cholesky(Quu)  # raises LinAlgError when not positive definite
+                check_finite("backward", t, Qu=Qu, Quu=Quu, Qux=Qux)
+                try:
+                    np.linalg.cholesky(Quu)  # raises LinAlgError when not positive definite
+                except np.linalg.LinAlgError:
+                    self.last_failure = (t, "Cholesky factorisation of Quu failed")
+                    raise
                 rows = self._stage_rows(t, us, fs)
                 lb, ub = self.lower[t] - us[t], self.upper[t] - us[t]
                 lb, ub = np.minimum(lb, 0.0), np.maximum(ub, 0.0)
@@ -242,13 +250,27 @@ class ConstrainedFDDP(BoxFDDP):
                 big = 1e20
                 lbq = np.where(np.isfinite(lb), lb, -big)
                 ubq = np.where(np.isfinite(ub), ub, big)
-                if m:
-                    Cu, Cx, lo, hi, kinds = rows
-                    lo = np.where(np.isfinite(lo), lo, -big)
-                    hi = np.where(np.isfinite(hi), hi, big)
-                    kt, zc, zb, status = self._solve_qp(Quu, Qu, Cu, lo, hi, lbq, ubq)
-                else:
-                    kt, zc, zb, status = self._solve_qp(Quu, Qu, None, None, None, lbq, ubq)
+                lbq[np.isnan(lb)] = np.nan  # NaN bounds stay NaN: reported below
+                ubq[np.isnan(ub)] = np.nan
+                try:
+                    if m:
+                        Cu, Cx, lo, hi, kinds = rows
+                        check_finite("stage_qp", t, Cu=Cu, Cx=Cx, g_lower=lo[~np.isinf(lo)],
+                                     g_upper=hi[~np.isinf(hi)])
+                        lo = np.where(np.isfinite(lo), lo, -big)
+                        hi = np.where(np.isfinite(hi), hi, big)
+                        check_finite("stage_qp", t, u_lower=lbq, u_upper=ubq)
+                        kt, zc, zb, status = self._solve_qp(Quu, Qu, Cu, lo, hi, lbq, ubq)
+                    else:
+                        check_finite("stage_qp", t, u_lower=lbq, u_upper=ubq)
+                        kt, zc, zb, status = self._solve_qp(Quu, Qu, None, None, None, lbq,
+                                                            ubq)
+                except NumericalFailure:
+                    raise
+                except Exception as err:  # ProxQP (C++), HiGHS: a fault, not a traceback
+                    raise NumericalFailure("stage_qp", t, [], f"stage QP at knot {t} raised "
+                                           f"{type(err).__name__}: {err}") from None
+                check_finite("stage_qp", t, du=kt, z=zc, z_box=zb)
                 tqp += time.perf_counter() - q0
                 if status != "SOLVED":
                     self.qp_failures.append((t, status, rows[4] if m else []))
@@ -275,6 +297,7 @@ class ConstrainedFDDP(BoxFDDP):
                     Kt = np.linalg.lstsq(KKT, rhs, rcond=None)[0][:nu]
                 else:
                     Kt = -np.linalg.solve(Quu, Qux)
+                check_finite("backward", t, K=Kt)
                 k[t], K[t] = kt, Kt
                 Vx[t] = Qx + Kt.T @ Qu
                 Vxx_t = Qxx + Kt.T @ Quu @ Kt + Kt.T @ Qux + Qux.T @ Kt
@@ -283,7 +306,8 @@ class ConstrainedFDDP(BoxFDDP):
                 dq += kt @ Quu @ kt
                 grad = Qu + zb + (Cu.T @ zc if m else 0.0)
                 stop += float(grad @ grad)
-            if not np.all(np.isfinite(Vx[t])):
+            if not (np.all(np.isfinite(Vx[t])) and np.all(np.isfinite(Vxx[t]))):
+                self.last_failure = (t, "non-finite value function (Vx, Vxx)")
                 raise np.linalg.LinAlgError("non-finite value function")
             if not feasible:
                 Vx[t] = Vx[t] + Vxx[t] @ fs[t]
@@ -296,20 +320,69 @@ class ConstrainedFDDP(BoxFDDP):
     def solve(self, xs_init=None, us_init=None, callback=None) -> SolverResult:
         s = self.settings
         prob = self.problem
-        xs, us, cost, fs, max_gap, feasible = self._start(xs_init, us_init)
+        self.diagnostics = {}
+        self.last_failure, self.trial_fault = (None, "rejected steps"), None
+        self.qp_failures = []
+        start = time.perf_counter()
+        try:
+            check_settings(s, SETTINGS_CHECKED + ("violation_tolerance", "qp_tolerance",
+                                                  "elastic_weight", "active_tolerance"))
+            xs, us, cost, fs, max_gap, feasible = self._start(xs_init, us_init)
+            viol_sum, viol_max, _ = self._violation(self.datas, self.terminal_data)
+            check_finite("initial", None, constraints=viol_sum)
+        except NumericalFailure as err:
+            xs = [np.asarray(x, float) for x in xs_init] if xs_init is not None \
+                else [np.array(prob.x0, float)] * (prob.horizon + 1)
+            us = [np.asarray(u, float) for u in us_init] if us_init is not None \
+                else [np.zeros(st.nu) for st in prob.stages]
+            self.timings["total"] = time.perf_counter() - start
+            result = SolverResult(
+                status=NUMERICAL_FAILURE, xs=xs, us=us,
+                K=[np.zeros((st.nu, st.ndx)) for st in prob.stages],
+                k=[np.zeros(st.nu) for st in prob.stages], iterations=0, cost=float("nan"),
+                stop=float("nan"), max_gap=float("nan"), timings=dict(self.timings),
+                message=err.text, diagnostics=err.diagnostics(0))
+            result.max_violation = float("nan")
+            result.violation_per_kind = {}
+            result.dual_infeasibility = float("nan")
+            result.qp_iterations = self.qp_iterations
+            return result
+        try:
+            return self._solve(xs, us, cost, fs, max_gap, feasible, viol_sum, viol_max, start,
+                               callback)
+        except NumericalFailure as err:  # raised with the iterate of the last accepted step
+            res = self._failed
+            res.status, res.message = NUMERICAL_FAILURE, err.text
+            res.diagnostics = err.diagnostics(res.iterations)
+            self.timings["total"] = time.perf_counter() - start
+            res.timings = dict(self.timings)
+            return res
+
+    def _solve(self, xs, us, cost, fs, max_gap, feasible, viol_sum, viol_max, start, callback):
+        s = self.settings
+        prob = self.problem
         reg = s.reg_initial
-        viol_sum, viol_max, _ = self._violation(self.datas, self.terminal_data)
         nu_merit = s.penalty_initial
         history, status, message = [], "max_iterations", ""
         stop = np.inf
         k = [np.zeros(st.nu) for st in prob.stages]
         K = [np.zeros((st.nu, st.ndx)) for st in prob.stages]
-        start = time.perf_counter()
         stalled = 0
         need_diff = True
         it = 0
-        self.diagnostics = {}
+
+        def snapshot():  # the result if a NumericalFailure interrupts this iteration
+            r = SolverResult(status=NUMERICAL_FAILURE, xs=xs, us=us, K=K, k=k, iterations=it,
+                             cost=float(cost), stop=float(stop), max_gap=float(max_gap),
+                             timings={}, history=history)
+            r.max_violation = viol_max
+            r.violation_per_kind = self._violation(self.datas, self.terminal_data)[2]
+            r.dual_infeasibility = float(np.sqrt(stop)) if np.isfinite(stop) else float("inf")
+            r.qp_iterations = self.qp_iterations
+            return r
+
         for it in range(1, s.max_iterations + 1):
+            self._failed = snapshot()
             if need_diff:
                 self._calc_diff(xs, us)
             try:
@@ -318,9 +391,11 @@ class ConstrainedFDDP(BoxFDDP):
                 reg = reg * s.reg_increase
                 if reg > s.reg_max:
                     status, message = "diverged", "regularisation exceeded its maximum"
+                    self.diagnostics = self._diverged_diagnostics(it)
                     break
                 need_diff = False
                 continue
+            check_finite("backward", None, stop=stop, dg=dg)
             if feasible and viol_max < s.violation_tolerance and stop < s.stop_tolerance:
                 status, message = "converged", CONSTRAINED_STOP_CRITERION
                 it -= 1
@@ -372,6 +447,8 @@ class ConstrainedFDDP(BoxFDDP):
                 break
             if reg > s.reg_max:
                 status, message = "diverged", "regularisation exceeded its maximum"
+                self.last_failure = (None, "rejected steps")
+                self.diagnostics = self._diverged_diagnostics(it)
                 break
         else:
             message = f"no convergence within {s.max_iterations} iterations"
@@ -381,7 +458,7 @@ class ConstrainedFDDP(BoxFDDP):
             knots = sorted({t for t, *_ in self.qp_failures})
             message = (f"the constraints cannot be met: stage QPs primal infeasible at knots "
                        f"{knots}; largest violation per kind {per_kind}")
-            self.diagnostics = {"qp_failures": [[t, st, list(kinds)] for t, st, kinds in
+            self.diagnostics = {**self.diagnostics, "qp_failures": [[t, st, list(kinds)] for t, st, kinds in
                                                 self.qp_failures],
                                 "violation_per_kind": per_kind,
                                 "kinds_at_infeasible_knots": sorted({kk for _, kk in where})}

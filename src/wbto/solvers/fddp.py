@@ -20,6 +20,12 @@ Stopping criterion (``stop_criterion`` in the results): the trajectory is feasib
 below ``gap_tolerance``) and ``sum_k |P(Qu_k)|^2 < stop_tolerance``, where ``P`` removes the
 components of the gradient that push a control against an active bound (the projected gradient
 of the box QP at ``du = 0``). At the optimum of the control-limited problem this vanishes.
+
+Faults (:mod:`wbto.solvers.faults`): a NaN or inf in the initial trajectory, the derivatives,
+``Qu``/``Quu`` or non-finite settings end the solve with status ``numerical_failure``; a
+factorisation that fails (or a non-finite value function) raises the regularisation, and beyond
+``reg_max`` the status is ``diverged``; a trial rollout or cost that is not finite is a
+rejected step. ``diagnostics`` then names the iteration, the knot and the quantity.
 """
 from __future__ import annotations
 
@@ -32,7 +38,11 @@ from numpy.linalg import LinAlgError
 from scipy.linalg import cho_solve
 
 from .box_qp import solve_box_qp
+from .faults import NUMERICAL_FAILURE, NumericalFailure, check_finite, check_settings
 from .problem import ShootingProblem
+
+SETTINGS_CHECKED = ("stop_tolerance", "gap_tolerance", "reg_initial", "reg_min", "reg_max",
+                    "reg_increase", "reg_decrease", "step_factor", "min_step")
 
 STOP_CRITERION = ("feasible (all gaps < gap_tolerance) and sum_k |projected Qu_k|^2 < "
                   "stop_tolerance")
@@ -78,7 +88,9 @@ class SolverSettings:
 
 @dataclass
 class SolverResult:
-    """Outcome of a solve. ``status`` is ``converged``, ``max_iterations`` or ``diverged``."""
+    """Outcome of a solve. ``status`` is ``converged``, ``max_iterations``, ``diverged`` or
+    ``numerical_failure`` (mode constrained also ``infeasible``); ``diagnostics`` describes a
+    fault (:mod:`wbto.solvers.faults`), empty otherwise."""
 
     status: str
     xs: list
@@ -92,6 +104,7 @@ class SolverResult:
     timings: dict  # seconds, summed over the solve: calc, calc_diff, backward, forward
     history: list = field(default_factory=list)
     message: str = ""
+    diagnostics: dict = field(default_factory=dict)
 
 
 class BoxFDDP:
@@ -110,10 +123,14 @@ class BoxFDDP:
     def _calc(self, xs, us, datas, terminal_data) -> float:
         t0 = time.perf_counter()
         cost = 0.0
-        for stage, data, x, u in zip(self.problem.stages, datas, xs, us):
+        for t, (stage, data, x, u) in enumerate(zip(self.problem.stages, datas, xs, us)):
+            check_finite("initial", t, x=x, u=u)
             stage.calc(data, x, u)
+            check_finite("initial", t, cost=data.cost, xnext=data.xnext)
             cost += data.cost
+        check_finite("initial", len(xs) - 1, x=xs[-1])
         self.problem.terminal.calc(terminal_data, xs[-1])
+        check_finite("initial", len(xs) - 1, terminal_cost=terminal_data.cost)
         cost += terminal_data.cost
         self.timings["calc"] += time.perf_counter() - t0
         return cost
@@ -127,16 +144,23 @@ class BoxFDDP:
 
     def _calc_diff(self, xs, us) -> None:
         t0 = time.perf_counter()
-        for stage, data, x, u in zip(self.problem.stages, self.datas, xs, us):
+        for t, (stage, data, x, u) in enumerate(zip(self.problem.stages, self.datas, xs, us)):
             stage.calc_diff(data, x, u)
-        self.problem.terminal.calc_diff(self.terminal_data, xs[-1])
+            check_finite("calc_diff", t, Fx=data.Fx, Fu=data.Fu, Lx=data.Lx, Lu=data.Lu,
+                         Lxx=data.Lxx, Lxu=data.Lxu, Luu=data.Luu, g=data.g, Gx=data.Gx,
+                         Gu=data.Gu)
+        td = self.terminal_data
+        self.problem.terminal.calc_diff(td, xs[-1])
+        check_finite("calc_diff", len(self.datas), Lx=td.Lx, Lxx=td.Lxx, g=td.g, Gx=td.Gx)
         self.timings["calc_diff"] += time.perf_counter() - t0
 
     # ----- backward pass -----------------------------------------------------------------------
     def _backward(self, us, fs, reg, feasible):
         """Riccati recursion with gaps and box-QP control steps.
 
-        Returns (Vx, Vxx, k, K, dg, dq, stop) or raises LinAlgError when a factorisation fails.
+        Returns (Vx, Vxx, k, K, dg, dq, stop) or raises LinAlgError when a factorisation fails
+        or the value function is not finite (``self.last_failure`` says where), and
+        :class:`NumericalFailure` when ``Qu`` or ``Quu`` is not finite.
         """
         t0 = time.perf_counter()
         N = self.problem.horizon
@@ -165,7 +189,15 @@ class BoxFDDP:
                 Qu = d.Lu + d.Fu.T @ Vx[t + 1]
                 Quu = d.Luu + d.Fu.T @ Vxx_reg @ d.Fu + reg * np.eye(nu)
                 Qux = d.Lxu.T + d.Fu.T @ Vxx_reg @ d.Fx
-                qp = solve_box_qp(Quu, Qu, self.lower[t] - us[t], self.upper[t] - us[t])
+                check_finite("backward", t, Qu=Qu, Quu=Quu, Qux=Qux)
+                try:
+                    qp = solve_box_qp(Quu, Qu, self.lower[t] - us[t], self.upper[t] - us[t])
+                except LinAlgError:
+                    self.last_failure = (t, "box-QP Cholesky factorisation of Quu failed")
+                    raise
+                except ValueError as err:  # scipy's cho_factor on non-finite input
+                    raise NumericalFailure("backward", t, ["box_qp"], f"box QP at knot {t}: "
+                                           f"{err}") from None
                 kt = qp.du
                 Kt = np.zeros((nu, Qx.shape[0]))
                 if qp.free.any():
@@ -184,7 +216,8 @@ class BoxFDDP:
                 at_upper = us[t] >= self.upper[t] - 1e-10
                 g = np.where((at_lower & (Qu > 0)) | (at_upper & (Qu < 0)), 0.0, Qu)
                 stop += g @ g
-            if not np.all(np.isfinite(Vx[t])):
+            if not (np.all(np.isfinite(Vx[t])) and np.all(np.isfinite(Vxx[t]))):
+                self.last_failure = (t, "non-finite value function (Vx, Vxx)")
                 raise LinAlgError("non-finite value function")
             if not feasible:
                 Vx[t] = Vx[t] + Vxx[t] @ fs[t]
@@ -209,8 +242,9 @@ class BoxFDDP:
             xnext = data.xnext
             if alpha != 1.0:
                 xnext = state.integrate(xnext, (alpha - 1.0) * fs[t + 1])
-            if not np.all(np.isfinite(xnext)):
+            if not (np.all(np.isfinite(xnext)) and np.isfinite(data.cost)):
                 self.timings["forward"] += time.perf_counter() - t0
+                self.trial_fault = {"knot": t, "alpha": float(alpha)}
                 return None, None, np.inf
             xs_try.append(np.array(xnext))
         self.problem.terminal.calc(self.try_terminal, xs_try[-1])
@@ -260,91 +294,124 @@ class BoxFDDP:
         return xs, us, cost, fs, max_gap, max_gap < self.settings.gap_tolerance
 
     # ----- main loop ---------------------------------------------------------------------------
+    def _diverged_diagnostics(self, it) -> dict:
+        """Diagnostics of a solve whose regularisation exceeded its maximum: the last failed
+        factorisation (knot, reason) or, after rejected steps, the last non-finite trial."""
+        knot, reason = getattr(self, "last_failure", (None, "rejected steps"))
+        diag = {"iteration": int(it), "knot": knot, "where": "backward" if knot is not None
+                else "forward", "nonfinite": ["Vx"] if "value function" in reason else [],
+                "message": f"regularisation exceeded its maximum; last failure: {reason}"
+                           + ("" if knot is None else f" at knot {knot}")}
+        if getattr(self, "trial_fault", None):
+            diag["last_nonfinite_trial"] = dict(self.trial_fault)
+        return diag
+
     def solve(self, xs_init=None, us_init=None, callback=None) -> SolverResult:
         s = self.settings
         prob = self.problem
-        N = prob.horizon
-        xs, us, cost, fs, max_gap, feasible = self._start(xs_init, us_init)
-        reg = s.reg_initial
-        history = []
-        status, message, stop = "max_iterations", "", np.inf
         k = [np.zeros(st.nu) for st in prob.stages]
         K = [np.zeros((st.nu, st.ndx)) for st in prob.stages]
+        history, it = [], 0
         start = time.perf_counter()
-        it = 0
+        self.last_failure, self.trial_fault = (None, "rejected steps"), None
+        try:
+            check_settings(s, SETTINGS_CHECKED)
+            xs, us, cost, fs, max_gap, feasible = self._start(xs_init, us_init)
+        except NumericalFailure as err:
+            xs = [np.asarray(x, float) for x in xs_init] if xs_init is not None \
+                else [np.array(prob.x0, float)] * (prob.horizon + 1)
+            us = [np.asarray(u, float) for u in us_init] if us_init is not None \
+                else [np.zeros(st.nu) for st in prob.stages]
+            self.timings["total"] = time.perf_counter() - start
+            return SolverResult(status=NUMERICAL_FAILURE, xs=xs, us=us, K=K, k=k, iterations=0,
+                                cost=float("nan"), stop=float("nan"), max_gap=float("nan"),
+                                timings=dict(self.timings), history=history, message=err.text,
+                                diagnostics=err.diagnostics(0))
+        reg = s.reg_initial
+        N = prob.horizon
+        status, message, stop = "max_iterations", "", np.inf
+        diagnostics = {}
         need_diff = True
-        for it in range(1, s.max_iterations + 1):
-            if need_diff:
-                self._calc_diff(xs, us)
-            while True:
-                try:
-                    Vx, Vxx, k, K, dg_u, dq_u, stop = self._backward(us, fs, reg, feasible)
+        try:
+            for it in range(1, s.max_iterations + 1):
+                if need_diff:
+                    self._calc_diff(xs, us)
+                while True:
+                    try:
+                        Vx, Vxx, k, K, dg_u, dq_u, stop = self._backward(us, fs, reg, feasible)
+                        break
+                    except LinAlgError:
+                        reg = max(reg * s.reg_increase, s.reg_min)
+                        if reg > s.reg_max:
+                            status, message = "diverged", "regularisation exceeded its maximum"
+                            break
+                if status == "diverged":
+                    diagnostics = self._diverged_diagnostics(it)
                     break
-                except LinAlgError:
-                    reg = max(reg * s.reg_increase, s.reg_min)
-                    if reg > s.reg_max:
-                        status, message = "diverged", "regularisation exceeded its maximum"
-                        break
-            if status == "diverged":
-                break
-            if feasible and stop < s.stop_tolerance:
-                status = "converged"
-                it -= 1  # this iteration only verified the criterion
-                break
-            # expected-improvement model (Crocoddyl's FDDP, signs for u = u + alpha k + K dx)
-            d0_base = -dg_u
-            d1_base = -dq_u
-            if not feasible:
-                for t in range(N + 1):
-                    d0_base -= Vx[t] @ fs[t]
-                    d1_base += fs[t] @ Vxx[t] @ fs[t]
-            alpha = 1.0
-            accepted = False
-            while alpha >= s.min_step:
-                with np.errstate(all="ignore"):  # diverging trials are rejected below
-                    xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha)
-                if xs_try is not None and np.isfinite(cost_try):
-                    dv = 0.0
-                    if not feasible:
-                        for t in range(N + 1):
-                            dx = prob.state.difference(xs[t], xs_try[t])  # xs_try ⊖ xs
-                            dv += fs[t] @ (Vxx[t] @ dx)
-                    d0, d1 = d0_base + dv, d1_base - 2.0 * dv
-                    expected = alpha * (d0 + 0.5 * alpha * d1)
-                    actual = cost - cost_try
-                    if expected >= 0:
-                        ok = abs(d0) < 1e-12 or actual > s.accept_step * expected
-                    else:
-                        ok = actual > s.accept_neg_step * expected
-                    if ok:
-                        accepted = True
-                        break
-                alpha *= s.step_factor
-            if accepted:
-                xs, us, fs, max_gap, feasible = self._accept(xs_try, us_try, alpha, feasible)
-                cost = cost_try
-                need_diff = True
+                check_finite("backward", None, stop=stop, dg=dg_u, dq=dq_u)
+                if feasible and stop < s.stop_tolerance:
+                    status = "converged"
+                    it -= 1  # this iteration only verified the criterion
+                    break
+                # expected-improvement model (Crocoddyl's FDDP, signs for u = u + alpha k + K dx)
+                d0_base = -dg_u
+                d1_base = -dq_u
+                if not feasible:
+                    for t in range(N + 1):
+                        d0_base -= Vx[t] @ fs[t]
+                        d1_base += fs[t] @ Vxx[t] @ fs[t]
+                alpha = 1.0
+                accepted = False
+                while alpha >= s.min_step:
+                    with np.errstate(all="ignore"):  # diverging trials are rejected below
+                        xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha)
+                    if xs_try is not None and np.isfinite(cost_try):
+                        dv = 0.0
+                        if not feasible:
+                            for t in range(N + 1):
+                                dx = prob.state.difference(xs[t], xs_try[t])  # xs_try ⊖ xs
+                                dv += fs[t] @ (Vxx[t] @ dx)
+                        d0, d1 = d0_base + dv, d1_base - 2.0 * dv
+                        expected = alpha * (d0 + 0.5 * alpha * d1)
+                        actual = cost - cost_try
+                        if expected >= 0:
+                            ok = abs(d0) < 1e-12 or actual > s.accept_step * expected
+                        else:
+                            ok = actual > s.accept_neg_step * expected
+                        if ok:
+                            accepted = True
+                            break
+                    alpha *= s.step_factor
+                if accepted:
+                    xs, us, fs, max_gap, feasible = self._accept(xs_try, us_try, alpha, feasible)
+                    cost = cost_try
+                    need_diff = True
+                else:
+                    need_diff = False
+                reg = self._update_regularization(reg, alpha, accepted)
+                entry = dict(iteration=it, cost=float(cost), stop=float(stop),
+                             step=float(alpha if accepted else 0.0), reg=float(reg),
+                             max_gap=float(max_gap))
+                history.append(entry)
+                if s.verbose:
+                    print(f"[fddp] iter {it:4d} cost {cost:.6e} stop {stop:.3e} "
+                          f"step {entry['step']:.4f} reg {reg:.1e} gap {max_gap:.1e}",
+                          file=sys.stderr, flush=True)
+                if callback is not None:
+                    callback(entry)
+                if reg > s.reg_max:
+                    status, message = "diverged", "regularisation exceeded its maximum"
+                    self.last_failure = (None, "rejected steps")
+                    diagnostics = self._diverged_diagnostics(it)
+                    break
             else:
-                need_diff = False
-            reg = self._update_regularization(reg, alpha, accepted)
-            entry = dict(iteration=it, cost=float(cost), stop=float(stop),
-                         step=float(alpha if accepted else 0.0), reg=float(reg),
-                         max_gap=float(max_gap))
-            history.append(entry)
-            if s.verbose:
-                print(f"[fddp] iter {it:4d} cost {cost:.6e} stop {stop:.3e} "
-                      f"step {entry['step']:.4f} reg {reg:.1e} gap {max_gap:.1e}",
-                      file=sys.stderr, flush=True)
-            if callback is not None:
-                callback(entry)
-            if reg > s.reg_max:
-                status, message = "diverged", "regularisation exceeded its maximum"
-                break
-        else:
-            message = f"no convergence within {s.max_iterations} iterations"
+                message = f"no convergence within {s.max_iterations} iterations"
+        except NumericalFailure as err:
+            status, message, diagnostics = NUMERICAL_FAILURE, err.text, err.diagnostics(it)
         if status == "converged":
             message = STOP_CRITERION
         self.timings["total"] = time.perf_counter() - start
         return SolverResult(status=status, xs=xs, us=us, K=K, k=k, iterations=it,
                             cost=float(cost), stop=float(stop), max_gap=float(max_gap),
-                            timings=dict(self.timings), history=history, message=message)
+                            timings=dict(self.timings), history=history, message=message,
+                            diagnostics=diagnostics)
