@@ -1,6 +1,9 @@
 # One rule per figure. Scripts read only saved npz/json (and the validated configs via params).
 # Trajectory figures: figures/{chapter}/{robot}/{experiment}/{name}{suffix}.pdf where an empty
 # suffix means the first solver of config.yaml and `_constrained` etc. the other solvers.
+# Every figure has a sidecar `{name}.json` next to it: the numbers it plots, rounded to 4
+# significant digits (wbto.analysis.sidecar), checked against tests/expected/ by `make check`.
+# A figure of a plan that did not converge or whose task was not achieved says so in its title.
 
 
 rule fig_cop_region:
@@ -9,6 +12,7 @@ rule fig_cop_region:
         robot=cfg_path("robots", "{robot}"),
     output:
         pdf="figures/chapter3/{robot}/contact_stability/cop_region.pdf",
+        json="figures/chapter3/{robot}/contact_stability/cop_region.json",
     params:
         fractions=[1.0, 0.5],
         dpi=FIG_CFG.get("dpi", 150),
@@ -29,6 +33,7 @@ rule fig_joint_states:
         json=solution("json"),
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.pdf",
+        json="figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.json",
     params:
         dpi=FIG_CFG.get("dpi", 150),
     conda:
@@ -48,6 +53,7 @@ rule fig_joint_torques:
         json=solution("json"),
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.pdf",
+        json="figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.json",
     params:
         dpi=FIG_CFG.get("dpi", 150),
     conda:
@@ -67,6 +73,7 @@ rule fig_contact_wrenches:
         json=solution("json"),
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.pdf",
+        json="figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.json",
     params:
         dpi=FIG_CFG.get("dpi", 150),
     conda:
@@ -86,6 +93,7 @@ rule fig_stability:
         json=solution("json"),
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/stability{suffix}.pdf",
+        json="figures/{chapter}/{robot}/{experiment}/stability{suffix}.json",
     params:
         sole=lambda wildcards: CFG["robots"][wildcards.robot]["sole"],
         cop_fraction=lambda wildcards: CFG["experiments"][wildcards.experiment].get(
@@ -110,6 +118,7 @@ rule fig_mujoco_tracking:
         solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
     output:
         pdf="figures/chapter6/{robot}/{experiment}/mujoco_tracking.pdf",
+        json="figures/chapter6/{robot}/{experiment}/mujoco_tracking.json",
     params:
         controllers=CONTROLLERS,
         joints=FIG_CFG.get("tracking_joints", 4),
@@ -129,8 +138,10 @@ rule fig_base_motion:
     input:
         npz=validations("npz"),
         json=validations("json"),
+        solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
     output:
         pdf="figures/chapter6/{robot}/{experiment}/base_motion.pdf",
+        json="figures/chapter6/{robot}/{experiment}/base_motion.json",
     params:
         controllers=CONTROLLERS,
         dpi=FIG_CFG.get("dpi", 150),
@@ -156,6 +167,7 @@ rule fig_cop_modes:
         ),
     output:
         pdf="figures/chapter3/{robot}/{experiment}/cop_modes.pdf",
+        json="figures/chapter3/{robot}/{experiment}/cop_modes.json",
     params:
         solvers=SOLVERS,
         dpi=FIG_CFG.get("dpi", 150),

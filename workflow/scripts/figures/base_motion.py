@@ -1,7 +1,7 @@
 """Figure: deviation of the uncontrolled floating base (x, y, z) from the plan, per controller."""
 import matplotlib.pyplot as plt
 
-from wbto.analysis import plotting
+from wbto.analysis import plotting, sidecar
 from wbto.analysis.io import load_json, load_npz, log_of, logged
 
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
@@ -22,6 +22,13 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     axes[0].legend(loc="best")
     axes[-1].set_xlabel("time (s)")
     meta = runs[0][1]
+    plan = load_json(snakemake.input.solution)
     fig.suptitle(f"{plotting.run_label(meta)}: floating-base deviation "
-                 "(simulated - planned)")
+                 "(simulated - planned)" + sidecar.plan_warning(plan))
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)
+    sidecar.write(snakemake.output.json, {
+        "figure": "base_motion", "plan": sidecar.plan_info(plan),
+        "controllers": {name: {
+            "upright": bool(m.get("upright")), "fallen_at_s": m.get("fallen_at_s"),
+            **{axis: sidecar.extrema(a["base_deviation"][:, k]) for k, axis in enumerate("xyz")}}
+            for name, (a, m) in zip(controllers, runs)}})

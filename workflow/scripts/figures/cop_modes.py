@@ -9,7 +9,7 @@ Reads the problem JSON and the solution npz/json of each mode only.
 import matplotlib.pyplot as plt
 import numpy as np
 
-from wbto.analysis import plotting
+from wbto.analysis import plotting, sidecar
 from wbto.analysis.io import load_json, load_solution, log_of, logged
 
 MODE_STYLE = {"penalty": {"marker": "o", "s": 14, "facecolors": "none", "linewidths": 0.7},
@@ -28,6 +28,9 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     plotting.use_style()
     fig, axes = plt.subplots(2, 2, figsize=(plotting.TEXT_WIDTH_IN, 5.0),
                              gridspec_kw={"height_ratios": [1.0, 1.0]})
+    numbers = {m: {"plan": sidecar.plan_info(meta),
+                   "cop_distance_m": (meta.get("max_violation") or {}).get("cop_distance")}
+               for m, (_, meta) in runs.items()}
     for col, side in enumerate(("left", "right")):
         ax, ax_t = axes[0, col], axes[1, col]
         plotting.sole_rectangle(ax, (0.0, 0.0), sole["length"], sole["width"], edgecolor="0.4",
@@ -40,6 +43,12 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
             cop = np.asarray(arrays[f"cop_{side}"], float).copy()
             cop[~contact] = np.nan
             t = np.asarray(arrays["t"])[:len(cop)]
+            ratio = np.abs(cop) / np.array([half_x, half_y])
+            numbers[mode][side] = {
+                "contact_knots": int(contact.sum()),
+                "px_over_X": sidecar.extrema(cop[:, 0] / half_x),
+                "py_over_Y": sidecar.extrema(cop[:, 1] / half_y),
+                "outside_region": int(np.sum(np.nanmax(ratio, axis=1) > 1.0 + 1e-9))}
             dist = (meta.get("max_violation") or {}).get("cop_distance")
             label = f"CoP, {mode}" + (f" (max. distance outside the region {dist:.1e} m)"
                                       if dist is not None else "")
@@ -76,6 +85,9 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         handles, labels = handles + h, labels + lab
     fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=6)
     meta0 = next(iter(runs.values()))[1]
+    warnings = "".join(sidecar.plan_warning(meta, mode) for mode, (_, meta) in runs.items())
     fig.suptitle(f"{plotting.run_label(meta0)}: CoP per mode, CoP region $X = {half_x:.3f}$ m, "
-                 f"$Y = {half_y:.3f}$ m", fontsize=8)
+                 f"$Y = {half_y:.3f}$ m" + warnings, fontsize=8)
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)
+    sidecar.write(snakemake.output.json, {"figure": "cop_modes", "cop_fraction": fraction,
+                                          "X_m": half_x, "Y_m": half_y, "modes": numbers})

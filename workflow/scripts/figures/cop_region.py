@@ -5,7 +5,7 @@ Reads the robot config only: sole rectangle (length x width) and friction coeffi
 import matplotlib.pyplot as plt
 import numpy as np
 
-from wbto.analysis import plotting
+from wbto.analysis import plotting, sidecar
 from wbto.analysis.io import load_yaml, log_of, logged
 
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
@@ -40,3 +40,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     ax_fr.legend(loc="upper center", fontsize=6)
     ax_fr.set_title(f"friction, $\\mu = {mu}$")
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)
+    sidecar.write(snakemake.output.json, {
+        "figure": "cop_region", "robot": robot["name"], "sole_length_m": length,
+        "sole_width_m": width, "friction_coefficient": mu,
+        "regions": {f"{fraction:g}": {"X_m": fraction * length / 2, "Y_m": fraction * width / 2}
+                    for fraction in snakemake.params.fractions}})

@@ -2,7 +2,7 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from wbto.analysis import plotting
+from wbto.analysis import plotting, sidecar
 from wbto.analysis.io import actuated_joint_names, load_json, load_npz, log_of, logged
 
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
@@ -11,7 +11,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     plotting.use_style()
     ref = runs[0][0]
     nu = ref["q_ref"].shape[1]
-    names = actuated_joint_names(load_json(snakemake.input.solution), nu)
+    plan = load_json(snakemake.input.solution)
+    names = actuated_joint_names(plan, nu)
     keys = np.argsort(-np.ptp(ref["q_ref"], axis=0))[: min(int(snakemake.params.joints), nu)]
     keys = sorted(keys)
     fig, axes = plt.subplots(len(keys), 1, sharex=True, squeeze=False,
@@ -28,5 +29,14 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     axes[-1, 0].set_xlabel("time (s)")
     meta = runs[0][1]
     fig.suptitle(f"{plotting.run_label(meta)}: MuJoCo joint tracking; "
-                 "dotted: fall detected")
+                 "dotted: fall detected" + sidecar.plan_warning(plan))
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)
+    sidecar.write(snakemake.output.json, {
+        "figure": "mujoco_tracking", "plan": sidecar.plan_info(plan),
+        "joints": [names[j] for j in keys],
+        "reference": {names[j]: sidecar.extrema(ref["q_ref"][:, j]) for j in keys},
+        "controllers": {name: {
+            "upright": bool(m.get("upright")), "fallen_at_s": m.get("fallen_at_s"),
+            "rmse_rad": {names[j]: float(np.sqrt(np.mean((a["q_sim"][:, j] - a["q_ref"][:, j]) ** 2)))
+                         for j in keys}}
+            for name, (a, m) in zip(controllers, runs)}})

@@ -6,7 +6,7 @@ with the sole frames aligned with the world axes (flat ground, feet facing forwa
 import matplotlib.pyplot as plt
 import numpy as np
 
-from wbto.analysis import plotting
+from wbto.analysis import plotting, sidecar
 from wbto.analysis.io import load_solution, log_of, logged
 
 
@@ -25,6 +25,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     fraction = float(snakemake.params.cop_fraction)
     plotting.use_style()
     fig, ax = plt.subplots(figsize=(plotting.TEXT_WIDTH_IN * 0.8, plotting.TEXT_WIDTH_IN * 0.7))
+    numbers = {}
     for side in ("left", "right"):
         color = plotting.FOOT_COLORS[side]
         contact = np.asarray(arrays[f"in_contact_{side}"], bool)
@@ -39,6 +40,15 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         cop = arrays[f"cop_{side}"]
         world = feet[:len(cop), :2] + cop
         world[~contact] = np.nan
+        rel = np.asarray(cop, float)[contact]
+        numbers[side] = {
+            "sole_positions": len(contact_positions(feet, contact)),
+            "contact_knots": int(contact.sum()),
+            "cop_x": sidecar.extrema(world[:, 0]), "cop_y": sidecar.extrema(world[:, 1]),
+            "cop_outside_region": int(np.sum((np.abs(rel[:, 0]) > 0.5 * fraction * sole["length"]
+                                              + 1e-9)
+                                             | (np.abs(rel[:, 1]) > 0.5 * fraction * sole["width"]
+                                                + 1e-9)))}
         sc = ax.scatter(world[:, 0], world[:, 1], c=arrays["t"][:len(cop)], cmap="viridis",
                         s=6, marker="o" if side == "left" else "s", linewidths=0,
                         label=f"CoP {side}")
@@ -50,5 +60,11 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     ax.set_ylabel("y (m)")
     ax.legend(loc="best")
     ax.set_title(f"{plotting.run_label(meta)}: stability, top view "
-                 f"({meta.get('solver', '')})")
+                 f"({meta.get('solver', '')})" + sidecar.plan_warning(meta))
     plotting.save(fig, snakemake.output.pdf, dpi=snakemake.params.dpi)
+    com = np.asarray(arrays["com"], float)
+    sidecar.write(snakemake.output.json, {
+        "figure": "stability", "plan": sidecar.plan_info(meta), "feet": numbers,
+        "com_start": com[0], "com_end": com[-1],
+        "com_x": sidecar.extrema(com[:, 0]), "com_y": sidecar.extrema(com[:, 1]),
+        "com_z": sidecar.extrema(com[:, 2])})
