@@ -1,4 +1,6 @@
-# Generated LaTeX tables, included by the thesis from thesis/generated/.
+# Generated LaTeX tables, included by the thesis from thesis/generated/. Each table also writes
+# its cells as `{name}.csv` (checked against tests/expected/ by `make check`). The tables hold no
+# run times, so a rebuild writes the same bytes; solve times go to thesis/generated/timings/.
 
 
 rule table_contact_stability:
@@ -7,6 +9,7 @@ rule table_contact_stability:
         robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
     output:
         tex="thesis/generated/chapter3/contact_stability_table.tex",
+        csv="thesis/generated/chapter3/contact_stability_table.csv",
     params:
         robots=ROBOTS,
     conda:
@@ -20,7 +23,7 @@ rule table_contact_stability:
 
 
 rule table_modes:
-    """Chapter 3: penalty vs constrained per motion and robot (iterations, time, violations)."""
+    """Chapter 3: penalty vs constrained per motion and robot (iterations, cost, violations)."""
     input:
         solutions=expand(
             "data/solutions/{robot}/{experiment}/{solver}.json",
@@ -30,6 +33,9 @@ rule table_modes:
         ),
     output:
         tex="thesis/generated/chapter3/modes_table.tex",
+        csv="thesis/generated/chapter3/modes_table.csv",
+        # solve times: not reproducible, so not in the table; not included by the thesis
+        timings="thesis/generated/timings/solve_times.csv",
     params:
         robots=ROBOTS,
         experiments=MODES_EXPERIMENTS,
@@ -57,6 +63,7 @@ rule table_jump:
         ),
     output:
         tex="thesis/generated/chapter5/{experiment}_table.tex",
+        csv="thesis/generated/chapter5/{experiment}_table.csv",
     params:
         robots=ROBOTS,
         solvers=SOLVERS,
@@ -82,6 +89,7 @@ rule table_validation:
         ),
     output:
         tex="thesis/generated/chapter6/validation_table.tex",
+        csv="thesis/generated/chapter6/validation_table.csv",
     params:
         robots=ROBOTS,
         experiments=EXPERIMENTS,
@@ -114,6 +122,7 @@ rule macros_chapter5:
         ),
     output:
         tex="thesis/generated/chapter5/macros.tex",
+        csv="thesis/generated/chapter5/macros.csv",
     params:
         robots=ROBOTS,
         experiments=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],

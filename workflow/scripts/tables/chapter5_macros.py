@@ -6,7 +6,7 @@ solution and physics-check JSONs only.
 """
 from pathlib import Path
 
-from wbto.analysis import latex
+from wbto.analysis import latex, sidecar
 from wbto.analysis.io import load_json, log_of, logged
 
 
@@ -46,13 +46,16 @@ def values(meta: dict, check: dict) -> dict:
 
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     checks = {Path(p).parts[-3:]: load_json(p) for p in snakemake.input.checks}
-    lines = []
+    lines, cells = [], []
     for path in snakemake.input.solutions:
         p = Path(path)
         robot, experiment, solver = p.parts[-3], p.parts[-2], p.stem
         meta = load_json(p)
         check = checks.get((robot, experiment, f"{solver}.json"), {})
         for key, value in values(meta, check).items():
+            cells.append([robot, experiment, solver, key, value])
             lines.append(f"\\expandafter\\def\\csname wbto@{robot}@{experiment}@{solver}@{key}"
                          f"\\endcsname{{{value}}}")
     latex.write(snakemake.output.tex, "\n".join(lines))
+    sidecar.write_csv(snakemake.output.csv, ["robot", "experiment", "solver", "key", "value"],
+                      cells)

@@ -1,5 +1,5 @@
 """Table (chapter 3): the contact-stability parameters of each robot (from the robot configs)."""
-from wbto.analysis import latex
+from wbto.analysis import latex, sidecar
 from wbto.analysis.io import load_yaml, log_of, logged
 
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
@@ -21,3 +21,4 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         "CoP region (100\\,\\% of the sole) and friction coefficient.}",
         "\\label{tab:contact-stability}", "\\end{table}"])
     latex.write(snakemake.output.tex, text)
+    sidecar.write_csv(snakemake.output.csv, header, rows)

@@ -4,7 +4,7 @@ Reads the experiment config, the problem JSONs and the solution metadata JSONs o
 """
 from pathlib import Path
 
-from wbto.analysis import latex
+from wbto.analysis import latex, sidecar
 from wbto.analysis.io import load_json, load_yaml, log_of, logged
 
 STATUS = {"converged": "converged", "max_iterations": "max.\\ iter.", "diverged": "diverged",
@@ -79,7 +79,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         "\\begin{tabular}{ll}", "\\begin{tabular}{lp{0.62\\linewidth}}")
 
     kinds = sorted({k for meta in solutions.values() for k in (meta.get("max_violation") or {})})
-    header = ["robot", "solver", "status", "iter.", "cost", "time (s)"] + [
+    header = ["robot", "solver", "status", "iter.", "cost"] + [
         f"max viol.\\ {latex.escape(k)}" for k in kinds] + ["max gap"]
     stats = []
     for r in robots:
@@ -88,8 +88,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
             viol = meta.get("max_violation") or {}
             stats.append([latex.escape(r), latex.escape(s),
                           STATUS.get(meta.get("status"), latex.escape(meta.get("status", "--"))),
-                          latex.iterations(meta), latex.num(meta.get("cost"), 4),
-                          latex.num(latex.solve_time(meta), 3)]
+                          latex.iterations(meta), latex.num(meta.get("cost"), 4)]
                          + [latex.num(viol.get(k)) for k in kinds]
                          + [latex.num(meta.get("max_dynamics_gap"))])
     statistics = latex.tabular("ll" + "l" + "r" * (len(header) - 3), header, stats)
@@ -107,8 +106,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         f"\\label{{tab:{exp['id']}:characteristics}}", "\\end{table}", "",
         "\\begin{table}[htbp]", "\\centering", "\\small", "\\resizebox{\\linewidth}{!}{%",
         statistics + "}",
-        f"\\caption{{Solve statistics of \\texttt{{{name}}}: status, iterations, final cost, "
-        "solve time, largest violation of each constraint kind (SI units) and largest dynamics "
+        f"\\caption{{Solve statistics of \\texttt{{{name}}}: status, iterations (mode constrained: "
+        "own + those of its penalty warm start), final cost, largest violation of each constraint kind (SI units) and largest dynamics "
         "gap.}", f"\\label{{tab:{exp['id']}:solve}}", "\\end{table}", "",
         "\\begin{table}[htbp]", "\\centering", "\\small", "\\resizebox{\\linewidth}{!}{%",
         measured + "}",
@@ -119,3 +118,9 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         "limit, joints whose velocity limit is exceeded (largest excess), largest velocity at "
         "the last knot.}", f"\\label{{tab:{exp['id']}:measured}}", "\\end{table}"])
     latex.write(snakemake.output.tex, text)
+    # the cells of the three tables, each part headed by its header row
+    sidecar.write_csv(snakemake.output.csv, ["table", "cells"],
+                      [["characteristics", "quantity", "value"]]
+                      + [["characteristics", a, b] for a, b in rows]
+                      + [["solve"] + header] + [["solve"] + r for r in stats]
+                      + [["measured"] + data_header] + [["measured"] + r for r in data_rows])

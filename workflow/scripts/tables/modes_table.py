@@ -1,13 +1,14 @@
 """Table (chapter 3): penalty vs constrained formulation, per motion (experiment) and robot.
 
-Reads the solution metadata JSONs only. Iterations and solve time of mode `constrained` include
-its warm start (the penalty solve it starts from), shown as "own (+warm start)" for the
-iterations. A kind that the experiment does not apply (no entry in `max_violation`, e.g. joint
+Reads the solution metadata JSONs only. Iterations of mode `constrained` include its warm start
+(the penalty solve it starts from), shown as "own (+warm start)". No solve times (they would make
+the table differ between builds): they go to ``thesis/generated/timings/solve_times.csv``, which
+the thesis does not include. A kind that the experiment does not apply (no entry in `max_violation`, e.g. joint
 limits) is shown as the largest limit excess of the solution (`limit_excess`) in parentheses.
 """
 from pathlib import Path
 
-from wbto.analysis import latex
+from wbto.analysis import latex, sidecar
 from wbto.analysis.io import load_json, log_of, logged
 
 STATUS = {"converged": "converged", "max_iterations": "max.\\ iter.", "diverged": "diverged",
@@ -46,10 +47,10 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         p = Path(path)
         solutions[(p.parent.parent.name, p.parent.name, p.stem)] = load_json(p)
 
-    header = (["robot", "mode", "status", "iter.", "time (s)", "cost"]
+    header = (["robot", "mode", "status", "iter.", "cost"]
               + [h for _, h in KINDS])
     ncols = len(header)
-    lines = []
+    lines, cells_csv, timings = [], [], []
     not_applied = False
     for e, experiment in enumerate(experiments):
         if e:
@@ -66,20 +67,25 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
                     not_applied |= not applied and text != "--"
                     cells.append(text)
                 status = meta.get("status", "--")
-                lines.append(" & ".join(
-                    [latex.escape(robot), latex.escape(solver),
-                     STATUS.get(status, latex.escape(status)), latex.iterations(meta),
-                     latex.num(latex.solve_time(meta), 3), latex.num(meta.get("cost"), 5)]
-                    + cells) + " \\\\")
+                row = ([latex.escape(robot), latex.escape(solver),
+                        STATUS.get(status, latex.escape(status)), latex.iterations(meta),
+                        latex.num(meta.get("cost"), 5)] + cells)
+                lines.append(" & ".join(row) + " \\\\")
+                cells_csv.append([experiment] + row)
+                per_iteration = (meta.get("time_per_iteration_ms") or {}).get("total")
+                timings.append([robot, experiment, solver, meta.get("iterations", ""),
+                                (meta.get("warm_start") or {}).get("iterations", ""),
+                                sidecar.round_sig(meta.get("solve_time_s")),
+                                sidecar.round_sig(latex.solve_time(meta)),
+                                sidecar.round_sig(per_iteration)])
     body = "\n".join([
-        f"\\begin{{tabular}}{{llllrr{'r' * len(KINDS)}}}", "\\toprule",
-        " & ".join(header[:6]) + f" & \\multicolumn{{{len(KINDS)}}}{{c}}{{max.\\ violation}} \\\\",
-        f"\\cmidrule(lr){{7-{ncols}}}",
-        " & ".join([""] * 6 + [h for _, h in KINDS]) + " \\\\",
+        f"\\begin{{tabular}}{{llllr{'r' * len(KINDS)}}}", "\\toprule",
+        " & ".join(header[:5]) + f" & \\multicolumn{{{len(KINDS)}}}{{c}}{{max.\\ violation}} \\\\",
+        f"\\cmidrule(lr){{6-{ncols}}}",
+        " & ".join([""] * 5 + [h for _, h in KINDS]) + " \\\\",
         "\\midrule", *lines, "\\bottomrule", "\\end{tabular}"])
     caption = ("Penalty vs constrained formulation: solver status, iterations (mode constrained: "
-               "its own iterations + those of its penalty warm start), solve "
-               "time (mode constrained: including the warm start), final cost and the largest "
+               "its own iterations + those of its penalty warm start), final cost and the largest "
                "violation of each constraint kind over the trajectory (CoP: the four linear rows "
                "$A\\,w \\ge 0$; friction: the pyramid rows).")
     if not_applied:
@@ -89,3 +95,9 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         "\\begin{table}[htbp]", "\\centering", "\\small", "\\resizebox{\\linewidth}{!}{%",
         body + "}", f"\\caption{{{caption}}}", "\\label{tab:modes}", "\\end{table}"])
     latex.write(snakemake.output.tex, text)
+    sidecar.write_csv(snakemake.output.csv, ["experiment"] + header, cells_csv)
+    # run times: not reproducible, so not in the table; the thesis does not include this file
+    sidecar.write_csv(snakemake.output.timings,
+                      ["robot", "experiment", "solver", "iterations", "warm_start_iterations",
+                       "solve_time_s", "solve_time_with_warm_start_s",
+                       "time_per_iteration_ms"], timings)

@@ -7,7 +7,7 @@ would make the table differ between builds).
 """
 from pathlib import Path
 
-from wbto.analysis import latex
+from wbto.analysis import latex, sidecar
 from wbto.analysis.io import load_json, log_of, logged
 
 
@@ -66,3 +66,4 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         "reference at the end of the hold.}",
         "\\label{tab:validation}", "\\end{table}"])
     latex.write(snakemake.output.tex, text)
+    sidecar.write_csv(snakemake.output.csv, header, rows)
