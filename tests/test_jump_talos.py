@@ -40,8 +40,11 @@ def test_converges_with_closed_gaps(solved):
     assert saved["status"] == "converged"
     assert meta["stop_criterion"]["value"] < meta["stop_criterion"]["tolerance"]
     assert meta["max_dynamics_gap"] < 1e-8
-    for key in ("versions", "git_revision", "config_sha256", "time_per_iteration_ms"):
+    for key in ("versions", "git_revision", "config_sha256"):
         assert key in saved
+    # run times are returned (and written to the timing file in the workflow), not saved
+    assert "time_per_iteration_ms" in meta and "time_per_iteration_ms" not in saved
+    assert "solve_time_s" not in saved
 
 
 def test_weight_is_carried_at_rest(talos, jump_cfg):

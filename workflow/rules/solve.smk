@@ -11,6 +11,9 @@ rule solve:
     output:
         npz="data/solutions/{robot}/{experiment}/{solver}.npz",
         json="data/solutions/{robot}/{experiment}/{solver}.json",
+    params:
+        # run times are kept out of the results (byte-identical rebuilds): docs/data-format.md
+        timing="logs/timings/solve/{robot}/{experiment}/{solver}.json",
     conda:
         "../envs/wbto.yaml"
     log:

@@ -12,4 +12,5 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         warm_start_solution=(
             (snakemake.input.warm_npz, snakemake.input.warm_json)
             if snakemake.input.get("warm_npz") else None),
+        timing_json=snakemake.params.timing,
     )

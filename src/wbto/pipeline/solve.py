@@ -21,7 +21,7 @@ from ..solvers import BoxFDDP, SolverSettings
 from ..simulation.physics_check import newton_euler_residual
 from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
 from ..solvers.qp_backend import BUILD as QP_BUILD
-from .io import atomic_write, write_json, write_npz
+from .io import atomic_write, portable_path, write_json, write_npz, write_timing
 
 MODES = ("penalty", "constrained")
 PENALTY_CONFIG = Path(__file__).resolve().parents[3] / "configs" / "solvers" / "penalty.yaml"
@@ -65,7 +65,7 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         xs0 = list(warm_start["xs"])
         us0 = [u if st.nu else np.zeros(0) for u, st in zip(warm_start["us"], problem.stages)]
         info = {"solver": "penalty", "status": w["status"], "iterations": w["iterations"],
-                "solve_time_s": w["solve_time_s"], "from_file": True}
+                "from_file": True}  # its run time is in its own timing file
     else:
         penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
         warm = BoxFDDP(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
@@ -250,12 +250,27 @@ def write_solution(out_npz, out_json, arrays, meta) -> str:
     return "outputs"
 
 
+TIMING_KEYS = ("solve_time_s", "time_per_iteration_ms")
+
+
+def split_timings(meta: dict) -> tuple:
+    """(metadata without run times, the run times): wall-clock times differ on every run, so
+    they go to their own timing file and the solution JSON is identical on every rebuild."""
+    meta = dict(meta)
+    timings = {key: meta.pop(key) for key in TIMING_KEYS if key in meta}
+    if isinstance(meta.get("warm_start"), dict) and "solve_time_s" in meta["warm_start"]:
+        meta["warm_start"] = dict(meta["warm_start"])
+        timings["warm_start_solve_time_s"] = meta["warm_start"].pop("solve_time_s")
+    return meta, timings
+
+
 def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=None,
-        warm_start_solution=None) -> dict:
+        warm_start_solution=None, timing_json=None) -> dict:
     """Solve a problem description; mode ``constrained`` starts from the saved penalty
     solution ``warm_start_solution`` = (npz, json) of the same problem, or else from a new
     penalty solve with the settings ``warm_start_cfg_path`` (default
-    ``configs/solvers/penalty.yaml``)."""
+    ``configs/solvers/penalty.yaml``). Run times go to ``timing_json`` (when given), not into
+    the solution JSON. Returns the metadata with the run times."""
     desc = json.loads(Path(problem_json).read_text())
     solver_cfg = load_config(solver_cfg_path, "solver")
     penalty_cfg = load_config(warm_start_cfg_path or PENALTY_CONFIG, "solver")
@@ -279,7 +294,10 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     raw = meta
     meta, bad = finite_json(raw)
     meta["nonfinite_fields"] = bad
+    meta, timings = split_timings(meta)
     where = write_solution(out_npz, out_json, arrays, meta)
+    write_timing(timing_json, {"output": portable_path(out_json), **timings})
+    meta = {**meta, **{k: v for k, v in timings.items() if k in TIMING_KEYS}}
     cost, gap = float(raw["cost"]), float(raw["max_dynamics_gap"])
     print(f"[solve] status {meta['status']} after {meta['iterations']} iterations, cost "
           f"{cost:.6g}, gap {gap:.1e}, task achieved {meta['task_achieved']}, "

@@ -98,6 +98,8 @@ def verify(root: Path = Path(".")) -> list:
     for path in sorted(data.glob("problems/*/*.json")):
         run(check_problem, path)
     for meta in sorted(data.glob("solutions/*/*/*.json")):
+        if meta.name.endswith(".failed.json"):  # a failed re-run kept beside a valid solution
+            continue
         run(check_solution, meta.with_suffix(".npz"), meta)
     for meta in sorted(data.glob("validation/*/*/*/*.json")):
         run(check_validation, meta.with_suffix(".npz"), meta)
