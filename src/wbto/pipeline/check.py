@@ -13,8 +13,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from ..config import load_config
 from ..provenance import provenance
 from ..robots import load_robot
 from ..simulation.physics_check import DEFAULT_TOLERANCE, newton_euler_residual
@@ -45,9 +45,9 @@ def run(solution_npz, solution_json, robot_cfg_path, out_json, sim_cfg_path=None
         tolerance: float = DEFAULT_TOLERANCE) -> dict:
     """Check one solution; writes ``out_json`` (also when the check fails) and returns it."""
     meta = json.loads(Path(solution_json).read_text())
-    robot_cfg = yaml.safe_load(Path(robot_cfg_path).read_text())
+    robot_cfg = load_config(robot_cfg_path, "robot")
     sim_path = Path(sim_cfg_path) if sim_cfg_path else default_simulation_config(robot_cfg_path)
-    sim_cfg = yaml.safe_load(sim_path.read_text())
+    sim_cfg = load_config(sim_path, "simulation")
     if meta["robot"]["name"] != robot_cfg["name"]:
         raise ValueError(f"plan is for robot '{meta['robot']['name']}', config is "
                          f"'{robot_cfg['name']}'")

@@ -6,8 +6,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from wbto.config import load_config
 from wbto.provenance import provenance
 from wbto.robots import load_robot
 from wbto.robots.loader import PROJECT_ROOT
@@ -38,10 +38,10 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_np
     robot config's folder.
     """
     meta = json.loads(Path(solution_json).read_text())
-    robot_cfg = yaml.safe_load(Path(robot_cfg_path).read_text())
-    controller_cfg = yaml.safe_load(Path(controller_cfg_path).read_text())
+    robot_cfg = load_config(robot_cfg_path, "robot")
+    controller_cfg = load_config(controller_cfg_path, "controller")
     sim_path = Path(sim_cfg_path) if sim_cfg_path else default_simulation_config(robot_cfg_path)
-    sim_cfg = yaml.safe_load(sim_path.read_text())
+    sim_cfg = load_config(sim_path, "simulation")
 
     if meta["robot"]["name"] != robot_cfg["name"]:
         raise ValueError(f"plan is for robot '{meta['robot']['name']}', config is "
