@@ -1,6 +1,6 @@
 # Generated LaTeX tables, included by the thesis from thesis/generated/. Each table also writes
 # its cells as `{name}.csv` (checked against tests/expected/ by `make check`). The tables hold no
-# run times, so a rebuild writes the same bytes; solve times go to thesis/generated/timings/.
+# run times, so a rebuild writes the same bytes (solve times: logs/timings/solve/).
 
 
 rule table_contact_stability:
@@ -34,8 +34,6 @@ rule table_modes:
     output:
         tex="thesis/generated/chapter3/modes_table.tex",
         csv="thesis/generated/chapter3/modes_table.csv",
-        # solve times: not reproducible, so not in the table; not included by the thesis
-        timings="thesis/generated/timings/solve_times.csv",
     params:
         robots=ROBOTS,
         experiments=MODES_EXPERIMENTS,

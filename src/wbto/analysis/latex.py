@@ -59,11 +59,3 @@ def iterations(meta):
         return f"{own} (+{warm['iterations']})"
     return str(own)
 
-
-def solve_time(meta):
-    """Solve time (s) of a solution JSON including its warm start."""
-    own = meta.get("solve_time_s")
-    warm = (meta.get("warm_start") or {}).get("solve_time_s")
-    if own is None:
-        return None
-    return own + (warm or 0.0)

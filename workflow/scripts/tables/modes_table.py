@@ -2,8 +2,8 @@
 
 Reads the solution metadata JSONs only. Iterations of mode `constrained` include its warm start
 (the penalty solve it starts from), shown as "own (+warm start)". No solve times (they would make
-the table differ between builds): they go to ``thesis/generated/timings/solve_times.csv``, which
-the thesis does not include. A kind that the experiment does not apply (no entry in `max_violation`, e.g. joint
+the table differ between builds; the solve rule writes them to ``logs/timings/solve/``). A kind
+that the experiment does not apply (no entry in `max_violation`, e.g. joint
 limits) is shown as the largest limit excess of the solution (`limit_excess`) in parentheses.
 """
 from pathlib import Path
@@ -50,7 +50,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     header = (["robot", "mode", "status", "iter.", "cost"]
               + [h for _, h in KINDS])
     ncols = len(header)
-    lines, cells_csv, timings = [], [], []
+    lines, cells_csv = [], []
     not_applied = False
     for e, experiment in enumerate(experiments):
         if e:
@@ -72,12 +72,6 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
                         latex.num(meta.get("cost"), 5)] + cells)
                 lines.append(" & ".join(row) + " \\\\")
                 cells_csv.append([experiment] + row)
-                per_iteration = (meta.get("time_per_iteration_ms") or {}).get("total")
-                timings.append([robot, experiment, solver, meta.get("iterations", ""),
-                                (meta.get("warm_start") or {}).get("iterations", ""),
-                                sidecar.round_sig(meta.get("solve_time_s")),
-                                sidecar.round_sig(latex.solve_time(meta)),
-                                sidecar.round_sig(per_iteration)])
     body = "\n".join([
         f"\\begin{{tabular}}{{llllr{'r' * len(KINDS)}}}", "\\toprule",
         " & ".join(header[:5]) + f" & \\multicolumn{{{len(KINDS)}}}{{c}}{{max.\\ violation}} \\\\",
@@ -96,8 +90,3 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         body + "}", f"\\caption{{{caption}}}", "\\label{tab:modes}", "\\end{table}"])
     latex.write(snakemake.output.tex, text)
     sidecar.write_csv(snakemake.output.csv, ["experiment"] + header, cells_csv)
-    # run times: not reproducible, so not in the table; the thesis does not include this file
-    sidecar.write_csv(snakemake.output.timings,
-                      ["robot", "experiment", "solver", "iterations", "warm_start_iterations",
-                       "solve_time_s", "solve_time_with_warm_start_s",
-                       "time_per_iteration_ms"], timings)
