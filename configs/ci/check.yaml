@@ -1,0 +1,37 @@
+# What `make check` (workflow/ci/check.py) accepts. Not a Snakemake config.
+plans:                       # every data/solutions/{robot}/{experiment}/{solver}.json
+  status: [converged]
+  task_achieved_required: true      # `task_achieved: false` fails (absent: not checked)
+  physics_check_passed: true        # solution JSON physics_check.passed
+  max_violation:                    # per solver mode, per kind (SI units, see docs/data-format.md)
+    penalty: {cop: 0.05, friction: 1.0e-3, torque: 1.0e-6, cop_distance: 1.0e-3}
+    constrained: {cop: 1.0e-6, friction: 1.0e-6, torque: 1.0e-6, cop_distance: 1.0e-6}
+  touchdown:
+    max_height_m: 1.0e-3            # |sole height| at the touchdown impulse
+    max_placement_error_m: 5.0e-3   # horizontal landing placement error
+  final_state:
+    max_abs_velocity: 0.05          # plans end at rest
+numbers:                     # sidecars (figures/**/*.json) and table cells (thesis/generated/**/*.csv)
+  rtol: 1.0e-2               # |actual - expected| <= atol + rtol |expected|
+  atol: 1.0e-6
+  ignore_keys: []            # e.g. [touchdown_times_s]
+images:                      # PNG of each baseline figure, rendered with pdftoppm
+  dpi: 40
+  tol: 3.0                   # RMS (0-255 scale) of matplotlib.testing.compare.compare_images
+  baselines:                 # figure PDFs below figures/ with a baseline in tests/baselines/
+    - chapter3/talos/contact_stability/cop_region.pdf
+    - chapter3/talos/jump_forward/cop_modes.pdf
+    - chapter5/talos/jump_vertical/joint_torques.pdf
+    - chapter5/talos/jump_vertical/contact_wrenches.pdf
+    - chapter5/rh5/jump_forward/stability.pdf
+    - chapter5/rh5/jump_vertical/joint_states_constrained.pdf
+    - chapter6/talos/jump_vertical/base_motion.pdf
+thesis:
+  overfull_budget: 5         # "Overfull \hbox" warnings allowed in thesis/build/thesis.log
+  allowed_missing:           # figures/tables the thesis may skip ("wbto: ... was not built")
+    - "chapter4/*"           # no walking experiment is configured
+    - "*/walk_*/*"
+    - "*/jump_obstacles/*"
+    - "chapter5/jump_obstacles_table.tex"
+  allowed_missing_without_rh5:
+    - "*/rh5/*"

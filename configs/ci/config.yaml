@@ -1,0 +1,19 @@
+# CI profile of `make check` (workflow/ci/check.sh): passed to Snakemake with
+# `--configfile configs/ci/config.yaml` (merged over configs/config.yaml) and built in a copy of
+# the project under build/ci/ (so it never touches data/, figures/ or thesis/build/ of the
+# normal build). Pinned here so that a change of configs/config.yaml does not change what the
+# committed expected values (tests/expected/) and baseline images (tests/baselines/) describe.
+# Both robots (RH5 only if WBTO_RH5_DIR or ../shared/robots/rh5 exists), both jumps (the thesis
+# text quotes tables of jump_vertical and figures of jump_forward, so a thesis without either
+# has undefined references), both solver modes, both controllers. Measured: about 2.5 min on 2
+# cores from scratch, dominated by Talos' vertical jump in mode penalty (~85 s).
+robots: [talos, rh5]
+experiments: [jump_vertical, jump_forward]
+solvers: [penalty, constrained]
+controllers: [pd, feedback]
+validation_solver: penalty
+figures:
+  tracking_joints: 4
+  dpi: 150
+paths:
+  configs: configs
