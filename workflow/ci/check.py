@@ -160,7 +160,26 @@ def compare_png(baseline: Path, actual: Path, tol: float) -> str | None:
     from matplotlib.testing.compare import compare_images
     if not baseline.exists():
         return f"no baseline {baseline} (run workflow/ci/check.sh --update)"
-    result = compare_images(str(baseline), str(actual), tol, in_decorator=True)
+    from matplotlib.testing.exceptions import ImageComparisonFailure
+    try:
+        result = compare_images(str(baseline), str(actual), tol, in_decorator=True)
+    except ImageComparisonFailure as error:  # different sizes: compare both padded with white
+        from PIL import Image
+        a, b = Image.open(baseline).convert("RGB"), Image.open(actual).convert("RGB")
+        size = (max(a.width, b.width), max(a.height, b.height))
+        padded = []
+        for image, path in ((a, actual.with_name(actual.stem + "-baseline-padded.png")),
+                            (b, actual.with_name(actual.stem + "-padded.png"))):
+            canvas = Image.new("RGB", size, "white")
+            canvas.paste(image, (0, 0))
+            canvas.save(path)
+            padded.append(path)
+        result = compare_images(str(padded[0]), str(padded[1]), tol, in_decorator=True)
+        sizes = f"size {b.width}x{b.height} instead of {a.width}x{a.height}"
+        if result is None:
+            return f"{sizes} ({error})"
+        return (f"{sizes}; RMS {result['rms']:.2f} > {tol} after padding (baseline {baseline}, "
+                f"got {actual}, diff {result.get('diff')})")
     if result is None:
         return None
     diff = result.get("diff")

@@ -72,8 +72,9 @@ def plan_info(meta: dict) -> dict:
 
 
 def plan_warning(meta: dict, label: str = "") -> str:
-    """'' for a converged plan whose task is achieved, else e.g. ' [NOT CONVERGED: max_iterations;
-    TASK NOT ACHIEVED]' (with ``label`` in front of it, e.g. the solver mode)."""
+    """'' for a converged plan whose task is achieved, else a new title line, e.g.
+    '\\n[NOT CONVERGED: max_iterations; TASK NOT ACHIEVED (apex)]' (``label``, e.g. the solver
+    mode, in front of it)."""
     info = plan_info(meta)
     if info["ok"]:
         return ""
@@ -83,7 +84,7 @@ def plan_warning(meta: dict, label: str = "") -> str:
     if info["task_achieved"] is False:
         errors = meta.get("task_errors")
         parts.append("TASK NOT ACHIEVED" + (f" ({_errors_text(errors)})" if errors else ""))
-    return f" [{label + ': ' if label else ''}{'; '.join(parts)}]"
+    return f"\n[{label + ': ' if label else ''}{'; '.join(parts)}]"
 
 
 def _errors_text(errors) -> str:
