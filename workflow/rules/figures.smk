@@ -6,10 +6,16 @@
 # A figure of a plan that did not converge or whose task was not achieved says so in its title.
 
 
+def figure_code(name):
+    """The figure's script and the analysis library: a change of either re-runs it."""
+    return [f"workflow/scripts/figures/{name}.py"] + library("analysis")
+
+
 rule fig_cop_region:
     """Chapter 3: admissible CoP region of each sole and the friction pyramid."""
     input:
         robot=cfg_path("robots", "{robot}"),
+        code=figure_code("cop_region"),
     output:
         pdf="figures/chapter3/{robot}/contact_stability/cop_region.pdf",
         json="figures/chapter3/{robot}/contact_stability/cop_region.json",
@@ -31,6 +37,7 @@ rule fig_joint_states:
     input:
         npz=solution("npz"),
         json=solution("json"),
+        code=figure_code("joint_states"),
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.pdf",
         json="figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.json",
@@ -51,6 +58,7 @@ rule fig_joint_torques:
     input:
         npz=solution("npz"),
         json=solution("json"),
+        code=figure_code("joint_torques"),
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.pdf",
         json="figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.json",
@@ -71,6 +79,7 @@ rule fig_contact_wrenches:
     input:
         npz=solution("npz"),
         json=solution("json"),
+        code=figure_code("contact_wrenches"),
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.pdf",
         json="figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.json",
@@ -91,6 +100,7 @@ rule fig_stability:
     input:
         npz=solution("npz"),
         json=solution("json"),
+        code=figure_code("stability"),
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/stability{suffix}.pdf",
         json="figures/{chapter}/{robot}/{experiment}/stability{suffix}.json",
@@ -116,6 +126,7 @@ rule fig_mujoco_tracking:
         npz=validations("npz"),
         json=validations("json"),
         solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
+        code=figure_code("mujoco_tracking"),
     output:
         pdf="figures/chapter6/{robot}/{experiment}/mujoco_tracking.pdf",
         json="figures/chapter6/{robot}/{experiment}/mujoco_tracking.json",
@@ -139,6 +150,7 @@ rule fig_base_motion:
         npz=validations("npz"),
         json=validations("json"),
         solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
+        code=figure_code("base_motion"),
     output:
         pdf="figures/chapter6/{robot}/{experiment}/base_motion.pdf",
         json="figures/chapter6/{robot}/{experiment}/base_motion.json",
@@ -165,6 +177,7 @@ rule fig_cop_modes:
         json=expand(
             "data/solutions/{{robot}}/{{experiment}}/{solver}.json", solver=SOLVERS
         ),
+        code=figure_code("cop_modes"),
     output:
         pdf="figures/chapter3/{robot}/{experiment}/cop_modes.pdf",
         json="figures/chapter3/{robot}/{experiment}/cop_modes.json",

@@ -3,10 +3,16 @@
 # run times, so a rebuild writes the same bytes (solve times: logs/timings/solve/).
 
 
+def table_code(name):
+    """The table's script and the analysis library: a change of either re-runs it."""
+    return [f"workflow/scripts/tables/{name}.py"] + library("analysis")
+
+
 rule table_contact_stability:
     """Chapter 3: sole, CoP rectangle and friction of each robot."""
     input:
         robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
+        code=table_code("contact_stability_table"),
     output:
         tex="thesis/generated/chapter3/contact_stability_table.tex",
         csv="thesis/generated/chapter3/contact_stability_table.csv",
@@ -31,6 +37,7 @@ rule table_modes:
             experiment=MODES_EXPERIMENTS,
             solver=SOLVERS,
         ),
+        code=table_code("modes_table"),
     output:
         tex="thesis/generated/chapter3/modes_table.tex",
         csv="thesis/generated/chapter3/modes_table.csv",
@@ -59,6 +66,7 @@ rule table_jump:
         checks=expand(
             "data/checks/{robot}/{{experiment}}/{solver}.json", robot=ROBOTS, solver=SOLVERS
         ),
+        code=table_code("jump_table"),
     output:
         tex="thesis/generated/chapter5/{experiment}_table.tex",
         csv="thesis/generated/chapter5/{experiment}_table.csv",
@@ -85,6 +93,7 @@ rule table_validation:
             solver=VALIDATION_SOLVER,
             controller=CONTROLLERS,
         ),
+        code=table_code("validation_table"),
     output:
         tex="thesis/generated/chapter6/validation_table.tex",
         csv="thesis/generated/chapter6/validation_table.csv",
@@ -118,6 +127,7 @@ rule macros_chapter5:
             experiment=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],
             solver=SOLVERS,
         ),
+        code=table_code("chapter5_macros"),
     output:
         tex="thesis/generated/chapter5/macros.tex",
         csv="thesis/generated/chapter5/macros.csv",
