@@ -6,16 +6,15 @@
 # A figure of a plan that did not converge or whose task was not achieved says so in its title.
 
 
-def figure_code(name):
-    """The figure's script and the analysis library: a change of either re-runs it."""
-    return [f"workflow/scripts/figures/{name}.py"] + library("analysis")
+# a change of a figure's script or of the analysis library re-runs the figure (input `code`)
+CODE_ANALYSIS = library("analysis")
 
 
 rule fig_cop_region:
     """Chapter 3: admissible CoP region of each sole and the friction pyramid."""
     input:
         robot=cfg_path("robots", "{robot}"),
-        code=figure_code("cop_region"),
+        code=["workflow/scripts/figures/cop_region.py", *CODE_ANALYSIS],
     output:
         pdf="figures/chapter3/{robot}/contact_stability/cop_region.pdf",
         json="figures/chapter3/{robot}/contact_stability/cop_region.json",
@@ -37,7 +36,7 @@ rule fig_joint_states:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=figure_code("joint_states"),
+        code=["workflow/scripts/figures/joint_states.py", *CODE_ANALYSIS],
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.pdf",
         json="figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.json",
@@ -58,7 +57,7 @@ rule fig_joint_torques:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=figure_code("joint_torques"),
+        code=["workflow/scripts/figures/joint_torques.py", *CODE_ANALYSIS],
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.pdf",
         json="figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.json",
@@ -79,7 +78,7 @@ rule fig_contact_wrenches:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=figure_code("contact_wrenches"),
+        code=["workflow/scripts/figures/contact_wrenches.py", *CODE_ANALYSIS],
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.pdf",
         json="figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.json",
@@ -100,7 +99,7 @@ rule fig_stability:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=figure_code("stability"),
+        code=["workflow/scripts/figures/stability.py", *CODE_ANALYSIS],
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/stability{suffix}.pdf",
         json="figures/{chapter}/{robot}/{experiment}/stability{suffix}.json",
@@ -126,7 +125,7 @@ rule fig_mujoco_tracking:
         npz=validations("npz"),
         json=validations("json"),
         solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
-        code=figure_code("mujoco_tracking"),
+        code=["workflow/scripts/figures/mujoco_tracking.py", *CODE_ANALYSIS],
     output:
         pdf="figures/chapter6/{robot}/{experiment}/mujoco_tracking.pdf",
         json="figures/chapter6/{robot}/{experiment}/mujoco_tracking.json",
@@ -150,7 +149,7 @@ rule fig_base_motion:
         npz=validations("npz"),
         json=validations("json"),
         solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
-        code=figure_code("base_motion"),
+        code=["workflow/scripts/figures/base_motion.py", *CODE_ANALYSIS],
     output:
         pdf="figures/chapter6/{robot}/{experiment}/base_motion.pdf",
         json="figures/chapter6/{robot}/{experiment}/base_motion.json",
@@ -177,7 +176,7 @@ rule fig_cop_modes:
         json=expand(
             "data/solutions/{{robot}}/{{experiment}}/{solver}.json", solver=SOLVERS
         ),
-        code=figure_code("cop_modes"),
+        code=["workflow/scripts/figures/cop_modes.py", *CODE_ANALYSIS],
     output:
         pdf="figures/chapter3/{robot}/{experiment}/cop_modes.pdf",
         json="figures/chapter3/{robot}/{experiment}/cop_modes.json",

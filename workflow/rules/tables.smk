@@ -3,16 +3,15 @@
 # run times, so a rebuild writes the same bytes (solve times: logs/timings/solve/).
 
 
-def table_code(name):
-    """The table's script and the analysis library: a change of either re-runs it."""
-    return [f"workflow/scripts/tables/{name}.py"] + library("analysis")
+# a change of a table's script or of the analysis library re-runs the table (input `code`)
+CODE_ANALYSIS = library("analysis")
 
 
 rule table_contact_stability:
     """Chapter 3: sole, CoP rectangle and friction of each robot."""
     input:
         robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
-        code=table_code("contact_stability_table"),
+        code=["workflow/scripts/tables/contact_stability_table.py", *CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter3/contact_stability_table.tex",
         csv="thesis/generated/chapter3/contact_stability_table.csv",
@@ -37,7 +36,7 @@ rule table_modes:
             experiment=MODES_EXPERIMENTS,
             solver=SOLVERS,
         ),
-        code=table_code("modes_table"),
+        code=["workflow/scripts/tables/modes_table.py", *CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter3/modes_table.tex",
         csv="thesis/generated/chapter3/modes_table.csv",
@@ -66,7 +65,7 @@ rule table_jump:
         checks=expand(
             "data/checks/{robot}/{{experiment}}/{solver}.json", robot=ROBOTS, solver=SOLVERS
         ),
-        code=table_code("jump_table"),
+        code=["workflow/scripts/tables/jump_table.py", *CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter5/{experiment}_table.tex",
         csv="thesis/generated/chapter5/{experiment}_table.csv",
@@ -93,7 +92,7 @@ rule table_validation:
             solver=VALIDATION_SOLVER,
             controller=CONTROLLERS,
         ),
-        code=table_code("validation_table"),
+        code=["workflow/scripts/tables/validation_table.py", *CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter6/validation_table.tex",
         csv="thesis/generated/chapter6/validation_table.csv",
@@ -127,7 +126,7 @@ rule macros_chapter5:
             experiment=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],
             solver=SOLVERS,
         ),
-        code=table_code("chapter5_macros"),
+        code=["workflow/scripts/tables/chapter5_macros.py", *CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter5/macros.tex",
         csv="thesis/generated/chapter5/macros.csv",
