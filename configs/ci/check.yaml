@@ -27,7 +27,7 @@ images:                      # PNG of each baseline figure, rendered with pdftop
     - chapter5/rh5/jump_vertical/joint_states_constrained.pdf
     - chapter6/talos/jump_vertical/base_motion.pdf
 thesis:
-  overfull_budget: 5         # "Overfull \hbox" warnings allowed in thesis/build/thesis.log
+  overfull_budget: 0         # "Overfull \hbox" warnings allowed in thesis/build/thesis.log (measured: 0)
   allowed_missing:           # figures/tables the thesis may skip ("wbto: ... was not built")
     - "chapter4/*"           # no walking experiment is configured
     - "*/walk_*/*"

@@ -5,8 +5,8 @@
 # committed expected values (tests/expected/) and baseline images (tests/baselines/) describe.
 # Both robots (RH5 only if WBTO_RH5_DIR or ../shared/robots/rh5 exists), both jumps (the thesis
 # text quotes tables of jump_vertical and figures of jump_forward, so a thesis without either
-# has undefined references), both solver modes, both controllers. Measured: about 2.5 min on 2
-# cores from scratch, dominated by Talos' vertical jump in mode penalty (~85 s).
+# has undefined references), both solver modes, both controllers. Measured on 2 cores: 2 min 22 s
+# from scratch (`--fresh`), about 30 s when only figure/table code changed.
 robots: [talos, rh5]
 experiments: [jump_vertical, jump_forward]
 solvers: [penalty, constrained]
