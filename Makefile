@@ -6,6 +6,8 @@
 #   make chapter3 | chapter4 | chapter5 | chapter6     one chapter's figures and tables
 #   make thesis      only the PDF (with what is built)
 #   make lint        snakemake --lint
+#   make check       CI figure checks (reduced CI profile; workflow/ci/check.sh --update after an
+#                    intended change of results)
 #   make verify      check that every output in data/ loads and matches its metadata; lists
 #                    what to rebuild
 # An interrupted `make` is resumed by the next `make` (--rerun-incomplete, stale lock removed).
@@ -23,11 +25,11 @@ SNAKEMAKE := $(SNAKEMAKE_BIN) --rerun-incomplete
 # a lock that no running Snakemake owns is removed first (workflow/tools/stale_lock.py)
 UNLOCK = $(PYTHON) workflow/tools/stale_lock.py $(SNAKEMAKE_BIN)
 CORES ?= 2
-TEX_PACKAGES := latexmk texlive-latex-base texlive-latex-recommended
+TEX_PACKAGES := latexmk texlive-latex-base texlive-latex-recommended poppler-utils
 INSTALLED := $(VENV)/.wbto-installed
 INSTALLED_TEST := $(VENV)/.wbto-installed-test
 
-.PHONY: all results thesis test lint verify venv install latex constraints clean \
+.PHONY: all results thesis test check lint verify venv install latex constraints clean \
         chapter3 chapter4 chapter5 chapter6
 
 $(PYTHON):
@@ -49,9 +51,10 @@ $(INSTALLED_TEST): $(INSTALLED)
 
 install: $(INSTALLED)
 
-# TeX Live for the PDF: installed only when latexmk is missing and we are root.
+# TeX Live for the PDF (and pdftoppm for the figure checks): installed only when missing and
+# we are root.
 latex:
-	@if command -v latexmk >/dev/null 2>&1; then :; \
+	@if command -v latexmk >/dev/null 2>&1 && command -v pdftoppm >/dev/null 2>&1; then :; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
 	  echo "wbto: installing $(TEX_PACKAGES)"; \
 	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q \
@@ -83,6 +86,12 @@ test: $(INSTALLED_TEST)
 
 lint: $(INSTALLED)
 	$(SNAKEMAKE_BIN) --lint
+
+# CI figure checks: the reduced CI profile (configs/ci/) built in build/ci/, with and without
+# RH5, checked against tests/expected/ and tests/baselines/ (workflow/ci/check.sh --update
+# regenerates them after an intended change)
+check: $(INSTALLED) latex
+	workflow/ci/check.sh
 
 verify: $(INSTALLED)
 	$(PYTHON) -m wbto.pipeline.verify

@@ -9,20 +9,46 @@ import json
 import logging
 import sys
 import traceback
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 
+class CorruptInput(Exception):
+    """A stage input that does not load (truncated, overwritten, not what its name says). The
+    message names the file and the one command that rebuilds it."""
+
+    def __init__(self, path, reason):
+        path = Path(path)
+        pair = [p for p in (path.with_suffix(".npz"), path.with_suffix(".json"))
+                if p != path and p.exists()] if path.suffix in (".npz", ".json") else []
+        files = " ".join(str(p) for p in [path] + pair)
+        super().__init__(f"{path} is corrupt or truncated ({reason}); rebuild it and "
+                         f"everything that depends on it with: rm -f {files} && make")
+
+
 def load_npz(path) -> dict:
-    """All arrays of an npz file as a dict (string arrays stay numpy string arrays)."""
-    with np.load(path, allow_pickle=False) as data:
-        return {key: data[key] for key in data.files}
+    """All arrays of an npz file as a dict (string arrays stay numpy string arrays).
+
+    Raises :class:`CorruptInput` when the file does not load."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {key: np.array(data[key]) for key in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise CorruptInput(path, f"{type(exc).__name__}: {exc}") from exc
 
 
 def load_json(path) -> dict:
-    return json.loads(Path(path).read_text())
+    """A JSON object; raises :class:`CorruptInput` when the file does not parse."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CorruptInput(path, f"{type(exc).__name__}: {exc}") from exc
+    if not isinstance(data, dict):
+        raise CorruptInput(path, "not a JSON object")
+    return data
 
 
 def load_yaml(path) -> dict:
@@ -63,7 +89,9 @@ def yaw_of(quaternion) -> float:
 def logged(log_path):
     """Send stdout, stderr and ``logging`` of a workflow script to its log file.
 
-    An exception is written to the log with its traceback and re-raised.
+    A :class:`CorruptInput` ends the script with its one-line message (in the log and on the
+    terminal) and exit status 1, without a traceback; any other exception is written to the log
+    with its traceback and re-raised.
     """
     if log_path is None:
         yield
@@ -80,6 +108,10 @@ def logged(log_path):
         root.handlers, root.level = [handler], logging.INFO
         try:
             yield
+        except CorruptInput as exc:
+            print(f"wbto: {exc}", file=log, flush=True)
+            print(f"wbto: {exc}", file=sys.__stderr__, flush=True)
+            raise SystemExit(1) from None
         except BaseException:
             traceback.print_exc(file=log)
             log.flush()

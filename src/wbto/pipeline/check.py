@@ -8,12 +8,11 @@ failing plan: :func:`failure_message` tells the caller (the workflow script exit
 """
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
-import numpy as np
 
+from ..analysis.io import load_json, load_npz
 from ..config import load_config
 from ..provenance import provenance
 from ..robots import load_robot
@@ -26,8 +25,8 @@ PLAN_KEYS = ("t", "xs", "us", "knot_kind", "wrench_left", "wrench_right", "in_co
 
 
 def load_arrays(solution_npz) -> dict:
-    with np.load(solution_npz, allow_pickle=False) as npz:
-        return {key: np.array(npz[key]) for key in PLAN_KEYS if key in npz.files}
+    arrays = load_npz(solution_npz)
+    return {key: arrays[key] for key in PLAN_KEYS if key in arrays}
 
 
 def failure_message(result: dict) -> str | None:
@@ -44,7 +43,7 @@ def failure_message(result: dict) -> str | None:
 def run(solution_npz, solution_json, robot_cfg_path, out_json, sim_cfg_path=None,
         tolerance: float = DEFAULT_TOLERANCE) -> dict:
     """Check one solution; writes ``out_json`` (also when the check fails) and returns it."""
-    meta = json.loads(Path(solution_json).read_text())
+    meta = load_json(solution_json)
     robot_cfg = load_config(robot_cfg_path, "robot")
     sim_path = Path(sim_cfg_path) if sim_cfg_path else default_simulation_config(robot_cfg_path)
     sim_cfg = load_config(sim_path, "simulation")

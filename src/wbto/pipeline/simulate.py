@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wbto.analysis.io import load_json, load_npz
 from wbto.config import load_config
 from wbto.provenance import provenance
 from wbto.robots import load_robot
@@ -25,8 +26,8 @@ def default_simulation_config(robot_cfg_path) -> Path:
 
 
 def load_plan(solution_npz) -> dict:
-    with np.load(solution_npz, allow_pickle=False) as npz:
-        return {key: np.array(npz[key]) for key in PLAN_KEYS if key in npz.files}
+    arrays = load_npz(solution_npz)
+    return {key: arrays[key] for key in PLAN_KEYS if key in arrays}
 
 
 def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_npz, out_json,
@@ -37,7 +38,7 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_np
     Returns the JSON summary. ``sim_cfg_path`` defaults to the ``simulation.yaml`` next to the
     robot config's folder.
     """
-    meta = json.loads(Path(solution_json).read_text())
+    meta = load_json(solution_json)
     robot_cfg = load_config(robot_cfg_path, "robot")
     controller_cfg = load_config(controller_cfg_path, "controller")
     sim_path = Path(sim_cfg_path) if sim_cfg_path else default_simulation_config(robot_cfg_path)

@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from ..analysis.io import load_json, load_npz
 from ..analysis.solution import (final_state_report, jump_report, kinematics, limit_excess,
                                  stability_violation, stage_wrenches, task_achievement,
                                  touchdown_report)
@@ -29,13 +29,13 @@ PENALTY_CONFIG = Path(__file__).resolve().parents[3] / "configs" / "solvers" / "
 
 def load_warm_start(npz_path, json_path, desc: dict) -> dict:
     """A saved penalty solution of the same problem as warm start: {xs, us, meta}."""
-    meta = json.loads(Path(json_path).read_text())
+    meta = load_json(json_path)
     if meta.get("problem_config_sha256") != desc["provenance"]["config_sha256"]:
         raise ValueError(f"warm start {json_path} solves another problem (config hash "
                          f"{meta.get('problem_config_sha256')} != "
                          f"{desc['provenance']['config_sha256']}): rebuild it first")
-    with np.load(npz_path, allow_pickle=False) as npz:
-        return {"xs": np.array(npz["xs"]), "us": np.array(npz["us"]), "meta": meta}
+    arrays = load_npz(npz_path)
+    return {"xs": arrays["xs"], "us": arrays["us"], "meta": meta}
 
 
 def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = None,
@@ -271,7 +271,7 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     penalty solve with the settings ``warm_start_cfg_path`` (default
     ``configs/solvers/penalty.yaml``). Run times go to ``timing_json`` (when given), not into
     the solution JSON. Returns the metadata with the run times."""
-    desc = json.loads(Path(problem_json).read_text())
+    desc = load_json(problem_json)
     solver_cfg = load_config(solver_cfg_path, "solver")
     penalty_cfg = load_config(warm_start_cfg_path or PENALTY_CONFIG, "solver")
     print(f"[solve] {desc['robot']['name']}/{desc['experiment']} mode {solver_cfg['name']}: "
