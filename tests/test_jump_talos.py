@@ -106,9 +106,13 @@ def test_physical_consistency_from_the_data(solved):
 
 
 def test_same_inputs_give_the_same_files(tmp_path, jump_cfg):
-    """Problem JSON and solution npz are byte-identical across runs (timings live in the JSON)."""
+    """Problem JSON and solution npz + JSON are byte-identical across runs (run times go to the
+    timing file). A short jump: 0.15 s ground, a 3 cm flight, the touchdown, 0.05 s standing."""
     cfg = ROOT / "configs"
-    short = dict(jump_cfg, phases=[dict(jump_cfg["phases"][0], duration=0.1)])
+    ground, flight, touchdown, _, standing = jump_cfg["phases"]
+    short = dict(jump_cfg, jump=dict(jump_cfg["jump"], height=0.03),
+                 phases=[dict(ground, duration=0.15), flight, touchdown,
+                         dict(standing, duration=0.05)])
     exp_path = tmp_path / "jump_vertical.yaml"
     exp_path.write_text(yaml.safe_dump(short))
     files = []
@@ -117,7 +121,8 @@ def test_same_inputs_give_the_same_files(tmp_path, jump_cfg):
                      tmp_path / f"p{i}.json")
         solve.run(tmp_path / f"p{i}.json", cfg / "solvers/penalty.yaml", tmp_path / f"s{i}.npz",
                   tmp_path / f"s{i}.json")
-        files.append(((tmp_path / f"p{i}.json").read_bytes(), (tmp_path / f"s{i}.npz").read_bytes()))
+        files.append(((tmp_path / f"p{i}.json").read_bytes(), (tmp_path / f"s{i}.npz").read_bytes(),
+                      (tmp_path / f"s{i}.json").read_bytes()))
     assert files[0] == files[1]
 
 
