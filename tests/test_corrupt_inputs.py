@@ -34,7 +34,7 @@ def test_truncated_npz_is_a_one_line_error_with_the_rebuild_command(tmp_path, ca
     text = log.read_text()
     assert "Traceback" not in text
     assert f"{npz} is corrupt or truncated" in text
-    assert f"rm -f {npz} {meta} && make" in text
+    assert f".venv/bin/snakemake --cores 2 --force {npz} {meta} && make" in text
     assert "corrupt or truncated" in capfd.readouterr().err
 
 
@@ -57,7 +57,8 @@ def test_verify_lists_what_to_rebuild(tmp_path, monkeypatch, capsys):
     assert verify.main() == 1
     out = capsys.readouterr().out
     assert "not a readable npz" in out
-    assert f"rm -f {meta.relative_to(tmp_path)} {npz.relative_to(tmp_path)} && make" in out
+    assert (f".venv/bin/snakemake --cores 2 --force {meta.relative_to(tmp_path)} "
+            f"{npz.relative_to(tmp_path)} && make") in out
     meta.write_text(json.dumps({"knots": 5, "status": "converged"}))
     solution_pair(tmp_path / "fresh")
     (tmp_path / "fresh/penalty.npz").replace(npz)

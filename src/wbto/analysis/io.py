@@ -16,6 +16,13 @@ import numpy as np
 import yaml
 
 
+def rebuild_command(files: str) -> str:
+    """The command that rebuilds ``files`` (space-separated paths) and then everything that
+    depends on them (``--force``: the files' own rules run even if they exist; the newer files
+    then make ``make`` re-run their dependents)."""
+    return f".venv/bin/snakemake --cores 2 --force {files} && make"
+
+
 class CorruptInput(Exception):
     """A stage input that does not load (truncated, overwritten, not what its name says). The
     message names the file and the one command that rebuilds it."""
@@ -26,7 +33,7 @@ class CorruptInput(Exception):
                 if p != path and p.exists()] if path.suffix in (".npz", ".json") else []
         files = " ".join(str(p) for p in [path] + pair)
         super().__init__(f"{path} is corrupt or truncated ({reason}); rebuild it and "
-                         f"everything that depends on it with: rm -f {files} && make")
+                         f"everything that depends on it with: {rebuild_command(files)}")
 
 
 def load_npz(path) -> dict:

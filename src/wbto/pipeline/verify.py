@@ -4,8 +4,8 @@ with its metadata? Lists what to rebuild, with the one command that rebuilds it.
 Checked per stage (docs/data-format.md): problem JSONs (knots, x0); solutions (npz and JSON
 load, the arrays the later stages read are present, finite and sized by the JSON's knot count);
 validations (npz and JSON load, samples match duration / time step); physics checks (JSON loads,
-``passed``). A file that fails is reported with the reason; the command removes the broken
-files so that ``make`` rebuilds them and everything downstream.
+``passed``). A file that fails is reported with the reason and the one command that rebuilds it
+and everything downstream.
 """
 from __future__ import annotations
 
@@ -15,6 +15,8 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+
+from ..analysis.io import rebuild_command
 
 SOLUTION_KEYS = ("t", "xs", "us", "K", "knot_kind", "com")
 VALIDATION_KEYS = ("t", "q_ref", "q_sim", "tau", "base_sim")
@@ -120,7 +122,7 @@ def main() -> int:
         files += [str(p) for p in paths]
     if files:
         print("rebuild them (and what depends on them) with:\n"
-              f"  rm -f {' '.join(sorted(set(files)))} && make")
+              f"  {rebuild_command(' '.join(sorted(set(files))))}")
     else:
         print("rebuild with: make")
     return 1
