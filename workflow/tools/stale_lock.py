@@ -22,9 +22,11 @@ def snakemake_processes(project: Path) -> list:
         try:
             if int(entry.name) == os.getpid():
                 continue
-            cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-            if "snakemake" not in cmd or "stale_lock" in cmd:
+            argv = (entry / "cmdline").read_bytes().decode(errors="replace").split("\0")
+            # the Snakemake executable itself (not a job script it left in .snakemake/scripts/)
+            if not any(Path(arg).name == "snakemake" for arg in argv[:2]):
                 continue
+            cmd = " ".join(argv)
             if Path(os.readlink(entry / "cwd")).resolve() == project:
                 found.append((int(entry.name), cmd.strip()))
         except (OSError, ValueError):
