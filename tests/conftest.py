@@ -21,3 +21,23 @@ def talos():
 @pytest.fixture(scope="session")
 def jump_cfg():
     return config("experiments", "jump_vertical")
+
+
+def write_short_jump(folder: Path, modes=("penalty", "constrained"), height: float = 0.03):
+    """A short Talos-sized vertical jump for fast pipeline tests, written into ``folder``:
+    0.15 s ground, a ``height`` flight, the touchdown, 0.05 s recovery (about 1 s to solve);
+    solver configs of ``modes`` quiet and capped at 100 iterations. Returns (experiment path,
+    {mode: solver config path})."""
+    exp = config("experiments", "jump_vertical")
+    ground, flight, touchdown, recovery = exp["phases"][:4]
+    exp["jump"]["height"] = height
+    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown,
+                     dict(recovery, duration=0.05)]
+    path = folder / "jump_vertical.yaml"
+    path.write_text(yaml.safe_dump(exp))
+    solvers = {}
+    for mode in modes:
+        solvers[mode] = folder / f"{mode}.yaml"
+        solvers[mode].write_text(yaml.safe_dump(dict(config("solvers", mode), verbose=False,
+                                                     max_iterations=100)))
+    return path, solvers

@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from conftest import ROOT
+from conftest import ROOT, write_short_jump
 from wbto.pipeline import generate, solve
 
 G = 9.81
@@ -107,14 +107,9 @@ def test_physical_consistency_from_the_data(solved):
 
 def test_same_inputs_give_the_same_files(tmp_path, jump_cfg):
     """Problem JSON and solution npz + JSON are byte-identical across runs (run times go to the
-    timing file). A short jump: 0.15 s ground, a 3 cm flight, the touchdown, 0.05 s standing."""
+    timing file); the short jump of the fast tests."""
     cfg = ROOT / "configs"
-    ground, flight, touchdown, _, standing = jump_cfg["phases"]
-    short = dict(jump_cfg, jump=dict(jump_cfg["jump"], height=0.03),
-                 phases=[dict(ground, duration=0.15), flight, touchdown,
-                         dict(standing, duration=0.05)])
-    exp_path = tmp_path / "jump_vertical.yaml"
-    exp_path.write_text(yaml.safe_dump(short))
+    exp_path, _ = write_short_jump(tmp_path, modes=())
     files = []
     for i in range(2):
         generate.run(cfg / "config.yaml", cfg / "robots/talos.yaml", exp_path,

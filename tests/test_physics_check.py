@@ -4,9 +4,8 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
-import yaml
 
-from conftest import ROOT
+from conftest import ROOT, write_short_jump
 from wbto.pipeline import check, generate, solve
 from wbto.robots import load_robot
 from wbto.simulation import build_model
@@ -27,18 +26,9 @@ def plan(tmp_path_factory):
     recovery; about 1 s to solve), saved by the pipeline stages; the robot as the solve stage
     loaded it (from the problem description)."""
     out = tmp_path_factory.mktemp("plan")
-    exp = yaml.safe_load((CFG / "experiments/jump_vertical.yaml").read_text())
-    ground, flight, touchdown, recovery = exp["phases"][:4]
-    exp["jump"]["height"] = 0.03
-    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown,
-                     dict(recovery, duration=0.05)]
-    (out / "jump_vertical.yaml").write_text(yaml.safe_dump(exp))
-    solver = dict(yaml.safe_load((CFG / "solvers/penalty.yaml").read_text()), verbose=False,
-                  max_iterations=100)
-    (out / "penalty.yaml").write_text(yaml.safe_dump(solver))
-    generate.run(CFG / "config.yaml", CFG / "robots/talos.yaml", out / "jump_vertical.yaml",
-                 out / "problem.json")
-    meta = solve.run(out / "problem.json", out / "penalty.yaml", out / "sol.npz",
+    exp, solvers = write_short_jump(out, modes=("penalty",))
+    generate.run(CFG / "config.yaml", CFG / "robots/talos.yaml", exp, out / "problem.json")
+    meta = solve.run(out / "problem.json", solvers["penalty"], out / "sol.npz",
                      out / "sol.json")
     assert meta["max_dynamics_gap"] < 1e-9  # the saved states are a rollout of the plan
     desc = json.loads((out / "problem.json").read_text())

@@ -9,7 +9,7 @@ import textwrap
 
 import yaml
 
-from conftest import ROOT
+from conftest import ROOT, write_short_jump
 
 BUILD = textwrap.dedent("""
     import sys
@@ -31,23 +31,11 @@ BUILD = textwrap.dedent("""
 
 
 def short_jump(tmp_path):
-    """The vertical jump cut to 0.15 s ground, a 3 cm flight, the touchdown, 0.05 s standing."""
-    exp = yaml.safe_load((ROOT / "configs/experiments/jump_vertical.yaml").read_text())
-    ground, flight, touchdown, _, standing = exp["phases"]
-    exp["jump"]["height"] = 0.03
-    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown,
-                     dict(standing, duration=0.05)]
-    path = tmp_path / "jump_vertical.yaml"
-    path.write_text(yaml.safe_dump(exp))
-    solvers = {}
-    for mode in ("penalty", "constrained"):
-        cfg = dict(yaml.safe_load((ROOT / f"configs/solvers/{mode}.yaml").read_text()),
-                   verbose=False, max_iterations=100)
-        solvers[mode] = tmp_path / f"{mode}.yaml"
-        solvers[mode].write_text(yaml.safe_dump(cfg))
+    """The short jump of the fast pipeline tests (conftest), both solver modes, a 0.2 s hold."""
+    exp, solvers = write_short_jump(tmp_path)
     sim = dict(yaml.safe_load((ROOT / "configs/simulation.yaml").read_text()), hold_s=0.2)
     (tmp_path / "simulation.yaml").write_text(yaml.safe_dump(sim))
-    return path, solvers, tmp_path / "simulation.yaml"
+    return exp, solvers, tmp_path / "simulation.yaml"
 
 
 def digests(folder):

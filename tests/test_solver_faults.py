@@ -5,13 +5,11 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
-from conftest import ROOT
+from conftest import ROOT, write_short_jump
 from test_solver_constrained import double_integrator
 from wbto.pipeline import generate, solve
 from wbto.solvers import BoxFDDP, SolverSettings
@@ -103,18 +101,8 @@ def test_proxqp_exception(monkeypatch):
 def short_jump(tmp_path_factory):
     """The short Talos vertical jump of tests/test_physics_check.py (problem + configs)."""
     out = tmp_path_factory.mktemp("jump")
-    exp = yaml.safe_load((CFG / "experiments/jump_vertical.yaml").read_text())
-    ground, flight, touchdown, recovery = exp["phases"][:4]
-    exp["jump"]["height"] = 0.03
-    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown,
-                     dict(recovery, duration=0.05)]
-    (out / "jump_vertical.yaml").write_text(yaml.safe_dump(exp))
-    for mode in ("penalty", "constrained"):
-        cfg = dict(yaml.safe_load((CFG / f"solvers/{mode}.yaml").read_text()), verbose=False,
-                   max_iterations=100)
-        (out / f"{mode}.yaml").write_text(yaml.safe_dump(cfg))
-    generate.run(CFG / "config.yaml", CFG / "robots/talos.yaml", out / "jump_vertical.yaml",
-                 out / "problem.json")
+    exp, _ = write_short_jump(out)  # penalty.yaml and constrained.yaml in `out`
+    generate.run(CFG / "config.yaml", CFG / "robots/talos.yaml", exp, out / "problem.json")
     return out
 
 

@@ -2,9 +2,8 @@
 import copy
 import json
 
-import yaml
 
-from conftest import ROOT
+from conftest import ROOT, write_short_jump
 from wbto.analysis.solution import task_achievement
 from wbto.pipeline import generate, solve
 
@@ -12,18 +11,9 @@ CFG = ROOT / "configs"
 
 
 def test_short_jump_achieved_and_absurd_height_not(tmp_path):
-    exp = yaml.safe_load((CFG / "experiments/jump_vertical.yaml").read_text())
-    ground, flight, touchdown, recovery = exp["phases"][:4]
-    exp["jump"]["height"] = 0.03
-    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown,
-                     dict(recovery, duration=0.05)]
-    (tmp_path / "exp.yaml").write_text(yaml.safe_dump(exp))
-    cfg = dict(yaml.safe_load((CFG / "solvers/penalty.yaml").read_text()), verbose=False,
-               max_iterations=100)
-    (tmp_path / "penalty.yaml").write_text(yaml.safe_dump(cfg))
-    generate.run(CFG / "config.yaml", CFG / "robots/talos.yaml", tmp_path / "exp.yaml",
-                 tmp_path / "problem.json")
-    meta = solve.run(tmp_path / "problem.json", tmp_path / "penalty.yaml",
+    exp, solvers = write_short_jump(tmp_path, modes=("penalty",))
+    generate.run(CFG / "config.yaml", CFG / "robots/talos.yaml", exp, tmp_path / "problem.json")
+    meta = solve.run(tmp_path / "problem.json", solvers["penalty"],
                      tmp_path / "sol.npz", tmp_path / "sol.json")
     saved = json.loads((tmp_path / "sol.json").read_text())
     assert saved["status"] == "converged" and saved["task_achieved"] is True
