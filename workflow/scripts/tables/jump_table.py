@@ -21,6 +21,14 @@ def phase_text(phase, dt):
             f"{phase['knots'] * dt:.2f}\\,s ({feet}{'; ' + latex.escape(tasks) if tasks else ''})")
 
 
+def torque_limit_text(limit: dict) -> str:
+    """'n joints, longest: name t ms' of the per-joint time within 1 % of the torque limit."""
+    if not limit:
+        return "none"
+    joint, ms = max(sorted(limit.items()), key=lambda kv: kv[1])
+    return f"{len(limit)}, longest: {latex.escape(joint)} {ms:.0f}"
+
+
 def characteristics_row(robot, solver, meta):
     """Jump characteristics computed from a saved plan (solution JSON keys ``jump``,
     ``touchdown``, ``final_state``)."""
@@ -34,9 +42,9 @@ def characteristics_row(robot, solver, meta):
             latex.num(jump.get("apex_height_m")),
             latex.num(jump.get("landing_error_m")),
             latex.num(max(abs(f["height_m"]) for f in touch) if touch else None),
-            f"{latex.num(jump.get('peak_vertical_grf_n'), 4)} "
-            f"({latex.num(jump.get('peak_vertical_grf_bw'), 2)})",
-            ", ".join(f"{latex.escape(j)} {v:.0f}" for j, v in sorted(limit.items())) or "none",
+            (f"{jump['peak_vertical_grf_n']:.0f} ({jump['peak_vertical_grf_bw']:.2f})"
+             if jump.get("peak_vertical_grf_n") is not None else "--"),
+            torque_limit_text(limit),
             (f"{len(over)}: {latex.escape(worst[0])} +{worst[1]:.2f}" if worst else "none"),
             latex.num((meta.get("final_state") or {}).get("max_abs_velocity"))]
 
@@ -94,10 +102,10 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     statistics = latex.tabular("ll" + "l" + "r" * (len(header) - 3), header, stats)
     data_header = ["robot", "solver", "flight (s)", "feet apex (m)", "landing error (m)",
                    "touchdown height (m)", "peak $\\sum F_z$ (N (BW))",
-                   "within 1\\,\\% of torque limit (ms)", "velocity limit exceeded (rad/s)",
+                   "joints within 1\\,\\% of torque limit (ms)", "velocity limit exceeded (rad/s)",
                    "final $\\max|v|$"]
     data_rows = [characteristics_row(r, s, solutions[(r, s)]) for r in robots for s in solvers]
-    measured = latex.tabular("ll" + "r" * 6 + "p{0.22\\linewidth}p{0.16\\linewidth}r",
+    measured = latex.tabular("ll" + "r" * 5 + "p{0.2\\linewidth}p{0.16\\linewidth}r",
                              data_header, data_rows)
     name = latex.escape(exp["id"])
     text = "\n".join([
