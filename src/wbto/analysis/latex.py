@@ -59,3 +59,17 @@ def iterations(meta):
         return f"{own} (+{warm['iterations']})"
     return str(own)
 
+
+
+STATUS = {"converged": "converged", "max_iterations": "max.\\ iter.", "diverged": "diverged",
+          "infeasible": "infeasible", "numerical_failure": "num.\\ failure"}
+
+
+def status(meta: dict) -> str:
+    """Solver status of a solution JSON and whether the plan achieves its task (``task met`` /
+    ``task NOT met``; nothing when the JSON has no ``task_achieved``)."""
+    text = STATUS.get(meta.get("status"), escape(meta.get("status", "--")))
+    achieved = meta.get("task_achieved")
+    if achieved is None:
+        return text
+    return text + (", task met" if achieved else ", task NOT met")

@@ -7,8 +7,6 @@ from pathlib import Path
 from wbto.analysis import latex, sidecar
 from wbto.analysis.io import load_json, load_yaml, log_of, logged
 
-STATUS = {"converged": "converged", "max_iterations": "max.\\ iter.", "diverged": "diverged",
-          "infeasible": "infeasible"}
 
 
 def phase_text(phase, dt):
@@ -95,7 +93,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
             meta = solutions[(r, s)]
             viol = meta.get("max_violation") or {}
             stats.append([latex.escape(r), latex.escape(s),
-                          STATUS.get(meta.get("status"), latex.escape(meta.get("status", "--"))),
+                          latex.status(meta),
                           latex.iterations(meta), latex.num(meta.get("cost"), 4)]
                          + [latex.num(viol.get(k)) for k in kinds]
                          + [latex.num(meta.get("max_dynamics_gap"))])
@@ -114,7 +112,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         f"\\label{{tab:{exp['id']}:characteristics}}", "\\end{table}", "",
         "\\begin{table}[htbp]", "\\centering", "\\small", "\\resizebox{\\linewidth}{!}{%",
         statistics + "}",
-        f"\\caption{{Solve statistics of \\texttt{{{name}}}: status, iterations (mode constrained: "
+        f"\\caption{{Solve statistics of \\texttt{{{name}}}: status (and whether the plan meets its "
+        "task: apex, landing, touchdown, rest, physics check), iterations (mode constrained: "
         "own + those of its penalty warm start), final cost, largest violation of each constraint kind (SI units) and largest dynamics "
         "gap.}", f"\\label{{tab:{exp['id']}:solve}}", "\\end{table}", "",
         "\\begin{table}[htbp]", "\\centering", "\\small", "\\resizebox{\\linewidth}{!}{%",

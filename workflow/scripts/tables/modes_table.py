@@ -11,8 +11,6 @@ from pathlib import Path
 from wbto.analysis import latex, sidecar
 from wbto.analysis.io import load_json, log_of, logged
 
-STATUS = {"converged": "converged", "max_iterations": "max.\\ iter.", "diverged": "diverged",
-          "infeasible": "infeasible"}
 # (key in max_violation, column header); limit kinds have a fallback in limit_excess
 KINDS = [("cop", "CoP (N\\,m)"), ("friction", "friction (N)"),
          ("joint_position", "$q$ (rad)"), ("joint_velocity", "$\\dot q$ (rad/s)"),
@@ -66,9 +64,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
                     text, applied = violation(meta, kind)
                     not_applied |= not applied and text != "--"
                     cells.append(text)
-                status = meta.get("status", "--")
                 row = ([latex.escape(robot), latex.escape(solver),
-                        STATUS.get(status, latex.escape(status)), latex.iterations(meta),
+                        latex.status(meta), latex.iterations(meta),
                         latex.num(meta.get("cost"), 5)] + cells)
                 lines.append(" & ".join(row) + " \\\\")
                 cells_csv.append([experiment] + row)
@@ -78,7 +75,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         f"\\cmidrule(lr){{6-{ncols}}}",
         " & ".join([""] * 5 + [h for _, h in KINDS]) + " \\\\",
         "\\midrule", *lines, "\\bottomrule", "\\end{tabular}"])
-    caption = ("Penalty vs constrained formulation: solver status, iterations (mode constrained: "
+    caption = ("Penalty vs constrained formulation: solver status (and whether the plan meets its "
+               "task), iterations (mode constrained: "
                "its own iterations + those of its penalty warm start), final cost and the largest "
                "violation of each constraint kind over the trajectory (CoP: the four linear rows "
                "$A\\,w \\ge 0$; friction: the pyramid rows).")
