@@ -9,7 +9,8 @@ Usage (from the repository root, with the project's venv; RH5 needs ``WBTO_RH5_D
 Starts: ``penalty`` = the workflow's warm start (Box-FDDP with ``configs/solvers/penalty.yaml``
 from its initial guess, then ``ConstrainedFDDP`` from that solution; the penalty time is
 reported separately); ``nominal`` / ``rollout`` = cold start, ``ConstrainedFDDP`` directly from
-``initial_guess(desc, penalised, start)``. The problems are built as ``solve_description`` does.
+``initial_guess(desc, penalised, start)``. The problems are built as ``solve_description`` does,
+and ``ConstrainedFDDP`` gets the same AL start values ``al_penalty_rows`` (docs/solver.md).
 Each run is a fresh Python process with one BLAS thread. ``iterations`` counts the stagewise-QP
 iterations; a cold start adds the AL phase (``al_outer`` outer iterations, ``al_inner_iterations``
 Box-FDDP iterations, ``al_time_s``, included in ``solve_time_s``). The CSV holds one row per run; stdout a
@@ -40,7 +41,7 @@ def one_run(robot: str, experiment: str, start: str, solver_cfg_path: str | None
 
     from wbto.config import load_config
     from wbto.pipeline.generate import describe
-    from wbto.pipeline.solve import PENALTY_CONFIG
+    from wbto.pipeline.solve import PENALTY_CONFIG, al_penalty_rows
     from wbto.problems import build_problem, initial_guess
     from wbto.robots import load_robot
     from wbto.solvers import BoxFDDP, SolverSettings
@@ -67,7 +68,8 @@ def one_run(robot: str, experiment: str, start: str, solver_cfg_path: str | None
         row["warm_start_time_s"] = 0.0
         row["warm_start_iterations"] = 0
     t0 = time.perf_counter()
-    res = ConstrainedFDDP(problem, ConstrainedSettings.from_config(cfg)).solve(xs, us)
+    res = ConstrainedFDDP(problem, ConstrainedSettings.from_config(cfg),
+                          al_penalty_rows(desc, problem)).solve(xs, us)
     row["solve_time_s"] = time.perf_counter() - t0
     row["total_time_s"] = row["solve_time_s"] + row["warm_start_time_s"]
     row.update(status=res.status, iterations=res.iterations, cost=res.cost,

@@ -1,8 +1,12 @@
 # Constrained DDP (docs/solver.md): torque box, friction pyramid and CoP rectangle (and joint
 # bounds where an experiment applies them) as hard constraints, stagewise QPs solved by ProxQP.
-# Warm start: the solution of the penalty formulation (configs/solvers/penalty.yaml settings).
+# Warm start: `penalty` = the solution of the penalty formulation (configs/solvers/penalty.yaml
+# settings); `none` = cold start from the penalty config's `initial_guess`, globalised by the
+# augmented-Lagrangian phase below (docs/solver.md, "Cold start"). The default stays `penalty`:
+# the cold start does not converge on the Talos vertical jump within its budget (measured,
+# docs/solver.md).
 name: constrained
-warm_start: penalty
+warm_start: penalty           # penalty | none
 max_iterations: 100
 stop_tolerance: 1.0e-9        # sum_k |Qu + C'z + z_box|^2 (dual infeasibility squared)
 gap_tolerance: 1.0e-9         # every dynamics gap below this
@@ -10,3 +14,9 @@ violation_tolerance: 1.0e-6   # largest constraint violation (N, N m, rad, rad/s
 qp: {tolerance: 1.0e-10, max_iterations: 200, max_inner_iterations: 100, elastic_weight: 1.0e+4}
 regularization: {initial: 1.0e-9, min: 1.0e-9, max: 1.0e+9, increase: 10.0, decrease: 10.0}
 line_search: {step_factor: 0.5, min_step: 1.0e-4, armijo: [0.01, 2.0]}
+# Cold-start globalisation (wbto.solvers.augmented): method auto = AL phase when the start has
+# gaps or a violation above trigger_violation (a penalty warm start skips it), then this solver.
+globalisation: {method: auto, trigger_violation: 1.0, penalty_initial: 10.0, penalty_factor: 100.0,
+                penalty_max: 1.0e+8, decrease: 0.25, violation_tolerance: 1.0e-3,
+                inner_tolerance_initial: 1.0e-2, inner_tolerance_factor: 0.1,
+                inner_max_iterations: 500, max_outer_iterations: 20}

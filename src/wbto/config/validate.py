@@ -543,6 +543,11 @@ def _check_solver(cfg: dict, file) -> None:
     armijo = (cfg.get("line_search") or {}).get("armijo")
     if armijo is not None and armijo[0] >= armijo[1]:
         _fail(file, "line_search.armijo", armijo, "must be [lower, upper] with lower < upper")
+    glob = cfg.get("globalisation") or {}
+    r0, rmax = glob.get("penalty_initial"), glob.get("penalty_max")
+    if r0 is not None and rmax is not None and r0 > rmax:
+        _fail(file, "globalisation.penalty_initial", r0,
+              f"must be <= globalisation.penalty_max = {rmax}")
 
 
 def _check_controller(cfg: dict, file) -> None:

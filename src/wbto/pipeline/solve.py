@@ -38,15 +38,46 @@ def load_warm_start(npz_path, json_path, desc: dict) -> dict:
     return {"xs": arrays["xs"], "us": arrays["us"], "meta": meta}
 
 
+def al_penalty_rows(desc: dict, problem) -> list | None:
+    """Start values of the AL penalty parameters per constraint row (docs/solver.md, "Cold
+    start"): the weights that the penalty formulation gives the same rows, ``weight * dt *
+    activation weight`` on running knots, ``weight * activation weight`` on the impulse and
+    terminal knots (1e-12 where that weight is 0), so that the first AL subproblem is the
+    penalty problem up to those rows. ``None`` when the
+    rows do not match the problem's."""
+    def rows(terms, scale):
+        out = []
+        for t in terms:
+            if t["role"] != "penalty":
+                continue
+            act = t["activation"]
+            n = len(act.get("weights") or act.get("lower") or [])
+            w = act.get("weights") or [1.0] * n
+            # rows without weight (e.g. the touchdown orientation): a small start value
+            out += [max(float(t["weight"]) * scale * float(v), 1e-12) for v in w]
+        return np.array(out, float)
+
+    out = [rows(k["terms"], 1.0 if k["kind"] == "impulse" else float(k["dt"]))
+           for k in desc["knots"]]
+    out.append(rows(desc["terminal"]["terms"], 1.0))
+    models = list(problem.stages) + [problem.terminal]
+    if len(out) != len(models) or any(r.shape[0] != m.nc for r, m in zip(out, models)):
+        return None
+    return out
+
+
 def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = None,
                       warm_start: dict | None = None):
     """(robot, problem, result) of a problem description in the mode ``solver_cfg['name']``.
 
     Mode ``penalty``: Box-FDDP with the penalised terms as costs. Mode ``constrained``: the
-    penalised terms become hard constraints; the solve is warm-started by the penalty solution:
-    the saved one (``warm_start``, :func:`load_warm_start`) or a new penalty solve
-    (``penalty_cfg``, default ``configs/solvers/penalty.yaml``); its status and iterations are
-    reported in ``result.warm_start``.
+    penalised terms become hard constraints; with ``warm_start: penalty`` (default) the solve is
+    warm-started by the penalty solution: the saved one (``warm_start``,
+    :func:`load_warm_start`) or a new penalty solve (``penalty_cfg``, default
+    ``configs/solvers/penalty.yaml``); its status and iterations are reported in
+    ``result.warm_start``. With ``warm_start: none`` it starts cold from the initial guess
+    (``initial_guess`` of ``penalty_cfg``) and ``warm_start`` (a saved solution) is ignored; the
+    augmented-Lagrangian phase of :class:`ConstrainedFDDP` globalises it.
     """
     mode = solver_cfg["name"]
     if mode not in MODES:
@@ -60,7 +91,13 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         settings = SolverSettings.from_config(solver_cfg)
         return robot, penalised, BoxFDDP(penalised, settings).solve(xs, us)
     problem = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
-    if warm_start is not None:
+    if solver_cfg.get("warm_start", "penalty") == "none":
+        # cold start from the penalty config's initial guess; a saved penalty solution is not
+        # used; the AL phase of ConstrainedFDDP globalises the solve (docs/solver.md)
+        xs0, us0 = xs, us
+        info = {"solver": "none", "initial_guess": start, "status": "none", "iterations": 0,
+                "from_file": False}
+    elif warm_start is not None:
         w = warm_start["meta"]
         xs0 = list(warm_start["xs"])
         us0 = [u if st.nu else np.zeros(0) for u, st in zip(warm_start["us"], problem.stages)]
@@ -72,8 +109,11 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         xs0, us0 = warm.xs, warm.us
         info = {"solver": "penalty", "status": warm.status, "iterations": warm.iterations,
                 "solve_time_s": warm.timings["total"], "from_file": False}
-    result = ConstrainedFDDP(problem, ConstrainedSettings.from_config(solver_cfg)).solve(
-        xs0, us0)
+    result = ConstrainedFDDP(problem, ConstrainedSettings.from_config(solver_cfg),
+                             al_penalty_rows(desc, problem)).solve(xs0, us0)
+    if result.al_phase is not None:  # the AL phase's summary (its time is in solve_time_s)
+        info["al_phase"] = {k: result.al_phase[k] for k in ("status", "outer",
+                                                           "inner_iterations", "max_violation")}
     result.warm_start = info
     return robot, problem, result
 
@@ -278,7 +318,8 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
           f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
     start = time.perf_counter()
     warm = None
-    if solver_cfg["name"] == "constrained" and warm_start_solution:
+    if solver_cfg["name"] == "constrained" and warm_start_solution and \
+            solver_cfg.get("warm_start", "penalty") == "penalty":
         warm = load_warm_start(*warm_start_solution, desc)
     robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg, warm)
     try:

@@ -19,8 +19,12 @@ feasibility-driven DDP of :mod:`wbto.solvers.fddp` (Tassa et al. 2014; Mastalli 
 - **Forward pass.** Nonlinear rollout ``u = u + alpha k + K (x_new ⊖ x)`` clamped to the torque
   box; the step is accepted by backtracking on the exact l1 merit function
   ``cost + nu * sum |violation|`` with ``nu`` above the largest QP multiplier.
-- **Warm start.** The solve starts from the solution of the penalty formulation (Box-FDDP), whose
-  trajectory is dynamically feasible; every full-step rollout stays feasible.
+- **Warm start.** The workflow starts the solve from the solution of the penalty formulation
+  (Box-FDDP), whose trajectory is dynamically feasible; every full-step rollout stays feasible.
+- **Cold start.** From a start with gaps or large violations (``globalisation``: ``auto``) an
+  augmented-Lagrangian phase with Box-FDDP inner solves (:mod:`wbto.solvers.augmented`, the
+  AL-iLQR outer loop of ALTRO, Howell et al. 2019) brings the trajectory close to the
+  constrained optimum first; the iterations above then enforce the rows exactly.
 
 Stopping criterion: all gaps below ``gap_tolerance``, the largest constraint violation below
 ``violation_tolerance`` and the dual infeasibility ``sum_k |Qu + C'z + z_box|^2`` (stationarity
@@ -45,6 +49,13 @@ from .faults import NUMERICAL_FAILURE, NumericalFailure, check_finite, check_set
 from .fddp import SETTINGS_CHECKED, BoxFDDP, SolverResult, SolverSettings
 from .qp_backend import BUILD as QP_BUILD
 from .qp_backend import proxqp
+from .augmented import augmented_lagrangian_phase
+
+GLOBALISATIONS = ("auto", "augmented_lagrangian", "none")
+AL_STOP_CRITERION = (
+    "augmented Lagrangian (stagewise-QP solve from its point did not converge): all gaps < "
+    "gap_tolerance, max constraint violation < violation_tolerance, projected gradient of the "
+    "augmented Lagrangian sum_k |P(Qu_k)|^2 < stop_tolerance")
 
 QP = proxqp.dense.QP
 SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -65,6 +76,22 @@ class ConstrainedSettings(SolverSettings):
     merit_decrease: float = 1e-4
     penalty_initial: float = 1.0
     infeasible_patience: int = 5  # iterations without progress before `infeasible`
+    # globalisation of a cold start (wbto.solvers.augmented): "auto" runs the augmented-
+    # Lagrangian phase when the start has gaps or a violation above al_trigger_violation,
+    # "augmented_lagrangian" always, "none" never
+    globalisation: str = "auto"
+    al_trigger_violation: float = 1.0
+    al_penalty_initial: float = 10.0
+    al_penalty_factor: float = 100.0
+    al_penalty_max: float = 1e8
+    al_decrease: float = 0.25
+    al_violation_tolerance: float = 1e-3
+    al_inner_tolerance_initial: float = 1e-2
+    al_inner_tolerance_factor: float = 0.1
+    al_inner_max_iterations: int = 500
+    al_inner_reg_initial: float = 0.1  # Box-FDDP inner solves: the penalty mode's settings
+    al_inner_min_step: float = 1e-3
+    al_max_outer_iterations: int = 20
 
     @classmethod
     def from_config(cls, cfg: dict) -> "ConstrainedSettings":
@@ -75,14 +102,36 @@ class ConstrainedSettings(SolverSettings):
                    qp_tolerance=float(qp.get("tolerance", 1e-10)),
                    qp_max_iterations=int(qp.get("max_iterations", 200)),
                    qp_max_inner_iterations=int(qp.get("max_inner_iterations", 100)),
-                   elastic_weight=float(qp.get("elastic_weight", 1e4)))
+                   elastic_weight=float(qp.get("elastic_weight", 1e4)),
+                   **cls._al_from_config(cfg.get("globalisation", {})))
+
+    @classmethod
+    def _al_from_config(cls, g) -> dict:
+        if isinstance(g, str):
+            return {"globalisation": g}
+        out = {"globalisation": str(g.get("method", cls.globalisation))}
+        keys = {"trigger_violation": float, "penalty_initial": float, "penalty_factor": float,
+                "penalty_max": float, "decrease": float, "violation_tolerance": float,
+                "inner_tolerance_initial": float, "inner_tolerance_factor": float,
+                "inner_max_iterations": int, "max_outer_iterations": int,
+                "inner_regularization": float, "inner_min_step": float}
+        names = {"inner_regularization": "al_inner_reg_initial"}
+        for key, typ in keys.items():
+            if key in g:
+                out[names.get(key, f"al_{key}")] = typ(g[key])
+        return out
 
 
 class ConstrainedFDDP(BoxFDDP):
     """Solver of a :class:`ShootingProblem` whose stages carry inequality constraints."""
 
-    def __init__(self, problem, settings: ConstrainedSettings | None = None):
+    def __init__(self, problem, settings: ConstrainedSettings | None = None,
+                 al_penalty_rows=None):
+        """``al_penalty_rows``: optional start values of the AL penalty parameters per
+        constraint row (one array per stage, then the terminal model), see
+        :func:`wbto.solvers.augmented.augmented_lagrangian_phase`."""
         super().__init__(problem, settings or ConstrainedSettings())
+        self.al_penalty_rows = al_penalty_rows
         self.timings["qp"] = 0.0
         self.qp_iterations = 0
 
@@ -323,6 +372,7 @@ class ConstrainedFDDP(BoxFDDP):
         self.diagnostics = {}
         self.last_failure, self.trial_fault = (None, "rejected steps"), None
         self.qp_failures = []
+        self.al_phase = None
         start = time.perf_counter()
         try:
             check_settings(s, SETTINGS_CHECKED + ("violation_tolerance", "qp_tolerance",
@@ -330,6 +380,27 @@ class ConstrainedFDDP(BoxFDDP):
             xs, us, cost, fs, max_gap, feasible = self._start(xs_init, us_init)
             viol_sum, viol_max, _ = self._violation(self.datas, self.terminal_data)
             check_finite("initial", None, constraints=viol_sum)
+            if s.globalisation not in GLOBALISATIONS:
+                raise ValueError(f"globalisation: '{s.globalisation}' is not allowed "
+                                 f"(allowed: {list(GLOBALISATIONS)})")
+            al, log = None, None
+            if s.globalisation == "augmented_lagrangian" or (
+                    s.globalisation == "auto" and (not feasible
+                                                   or viol_max > s.al_trigger_violation)):
+                if s.verbose:
+                    log = lambda e: print(  # noqa: E731
+                        f"[constrained/AL] outer {e['outer']:3d} inner {e['inner_status']} "
+                        f"({e['inner_iterations']} it) cost {e['cost']:.6e} viol "
+                        f"{e['max_violation']:.2e} gap {e['max_gap']:.1e} "
+                        f"rho_max {e['max_rho']:.1e}", file=sys.stderr, flush=True)
+                al = augmented_lagrangian_phase(prob, s, xs, us, log,
+                                                rho_rows=self.al_penalty_rows)
+                self.al_phase = {k: al[k] for k in ("status", "outer", "inner_iterations",
+                                                    "max_violation", "time_s", "history")}
+                self.timings["al_phase"] = al["time_s"]
+                xs, us, cost, fs, max_gap, feasible = self._start(al["xs"], al["us"])
+                viol_sum, viol_max, _ = self._violation(self.datas, self.terminal_data)
+                check_finite("initial", None, constraints=viol_sum)
         except NumericalFailure as err:
             xs = [np.asarray(x, float) for x in xs_init] if xs_init is not None \
                 else [np.array(prob.x0, float)] * (prob.horizon + 1)
@@ -348,8 +419,11 @@ class ConstrainedFDDP(BoxFDDP):
             result.qp_iterations = self.qp_iterations
             return result
         try:
-            return self._solve(xs, us, cost, fs, max_gap, feasible, viol_sum, viol_max, start,
-                               callback)
+            result = self._solve(xs, us, cost, fs, max_gap, feasible, viol_sum, viol_max, start,
+                                 callback)
+            if self.al_phase is not None and result.status != "converged":
+                result = self._al_final(al, result, start, log)
+            return result
         except NumericalFailure as err:  # raised with the iterate of the last accepted step
             res = self._failed
             res.status, res.message = NUMERICAL_FAILURE, err.text
@@ -357,6 +431,47 @@ class ConstrainedFDDP(BoxFDDP):
             self.timings["total"] = time.perf_counter() - start
             res.timings = dict(self.timings)
             return res
+
+    def _al_final(self, al, polish, start, log):
+        """The stagewise-QP solve from the AL point did not converge (its fixed points need not
+        be KKT points when a pure state row and the torque box are active at the same knot, see
+        docs/solver.md): continue the AL phase from its own point and multipliers down to
+        ``violation_tolerance`` with the inner solve converged to ``stop_tolerance``. Returns
+        that result when it converges, else the stagewise one."""
+        s = self.settings
+        fin = augmented_lagrangian_phase(self.problem, s, al["xs"], al["us"], log,
+                                         mult=al["multipliers"], final=True)
+        self.al_phase["history"] = self.al_phase["history"] + fin["history"]
+        self.al_phase["outer"] += fin["outer"]
+        self.al_phase["inner_iterations"] += fin["inner_iterations"]
+        self.al_phase["time_s"] += fin["time_s"]
+        self.al_phase["polish_status"] = polish.status
+        self.timings["al_phase"] = self.al_phase["time_s"]
+        if fin["status"] != "converged":
+            self.al_phase["final_status"] = fin["status"]
+            polish.al_phase = self.al_phase
+            self.timings["total"] = time.perf_counter() - start
+            polish.timings = dict(self.timings)
+            return polish
+        self.al_phase["status"] = self.al_phase["final_status"] = "converged"
+        xs, us = fin["xs"], fin["us"]
+        cost = self._calc(xs, us, self.datas, self.terminal_data)
+        fs = self._gaps(xs)
+        max_gap = max(float(np.max(np.abs(f))) for f in fs)
+        _, viol_max, per_kind = self._violation(self.datas, self.terminal_data)
+        self.timings["total"] = time.perf_counter() - start
+        result = SolverResult(status="converged", xs=xs, us=us, K=fin["K"], k=fin["k"],
+                              iterations=polish.iterations, cost=float(cost),
+                              stop=float(fin["stop"]), max_gap=max_gap,
+                              timings=dict(self.timings), history=polish.history,
+                              message=AL_STOP_CRITERION)
+        result.max_violation = viol_max
+        result.violation_per_kind = per_kind
+        result.dual_infeasibility = float(np.sqrt(max(fin["stop"], 0.0)))
+        result.qp_iterations = self.qp_iterations
+        result.diagnostics = {}
+        result.al_phase = self.al_phase
+        return result
 
     def _solve(self, xs, us, cost, fs, max_gap, feasible, viol_sum, viol_max, start, callback):
         s = self.settings
@@ -471,4 +586,5 @@ class ConstrainedFDDP(BoxFDDP):
         result.dual_infeasibility = float(np.sqrt(stop)) if np.isfinite(stop) else float("inf")
         result.qp_iterations = self.qp_iterations
         result.diagnostics = self.diagnostics
+        result.al_phase = self.al_phase
         return result
