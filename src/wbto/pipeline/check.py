@@ -9,16 +9,13 @@ failing plan: :func:`failure_message` tells the caller (the workflow script exit
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 
-from ..analysis.io import load_json, load_npz
-from ..config import load_config
+from ..analysis.io import load_npz
 from ..provenance import provenance
-from ..robots import load_robot
 from ..simulation.physics_check import DEFAULT_TOLERANCE, newton_euler_residual
 from .io import write_json
-from .simulate import default_simulation_config
+from .simulate import plan_inputs
 
 PLAN_KEYS = ("t", "xs", "us", "knot_kind", "wrench_left", "wrench_right", "in_contact_left",
              "in_contact_right")
@@ -43,14 +40,7 @@ def failure_message(result: dict) -> str | None:
 def run(solution_npz, solution_json, robot_cfg_path, out_json, sim_cfg_path=None,
         tolerance: float = DEFAULT_TOLERANCE) -> dict:
     """Check one solution; writes ``out_json`` (also when the check fails) and returns it."""
-    meta = load_json(solution_json)
-    robot_cfg = load_config(robot_cfg_path, "robot")
-    sim_path = Path(sim_cfg_path) if sim_cfg_path else default_simulation_config(robot_cfg_path)
-    sim_cfg = load_config(sim_path, "simulation")
-    if meta["robot"]["name"] != robot_cfg["name"]:
-        raise ValueError(f"plan is for robot '{meta['robot']['name']}', config is "
-                         f"'{robot_cfg['name']}'")
-    robot = load_robot(robot_cfg, meta["robot"]["reduction"])
+    meta, robot_cfg, robot, sim_cfg, _ = plan_inputs(solution_json, robot_cfg_path, sim_cfg_path)
     check = newton_euler_residual(robot, load_arrays(solution_npz), sim_cfg, tolerance=tolerance)
     result = {
         "robot": {"name": robot.name, "reduction": robot.reduction},

@@ -25,6 +25,21 @@ def default_simulation_config(robot_cfg_path) -> Path:
     return candidate if candidate.is_file() else PROJECT_ROOT / "configs" / "simulation.yaml"
 
 
+def plan_inputs(solution_json, robot_cfg_path, sim_cfg_path=None) -> tuple:
+    """(solution metadata, robot config, robot, simulation config, its path) of a stage that
+    consumes a saved plan (simulate, check_physics); configs read through the validator, the
+    plan must be for the configured robot. ``sim_cfg_path`` defaults to
+    :func:`default_simulation_config`."""
+    meta = load_json(solution_json)
+    robot_cfg = load_config(robot_cfg_path, "robot")
+    sim_path = Path(sim_cfg_path) if sim_cfg_path else default_simulation_config(robot_cfg_path)
+    sim_cfg = load_config(sim_path, "simulation")
+    if meta["robot"]["name"] != robot_cfg["name"]:
+        raise ValueError(f"plan is for robot '{meta['robot']['name']}', config is "
+                         f"'{robot_cfg['name']}'")
+    return meta, robot_cfg, load_robot(robot_cfg, meta["robot"]["reduction"]), sim_cfg, sim_path
+
+
 def load_plan(solution_npz) -> dict:
     arrays = load_npz(solution_npz)
     return {key: arrays[key] for key in PLAN_KEYS if key in arrays}
@@ -38,16 +53,9 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_np
     Returns the JSON summary. ``sim_cfg_path`` defaults to the ``simulation.yaml`` next to the
     robot config's folder.
     """
-    meta = load_json(solution_json)
-    robot_cfg = load_config(robot_cfg_path, "robot")
+    meta, robot_cfg, robot, sim_cfg, sim_path = plan_inputs(solution_json, robot_cfg_path,
+                                                            sim_cfg_path)
     controller_cfg = load_config(controller_cfg_path, "controller")
-    sim_path = Path(sim_cfg_path) if sim_cfg_path else default_simulation_config(robot_cfg_path)
-    sim_cfg = load_config(sim_path, "simulation")
-
-    if meta["robot"]["name"] != robot_cfg["name"]:
-        raise ValueError(f"plan is for robot '{meta['robot']['name']}', config is "
-                         f"'{robot_cfg['name']}'")
-    robot = load_robot(robot_cfg, meta["robot"]["reduction"])
     plan = load_plan(solution_npz)
     status = meta.get("status")
     if status != "converged":

@@ -402,10 +402,7 @@ class ConstrainedFDDP(BoxFDDP):
                 viol_sum, viol_max, _ = self._violation(self.datas, self.terminal_data)
                 check_finite("initial", None, constraints=viol_sum)
         except NumericalFailure as err:
-            xs = [np.asarray(x, float) for x in xs_init] if xs_init is not None \
-                else [np.array(prob.x0, float)] * (prob.horizon + 1)
-            us = [np.asarray(u, float) for u in us_init] if us_init is not None \
-                else [np.zeros(st.nu) for st in prob.stages]
+            xs, us = self._guess_as_given(xs_init, us_init)
             self.timings["total"] = time.perf_counter() - start
             result = SolverResult(
                 status=NUMERICAL_FAILURE, xs=xs, us=us,

@@ -276,6 +276,16 @@ class BoxFDDP:
             fs = [np.zeros_like(f) for f in fs]
         return xs_try, us_try, fs, max_gap, feasible
 
+    def _guess_as_given(self, xs_init, us_init):
+        """(xs, us) to report when the start itself fails: the given guess, else ``x0`` at every
+        knot and zero controls."""
+        prob = self.problem
+        xs = [np.asarray(x, float) for x in xs_init] if xs_init is not None \
+            else [np.array(prob.x0, float)] * (prob.horizon + 1)
+        us = [np.asarray(u, float) for u in us_init] if us_init is not None \
+            else [np.zeros(st.nu) for st in prob.stages]
+        return xs, us
+
     def _start(self, xs_init, us_init):
         """Initial trajectory: controls clamped to the box, states given or rolled out; evaluates
         it and returns (xs, us, cost, gaps, max gap, feasible)."""
@@ -318,10 +328,7 @@ class BoxFDDP:
             check_settings(s, SETTINGS_CHECKED)
             xs, us, cost, fs, max_gap, feasible = self._start(xs_init, us_init)
         except NumericalFailure as err:
-            xs = [np.asarray(x, float) for x in xs_init] if xs_init is not None \
-                else [np.array(prob.x0, float)] * (prob.horizon + 1)
-            us = [np.asarray(u, float) for u in us_init] if us_init is not None \
-                else [np.zeros(st.nu) for st in prob.stages]
+            xs, us = self._guess_as_given(xs_init, us_init)
             self.timings["total"] = time.perf_counter() - start
             return SolverResult(status=NUMERICAL_FAILURE, xs=xs, us=us, K=K, k=k, iterations=0,
                                 cost=float("nan"), stop=float("nan"), max_gap=float("nan"),
