@@ -7,7 +7,7 @@ import yaml
 from scipy.optimize import minimize
 
 from conftest import ROOT
-from test_solver_constrained import Pendulum, PendulumTerminal
+from test_solver_constrained import Pendulum, PendulumTerminal, shooting_cost
 from wbto.config import load_config
 from wbto.pipeline.generate import describe
 from wbto.pipeline.solve import solve_description
@@ -43,15 +43,7 @@ def slsqp(prob, u0, u_max):
     N = prob.horizon
 
     def total(u):
-        xs = prob.rollout([np.array([v]) for v in u])
-        c = 0.0
-        for s, x, v in zip(prob.stages, xs, u):
-            d = s.create_data()
-            s.calc(d, x, np.array([v]))
-            c += d.cost
-        d = prob.terminal.create_data()
-        prob.terminal.calc(d, xs[-1])
-        return c + d.cost
+        return shooting_cost(prob, u)
 
     def rows(u):  # W_MAX -+ omega_k >= 0, k = 1..N
         om = np.array([x[1] for x in prob.rollout([np.array([v]) for v in u])[1:]])

@@ -77,6 +77,20 @@ def settings(**kw):
                                max_iterations=200, **kw)
 
 
+def shooting_cost(prob, u) -> float:
+    """Total cost of the rollout of the scalar controls ``u`` (N,) from ``x0`` (single shooting),
+    the objective of the SLSQP references."""
+    xs = prob.rollout([np.array([v]) for v in u])
+    c = 0.0
+    for s, x, v in zip(prob.stages, xs, u):
+        d = s.create_data()
+        s.calc(d, x, np.array([v]))
+        c += d.cost
+    d = prob.terminal.create_data()
+    prob.terminal.calc(d, xs[-1])
+    return c + d.cost
+
+
 @pytest.mark.parametrize("mixed", [False, True])
 def test_matches_whole_horizon_qp(mixed):
     prob = double_integrator(mixed=mixed)
@@ -165,15 +179,7 @@ def test_torque_limited_swing_up_matches_nlp_solver():
     assert np.isclose(np.abs(us).max(), u_max)  # the limit is active
 
     def total(u):
-        xs = prob.rollout([np.array([v]) for v in u])
-        c = 0.0
-        for s, x, v in zip(prob.stages, xs, u):
-            d = s.create_data()
-            s.calc(d, x, np.array([v]))
-            c += d.cost
-        d = prob.terminal.create_data()
-        prob.terminal.calc(d, xs[-1])
-        return c + d.cost
+        return shooting_cost(prob, u)
 
     ref = minimize(total, us + 1e-3, method="SLSQP", bounds=[(-u_max, u_max)] * N,
                    options=dict(ftol=1e-16, maxiter=2000))
