@@ -1,0 +1,118 @@
+"""One CSQP solve (mim-solvers) of a wbto problem rebuilt in Crocoddyl (peer venv only).
+
+Usage::
+
+    benchmarks/peers/.venv/bin/python benchmarks/peers/solve_csqp.py \
+        --description data/problems/talos/jump_forward.json --out /tmp/csqp.npz
+
+The problem is croc_problem's ``constrained`` build (costs of role ``cost``; friction, CoP,
+touchdown placement, terminal rest and the torque box as constraint rows), started from wbto's
+initial guess of the penalty config (``--start nominal``: ``x0`` at every knot with the
+quasi-static torques, zero in flight and at the impact). Writes ``xs`` (N+1, nx) and ``us``
+(N, nu; zeros at the impact knot) to ``--out`` and prints one JSON line: status, iterations,
+solve time, cost, CSQP's own KKT, gap and constraint norms, QP iterations, peak RSS, settings.
+
+Settings (``SETTINGS``, all other CSQP parameters at mim-solvers' defaults): see
+benchmarks/peers/README.md.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import croc_problem  # noqa: E402  (imports pinocchio before crocoddyl)
+import mim_solvers  # noqa: E402
+
+SETTINGS = {
+    "termination_tolerance": 1e-8,  # CSQP stops when its KKT residual (inf-norm) < this
+    "max_iterations": 500,
+    "eps_abs": 1e-8,  # ADMM (stage-wise OSQP-like QP) absolute tolerance
+    "eps_rel": 0.0,  # relative tolerance
+    "max_qp_iters": 10000,
+    "use_filter_line_search": True,  # mim-solvers' default
+}
+
+
+def rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--description", required=True)
+    ap.add_argument("--out", required=True, help="npz with xs, us")
+    ap.add_argument("--start", default="nominal", choices=("nominal", "rollout"))
+    ap.add_argument("--max-iterations", type=int, default=SETTINGS["max_iterations"])
+    ap.add_argument("--termination-tolerance", type=float,
+                    default=SETTINGS["termination_tolerance"])
+    ap.add_argument("--eps-abs", type=float, default=SETTINGS["eps_abs"])
+    ap.add_argument("--eps-rel", type=float, default=SETTINGS["eps_rel"])
+    ap.add_argument("--max-qp-iters", type=int, default=SETTINGS["max_qp_iters"])
+    ap.add_argument("--verbose", action="store_true")
+    a = ap.parse_args(argv)
+    desc = croc_problem.load_description(a.description)
+    problem, robot, _ = croc_problem.build(desc, "constrained")
+    xs0, us0 = croc_problem.initial_guess(desc, problem, a.start)
+    solver = mim_solvers.SolverCSQP(problem)
+    solver.termination_tolerance = a.termination_tolerance
+    solver.eps_abs, solver.eps_rel = a.eps_abs, a.eps_rel
+    solver.max_qp_iters = a.max_qp_iters
+    solver.use_filter_line_search = SETTINGS["use_filter_line_search"]
+    qp_iters = []
+
+    class Count(mim_solvers.CallbackAbstract):
+        def __init__(self):
+            mim_solvers.CallbackAbstract.__init__(self)
+
+        def __call__(self, s, *args):
+            qp_iters.append(int(s.qp_iters))
+
+    callbacks = [Count()] + ([mim_solvers.CallbackVerbose()] if a.verbose else [])
+    solver.setCallbacks(callbacks)
+    rss_before = rss_mb()
+    start = time.perf_counter()
+    ru0 = resource.getrusage(resource.RUSAGE_SELF)
+    error = ""
+    try:
+        done = solver.solve(xs0, us0, a.max_iterations, False)
+    except Exception as err:  # a numerical failure inside Crocoddyl
+        done, error = False, f"{type(err).__name__}: {err}"
+    elapsed = time.perf_counter() - start
+    ru1 = resource.getrusage(resource.RUSAGE_SELF)
+    xs = np.array([np.array(x, float) for x in solver.xs])
+    us = np.array([np.array(u, float) if len(u) else np.zeros(robot.nu) for u in solver.us])
+    np.savez(a.out, xs=xs, us=us)
+    kkt = float(solver.KKT)
+    if error:
+        status = "numerical_failure"
+    elif done and kkt <= a.termination_tolerance:
+        status = "converged"
+    elif solver.iter >= a.max_iterations:
+        status = "max_iterations"
+    else:
+        status = "stopped"  # CSQP returned False before its iteration budget (no step)
+    row = {"status": status, "iterations": int(solver.iter), "solve_time_s": elapsed,
+           "cpu_time_s": (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime),
+           "cost": float(solver.cost), "kkt": kkt, "gap_norm": float(solver.gap_norm),
+           "constraint_norm": float(solver.constraint_norm),
+           "qp_iterations": int(sum(qp_iters)), "peak_rss_mb": rss_mb(),
+           "rss_before_solve_mb": rss_before, "message": error,
+           "settings": {**SETTINGS, "termination_tolerance": a.termination_tolerance,
+                        "max_iterations": a.max_iterations, "eps_abs": a.eps_abs,
+                        "eps_rel": a.eps_rel, "max_qp_iters": a.max_qp_iters,
+                        "start": a.start}}
+    print(json.dumps(row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
