@@ -33,13 +33,18 @@ import croc_problem  # noqa: E402  (imports pinocchio before crocoddyl)
 import mim_solvers  # noqa: E402
 
 SETTINGS = {
-    "termination_tolerance": 1e-8,  # CSQP stops when its KKT residual (inf-norm) < this
-    "max_iterations": 500,
-    "eps_abs": 1e-8,  # ADMM (stage-wise OSQP-like QP) absolute tolerance
-    "eps_rel": 0.0,  # relative tolerance
-    "max_qp_iters": 10000,
+    "termination_tolerance": 1e-3,  # CSQP stops when its KKT residual < this (mim-solvers'
+                                    # examples use 1e-3; default 1e-6)
+    "max_iterations": 100,
+    "eps_abs": 1e-6,  # ADMM QP absolute tolerance (default 1e-4)
+    "eps_rel": 0.0,  # ADMM QP relative tolerance (default 1e-4)
+    "max_qp_iters": 1000,  # mim-solvers' default
     "use_filter_line_search": True,  # mim-solvers' default
+    "max_solve_time": 280.0,  # (s) CSQP returns after this (below the benchmark's 300 s)
 }
+# the primal tolerances of wbto's mode constrained (configs/solvers/constrained.yaml): the
+# first CSQP iteration with gaps and constraint violation below them is recorded
+GAP_TOLERANCE, VIOLATION_TOLERANCE = 1e-9, 1e-6
 
 
 def rss_mb() -> float:
@@ -57,6 +62,7 @@ def main(argv=None) -> int:
     ap.add_argument("--eps-abs", type=float, default=SETTINGS["eps_abs"])
     ap.add_argument("--eps-rel", type=float, default=SETTINGS["eps_rel"])
     ap.add_argument("--max-qp-iters", type=int, default=SETTINGS["max_qp_iters"])
+    ap.add_argument("--max-solve-time", type=float, default=SETTINGS["max_solve_time"])
     ap.add_argument("--verbose", action="store_true")
     a = ap.parse_args(argv)
     desc = croc_problem.load_description(a.description)
@@ -67,19 +73,27 @@ def main(argv=None) -> int:
     solver.eps_abs, solver.eps_rel = a.eps_abs, a.eps_rel
     solver.max_qp_iters = a.max_qp_iters
     solver.use_filter_line_search = SETTINGS["use_filter_line_search"]
-    qp_iters = []
+    solver.max_solve_time = a.max_solve_time
+    history = []
+    t_start = [0.0]
 
     class Count(mim_solvers.CallbackAbstract):
+        """Per iteration: time since the start of solve, cost, CSQP's gap and constraint
+        norms, KKT residual, step, QP iterations."""
+
         def __init__(self):
             mim_solvers.CallbackAbstract.__init__(self)
 
         def __call__(self, s, *args):
-            qp_iters.append(int(s.qp_iters))
+            history.append({"iter": int(s.iter), "time_s": time.perf_counter() - t_start[0],
+                            "cost": float(s.cost), "gap_norm": float(s.gap_norm),
+                            "constraint_norm": float(s.constraint_norm), "kkt": float(s.KKT),
+                            "step": float(s.stepLength), "qp_iters": int(s.qp_iters)})
 
     callbacks = [Count()] + ([mim_solvers.CallbackVerbose()] if a.verbose else [])
     solver.setCallbacks(callbacks)
     rss_before = rss_mb()
-    start = time.perf_counter()
+    start = t_start[0] = time.perf_counter()
     ru0 = resource.getrusage(resource.RUSAGE_SELF)
     error = ""
     try:
@@ -98,18 +112,27 @@ def main(argv=None) -> int:
         status = "converged"
     elif solver.iter >= a.max_iterations:
         status = "max_iterations"
+    elif elapsed >= a.max_solve_time:
+        status = "max_solve_time"
     else:
         status = "stopped"  # CSQP returned False before its iteration budget (no step)
     row = {"status": status, "iterations": int(solver.iter), "solve_time_s": elapsed,
            "cpu_time_s": (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime),
            "cost": float(solver.cost), "kkt": kkt, "gap_norm": float(solver.gap_norm),
            "constraint_norm": float(solver.constraint_norm),
-           "qp_iterations": int(sum(qp_iters)), "peak_rss_mb": rss_mb(),
+           "qp_iterations": int(sum(h["qp_iters"] for h in history)),
+           "peak_rss_mb": rss_mb(),
            "rss_before_solve_mb": rss_before, "message": error,
            "settings": {**SETTINGS, "termination_tolerance": a.termination_tolerance,
                         "max_iterations": a.max_iterations, "eps_abs": a.eps_abs,
                         "eps_rel": a.eps_rel, "max_qp_iters": a.max_qp_iters,
-                        "start": a.start}}
+                        "max_solve_time": a.max_solve_time, "start": a.start}}
+    feas = next((h for h in history if h["gap_norm"] < GAP_TOLERANCE
+                 and h["constraint_norm"] < VIOLATION_TOLERANCE), None)
+    row["primal_tolerance_iteration"] = feas["iter"] if feas else None
+    row["primal_tolerance_time_s"] = feas["time_s"] if feas else None
+    row["primal_tolerance_cost"] = feas["cost"] if feas else None
+    row["history"] = history
     print(json.dumps(row), flush=True)
     return 0
 
