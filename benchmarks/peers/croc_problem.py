@@ -329,7 +329,12 @@ if __name__ == "__main__":
     ap.add_argument("--robot-config")
     ap.add_argument("--experiment-config")
     ap.add_argument("--mode", default="constrained", choices=("constrained", "penalty"))
+    ap.add_argument("--boxfddp", action="store_true", help="solve the penalty build with "
+                    "Crocoddyl's Box-FDDP from the nominal guess (wbto penalty.yaml: at most 500 "
+                    "iterations, stop 1e-7, initial regularisation 0.1)")
     a = ap.parse_args()
+    if a.boxfddp:
+        a.mode = "penalty"
     t = time.perf_counter()
     desc = load_description(a.description, a.robot_config, a.experiment_config)
     problem, robot, _ = build(desc, a.mode)
@@ -337,3 +342,10 @@ if __name__ == "__main__":
     print(f"{desc['robot']['name']}/{desc['experiment']} ({a.mode}): {problem.T} knots, "
           f"nx {problem.nx}, nu {robot.nu}, built in {time.perf_counter() - t:.2f} s; cost at the "
           f"nominal guess {problem.calc(xs, us):.10g}")
+    if a.boxfddp:
+        solver = crocoddyl.SolverBoxFDDP(problem)
+        solver.th_stop = 1e-7
+        t = time.perf_counter()
+        solver.solve(xs, us, 500, False, 0.1)
+        print(f"Box-FDDP: {solver.iter} iterations, {time.perf_counter() - t:.2f} s, cost "
+              f"{solver.cost:.10g}, stop {solver.stop:.2e}, gaps feasible {solver.isFeasible}")
