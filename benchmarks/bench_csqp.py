@@ -94,7 +94,8 @@ def wbto_worker(desc_path: str, start: str, out_npz: str) -> dict:
     from wbto.config import load_config
     from wbto.pipeline.solve import solve_description
     desc = json.loads(Path(desc_path).read_text())
-    cfg = dict(load_config(CONSTRAINED_CFG, "solver"), verbose=False,
+    cfg_path = os.environ.get("WBTO_BENCH_CONSTRAINED_CFG", str(CONSTRAINED_CFG))
+    cfg = dict(load_config(cfg_path, "solver"), verbose=False,
                warm_start="none" if start == "cold" else "penalty")
     ru0 = resource.getrusage(resource.RUSAGE_SELF)
     t0 = time.perf_counter()
@@ -244,11 +245,16 @@ def machine(cmdline, started, ended, csqp_settings) -> dict:
         mem = Path("/proc/meminfo").read_text().splitlines()[0]
     except OSError:
         pass
+    where = subprocess.run([sys.executable, "-c", "import wbto; print(wbto.__file__)"],
+                           capture_output=True, text=True).stdout.strip()
     return {"nproc": os.cpu_count(), "cpu_model": cpu, "memory": mem,
+            "wbto_imported_from": where, "PYTHONPATH": os.environ.get("PYTHONPATH", ""),
             "platform": platform.platform(), "python": platform.python_version(),
             "versions": versions,
             "peer_versions": json.loads(peer.stdout) if peer.returncode == 0 else peer.stderr,
             "git_revision": rev, "src_modified_in_work_tree": dirty.splitlines(),
+            "constrained_config": os.environ.get("WBTO_BENCH_CONSTRAINED_CFG",
+                                                 str(CONSTRAINED_CFG)),
             "thread_env": {k: "1" for k in THREAD_VARS}, "command": cmdline,
             "started": started, "ended": ended, "loadavg_end": os.getloadavg(),
             "csqp_settings": csqp_settings}
@@ -263,7 +269,8 @@ def summary(rows) -> str:
     """Markdown table of medians per (problem, solver, start). ``time`` is the solve time
     (wbto: its own solve, for ``warm`` without the penalty warm start, which is the next
     column; CSQP: the whole run to its stop); ``to tol`` is CSQP's time to the first iterate
-    within wbto's primal tolerances; the ratios divide wbto's solve time by CSQP cold's."""
+    within wbto's primal tolerances; the ratios divide wbto's solve time (warm: including the
+    penalty warm start) by CSQP cold's full run and by its time to the primal tolerances."""
     groups = {}
     for r in rows:
         groups.setdefault((r["robot"], r["experiment"]), {}).setdefault(
@@ -286,8 +293,10 @@ def summary(rows) -> str:
             ok = [r for r in rs if r["status"] not in ("timeout", "error")]
             if not ok:
                 wall = _med([r.get("wall_time_s") for r in rs])
+                what = f"> {wall:.0f} (killed)" if any(r["status"] == "timeout" for r in rs) \
+                    else "(failed, see message)"
                 out.append(f"| {robot} | {exp} | {key[0]} | {key[1]} | {len(rs)} | {statuses} "
-                           f"| | > {wall:.0f} (killed) | | | | | | | | |")
+                           f"| | {what} | | | | | | | | |")
                 continue
             t = _med([r.get("solve_time_s") for r in ok])
             its = _med([r.get("iterations") for r in ok])
@@ -299,8 +308,11 @@ def summary(rows) -> str:
                 r_full = r_tol = ""
             else:
                 tol_txt = ""
-                r_full = fmt(t / t_full, ".2f") if np.isfinite(t_full) else ""
-                r_tol = fmt(t / t_tol, ".2f") if np.isfinite(t_tol) else ""
+                # warm: wbto's time including its penalty warm start
+                t_all = _med([float(r.get("solve_time_s")) + float(r.get("warm_start_time_s") or 0)
+                              for r in ok])
+                r_full = fmt(t_all / t_full, ".2f") if np.isfinite(t_full) else ""
+                r_tol = fmt(t_all / t_tol, ".2f") if np.isfinite(t_tol) else ""
             warm = fmt(_med([r.get("warm_start_time_s") for r in ok]), ".1f") \
                 if key[1] == "warm" else ""
             out.append(
@@ -329,6 +341,8 @@ def main(argv=None) -> int:
                     help="subset of csqp/cold wbto/cold wbto/warm")
     ap.add_argument("--skip-after-timeout", action="store_true",
                     help="after a timeout, skip the remaining repeats of that solver/problem")
+    ap.add_argument("--constrained-config", default=str(CONSTRAINED_CFG),
+                    help="solver config of the wbto runs (default configs/solvers/constrained.yaml)")
     ap.add_argument("--append", action="store_true",
                     help="append to --out (e.g. a second run with other problems/repeats)")
     ap.add_argument("--summary-only", action="store_true")
@@ -342,6 +356,7 @@ def main(argv=None) -> int:
     if a.summary_only:
         print(summary(read_csv(out)))
         return 0
+    os.environ["WBTO_BENCH_CONSTRAINED_CFG"] = str(Path(a.constrained_config).resolve())
     if not PEER_PYTHON.exists():
         sys.exit(f"{PEER_PYTHON} not found: run `bash benchmarks/peers/setup.sh` first")
     probs = ([tuple(p.split("/")) for p in a.problems] if a.problems

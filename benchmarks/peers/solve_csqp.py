@@ -56,6 +56,8 @@ def main(argv=None) -> int:
     ap.add_argument("--description", required=True)
     ap.add_argument("--out", required=True, help="npz with xs, us")
     ap.add_argument("--start", default="nominal", choices=("nominal", "rollout"))
+    ap.add_argument("--init-npz", help="start from the xs, us of this npz instead (e.g. a wbto "
+                    "solution written by bench_csqp.py)")
     ap.add_argument("--max-iterations", type=int, default=SETTINGS["max_iterations"])
     ap.add_argument("--termination-tolerance", type=float,
                     default=SETTINGS["termination_tolerance"])
@@ -68,6 +70,11 @@ def main(argv=None) -> int:
     desc = croc_problem.load_description(a.description)
     problem, robot, _ = croc_problem.build(desc, "constrained")
     xs0, us0 = croc_problem.initial_guess(desc, problem, a.start)
+    if a.init_npz:
+        init = np.load(a.init_npz)
+        xs0 = [np.array(x, float) for x in init["xs"]]
+        us0 = [np.array(u, float) if m.nu else np.zeros(0)
+               for u, m in zip(init["us"], problem.runningModels)]
     solver = mim_solvers.SolverCSQP(problem)
     solver.termination_tolerance = a.termination_tolerance
     solver.eps_abs, solver.eps_rel = a.eps_abs, a.eps_rel
@@ -126,7 +133,8 @@ def main(argv=None) -> int:
            "settings": {**SETTINGS, "termination_tolerance": a.termination_tolerance,
                         "max_iterations": a.max_iterations, "eps_abs": a.eps_abs,
                         "eps_rel": a.eps_rel, "max_qp_iters": a.max_qp_iters,
-                        "max_solve_time": a.max_solve_time, "start": a.start}}
+                        "max_solve_time": a.max_solve_time,
+                        "start": a.init_npz or a.start}}
     feas = next((h for h in history if h["gap_norm"] < GAP_TOLERANCE
                  and h["constraint_norm"] < VIOLATION_TOLERANCE), None)
     row["primal_tolerance_iteration"] = feas["iter"] if feas else None
