@@ -19,4 +19,14 @@ line_search: {step_factor: 0.5, min_step: 1.0e-4, armijo: [0.01, 2.0]}
 globalisation: {method: auto, trigger_violation: 1.0, penalty_initial: 10.0, penalty_factor: 100.0,
                 penalty_max: 1.0e+8, decrease: 0.25, violation_tolerance: 1.0e-3,
                 inner_tolerance_initial: 1.0e-2, inner_tolerance_factor: 0.1,
-                inner_max_iterations: 500, max_outer_iterations: 20}
+                inner_max_iterations: 500, max_outer_iterations: 20,
+                stall_outer: 4,           # stop when the best violation has not halved for 4
+                max_inner_total: 3000}    # inner Box-FDDP iterations of the whole phase
+# Infeasibility (wbto.solvers.feasibility, docs/solver.md "Infeasibility"): a solve that ends
+# without convergence and with a violation above violation_tolerance minimises the violation of
+# all rows over the nonlinear dynamics; `infeasible` only at a stationary point of it that is
+# still positive (after a whole window of iterations: |grad V|^2 <= stationarity * V and V fell
+# by less than `stall` during it); a feasible point found there restarts the stagewise
+# iterations (restoration).
+infeasibility: {certify: true, max_iterations: 500, window: 100, stationarity: 1.0e-6,
+                stall: 1.0e-2, reg_min: 1.0e-8}

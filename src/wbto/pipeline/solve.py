@@ -175,6 +175,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         meta["qp_backend"] = QP_BUILD
         meta["warm_start"] = result.warm_start
         meta["constraint_violation_per_kind"] = result.violation_per_kind
+    if getattr(result, "feasibility", None):  # minimum-violation solve (run times excluded)
+        meta["feasibility"] = {k: v for k, v in result.feasibility.items() if k != "time_s"}
     if result.diagnostics:
         meta["diagnostics"] = result.diagnostics
     meta["task_achieved"], meta["task_errors"] = task_achievement(desc, meta, arrays)
@@ -201,6 +203,8 @@ def fallback_results(desc, solver_cfg, problem, result, error) -> tuple:
             "analysis_error": f"{type(error).__name__}: {error}"}
     if getattr(result, "warm_start", None):
         meta["warm_start"] = result.warm_start
+    if getattr(result, "feasibility", None):
+        meta["feasibility"] = {k: v for k, v in result.feasibility.items() if k != "time_s"}
     meta["task_achieved"], meta["task_errors"] = task_achievement(desc, meta)
     return arrays, meta
 

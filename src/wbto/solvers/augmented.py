@@ -168,6 +168,7 @@ def augmented_lagrangian_phase(problem: ShootingProblem, settings, xs, us, log=N
     vtol = s.violation_tolerance if final else s.al_violation_tolerance
     prev = None
     res = None
+    best, stagnant = np.inf, 0
     history, inner_total = [], 0
     status = "max_outer_iterations"
     xs, us = list(xs), list(us)
@@ -195,6 +196,19 @@ def augmented_lagrangian_phase(problem: ShootingProblem, settings, xs, us, log=N
         if vmax <= vtol and res.max_gap < s.gap_tolerance and (
                 not final or res.status == "converged"):
             status = "converged"
+            break
+        # stagnation: the violation has not halved against the best one for al_stall_outer
+        # outer iterations (an infeasible problem never converges here; the minimum-violation
+        # solve of the constrained solver decides), or the inner budget is spent
+        if vmax < 0.5 * best:
+            best, stagnant = vmax, 0
+        else:
+            stagnant += 1
+        if stagnant >= s.al_stall_outer:
+            status = "stalled"
+            break
+        if inner_total >= s.al_max_inner_total:
+            status = "inner_budget"
             break
         for i, g in enumerate(gs):  # multiplier update, then penalty increase where stalled
             if not g.size:

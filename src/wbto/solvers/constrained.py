@@ -50,6 +50,7 @@ from .fddp import SETTINGS_CHECKED, BoxFDDP, SolverResult, SolverSettings
 from .qp_backend import BUILD as QP_BUILD
 from .qp_backend import proxqp
 from .augmented import augmented_lagrangian_phase
+from .feasibility import minimum_violation
 
 GLOBALISATIONS = ("auto", "augmented_lagrangian", "none")
 AL_STOP_CRITERION = (
@@ -92,6 +93,16 @@ class ConstrainedSettings(SolverSettings):
     al_inner_reg_initial: float = 0.1  # Box-FDDP inner solves: the penalty mode's settings
     al_inner_min_step: float = 1e-3
     al_max_outer_iterations: int = 20
+    al_stall_outer: int = 4  # outer iterations without halving the best violation: stop
+    al_max_inner_total: int = 3000  # inner Box-FDDP iterations of the whole AL phase
+    # certificate of infeasibility (wbto.solvers.feasibility): a solve that ends without
+    # convergence and with a violation above violation_tolerance runs the minimum-violation solve
+    certify_infeasibility: bool = True
+    feasibility_max_iterations: int = 500
+    feasibility_window: int = 100  # iterations per window (the stall is measured over one)
+    feasibility_stationarity: float = 1e-6  # |grad V|^2 <= this * V: relatively stationary
+    feasibility_stall: float = 1e-2  # V changed by less than this (relative) in that round
+    feasibility_reg_min: float = 1e-8
 
     @classmethod
     def from_config(cls, cfg: dict) -> "ConstrainedSettings":
@@ -103,7 +114,18 @@ class ConstrainedSettings(SolverSettings):
                    qp_max_iterations=int(qp.get("max_iterations", 200)),
                    qp_max_inner_iterations=int(qp.get("max_inner_iterations", 100)),
                    elastic_weight=float(qp.get("elastic_weight", 1e4)),
-                   **cls._al_from_config(cfg.get("globalisation", {})))
+                   **cls._al_from_config(cfg.get("globalisation", {})),
+                   **cls._feasibility_from_config(cfg.get("infeasibility", {})))
+
+    @classmethod
+    def _feasibility_from_config(cls, g) -> dict:
+        keys = {"certify": ("certify_infeasibility", bool),
+                "max_iterations": ("feasibility_max_iterations", int),
+                "window": ("feasibility_window", int),
+                "stationarity": ("feasibility_stationarity", float),
+                "stall": ("feasibility_stall", float),
+                "reg_min": ("feasibility_reg_min", float)}
+        return {name: typ(g[key]) for key, (name, typ) in keys.items() if key in g}
 
     @classmethod
     def _al_from_config(cls, g) -> dict:
@@ -114,6 +136,7 @@ class ConstrainedSettings(SolverSettings):
                 "penalty_max": float, "decrease": float, "violation_tolerance": float,
                 "inner_tolerance_initial": float, "inner_tolerance_factor": float,
                 "inner_max_iterations": int, "max_outer_iterations": int,
+                "stall_outer": int, "max_inner_total": int,
                 "inner_regularization": float, "inner_min_step": float}
         names = {"inner_regularization": "al_inner_reg_initial"}
         for key, typ in keys.items():
@@ -373,6 +396,7 @@ class ConstrainedFDDP(BoxFDDP):
         self.last_failure, self.trial_fault = (None, "rejected steps"), None
         self.qp_failures = []
         self.al_phase = None
+        self._restored = False
         start = time.perf_counter()
         try:
             check_settings(s, SETTINGS_CHECKED + ("violation_tolerance", "qp_tolerance",
@@ -384,15 +408,17 @@ class ConstrainedFDDP(BoxFDDP):
                 raise ValueError(f"globalisation: '{s.globalisation}' is not allowed "
                                  f"(allowed: {list(GLOBALISATIONS)})")
             al, log = None, None
+            self._log = None
+            if s.verbose:
+                log = lambda e: print(  # noqa: E731
+                    f"[constrained/AL] outer {e['outer']:3d} inner {e['inner_status']} "
+                    f"({e['inner_iterations']} it) cost {e['cost']:.6e} viol "
+                    f"{e['max_violation']:.2e} gap {e['max_gap']:.1e} "
+                    f"rho_max {e['max_rho']:.1e}", file=sys.stderr, flush=True)
+                self._log = log
             if s.globalisation == "augmented_lagrangian" or (
                     s.globalisation == "auto" and (not feasible
                                                    or viol_max > s.al_trigger_violation)):
-                if s.verbose:
-                    log = lambda e: print(  # noqa: E731
-                        f"[constrained/AL] outer {e['outer']:3d} inner {e['inner_status']} "
-                        f"({e['inner_iterations']} it) cost {e['cost']:.6e} viol "
-                        f"{e['max_violation']:.2e} gap {e['max_gap']:.1e} "
-                        f"rho_max {e['max_rho']:.1e}", file=sys.stderr, flush=True)
                 al = augmented_lagrangian_phase(prob, s, xs, us, log,
                                                 rho_rows=self.al_penalty_rows)
                 self.al_phase = {k: al[k] for k in ("status", "outer", "inner_iterations",
@@ -418,9 +444,12 @@ class ConstrainedFDDP(BoxFDDP):
         try:
             result = self._solve(xs, us, cost, fs, max_gap, feasible, viol_sum, viol_max, start,
                                  callback)
-            if self.al_phase is not None and result.status != "converged":
+            if self.al_phase is not None and result.status != "converged" and \
+                    al["status"] == "converged":
                 result = self._al_final(al, result, start, log)
-            return result
+            else:
+                result = self._rescue(result, start)
+            return self._certify(result, start, callback)
         except NumericalFailure as err:  # raised with the iterate of the last accepted step
             res = self._failed
             res.status, res.message = NUMERICAL_FAILURE, err.text
@@ -428,6 +457,84 @@ class ConstrainedFDDP(BoxFDDP):
             self.timings["total"] = time.perf_counter() - start
             res.timings = dict(self.timings)
             return res
+
+    def _rescue(self, result, start):
+        """A feasible point (violation and gaps within tolerance) where the stagewise
+        iterations stall (``diverged``/``max_iterations``; such a fixed point need not be a KKT
+        point of the whole problem when a pure state row is active, see docs/solver.md): the
+        AL iterations from there, returned when they converge."""
+        s = self.settings
+        if result.status in ("diverged", "max_iterations") and \
+                result.max_violation <= s.violation_tolerance and \
+                result.max_gap < s.gap_tolerance and self._has_rows():
+            return self._al_final({"xs": result.xs, "us": result.us}, result, start, self._log)
+        return result
+
+    def _has_rows(self) -> bool:
+        return any(st.nc for st in self.problem.stages) or bool(self.problem.terminal.nc)
+
+    def _certify(self, result, start, callback):
+        """A solve that ended without convergence with a violation above
+        ``violation_tolerance`` (or stalled on infeasible stage QPs): minimum-violation solve
+        (:mod:`wbto.solvers.feasibility`) from its end point. ``infeasible`` only when that
+        solve reaches a stationary point of the violation that is still positive; a feasible
+        point found there restarts the stagewise iterations once (restoration); otherwise the
+        status stays (a stall becomes ``diverged``). The verdict is in ``result.feasibility``."""
+        s = self.settings
+        stalled = result.status == "stalled"
+        if not s.certify_infeasibility or result.status in ("converged", NUMERICAL_FAILURE) \
+                or (not stalled and result.max_violation <= s.violation_tolerance):
+            if stalled:
+                result.status = "diverged"
+            return result
+        if s.verbose:
+            print(f"[constrained] {result.status} with violation {result.max_violation:.2e}: "
+                  f"minimum-violation solve", file=sys.stderr, flush=True)
+        mv = minimum_violation(self.problem, s, result.xs, result.us)
+        self.timings["feasibility"] = self.timings.get("feasibility", 0.0) + mv["time_s"]
+        summary = {k: mv[k] for k in ("verdict", "iterations", "rounds", "status", "stop",
+                                      "objective", "max_gap", "time_s")}
+        summary["minimum_violation"] = mv["report"]
+        summary["start_violation"] = mv["start"]["max_violation"]
+        summary["solver_status"] = "stalled" if stalled else result.status
+        if s.verbose:
+            print(f"[constrained] minimum-violation solve: {mv['verdict']} "
+                  f"({mv['iterations']} it, violation {mv['report']['max_violation']:.3e})",
+                  file=sys.stderr, flush=True)
+        if mv["verdict"] == "feasible" and not getattr(self, "_restored", False):
+            self._restored = True
+            xs, us, cost, fs, max_gap, feasible = self._start(mv["xs"], mv["us"])
+            viol_sum, viol_max, _ = self._violation(self.datas, self.terminal_data)
+            history = result.history
+            new = self._solve(xs, us, cost, fs, max_gap, feasible, viol_sum, viol_max, start,
+                              callback)
+            new = self._rescue(new, start)
+            new.history = history + new.history
+            new.iterations += result.iterations
+            new.feasibility = dict(summary, restored=True)
+            if new.status == "stalled":
+                new.status = "diverged"
+            return new
+        result.feasibility = summary
+        if mv["verdict"] == "infeasible":
+            rep = mv["report"]
+            result.status = "infeasible"
+            result.message = (
+                f"the constraints cannot be met: the minimum-violation solve converged to a "
+                f"stationary point of the violation with max violation "
+                f"{rep['max_violation']:.3e} (per kind {rep['per_kind']}) at knots "
+                f"{rep['violated_knots']}")
+            result.diagnostics = {**(result.diagnostics or {}), "minimum_violation": rep,
+                                  "violation_per_kind": rep["per_kind"],
+                                  "kinds_violated": sorted(k for k, v in rep["per_kind"].items()
+                                                           if v > s.violation_tolerance)}
+        elif stalled:
+            result.status = "diverged"
+            result.message = (result.message + "; the minimum-violation solve was inconclusive "
+                              f"({mv['status']}, violation {mv['report']['max_violation']:.3e})")
+        self.timings["total"] = time.perf_counter() - start
+        result.timings = dict(self.timings)
+        return result
 
     def _al_final(self, al, polish, start, log):
         """The stagewise-QP solve from the AL point did not converge (its fixed points need not
@@ -437,7 +544,11 @@ class ConstrainedFDDP(BoxFDDP):
         that result when it converges, else the stagewise one."""
         s = self.settings
         fin = augmented_lagrangian_phase(self.problem, s, al["xs"], al["us"], log,
-                                         mult=al["multipliers"], final=True)
+                                         mult=al.get("multipliers"), final=True,
+                                         rho_rows=self.al_penalty_rows)
+        if self.al_phase is None:  # no AL phase before: the stagewise solve started warm
+            self.al_phase = {"status": "not_run", "outer": 0, "inner_iterations": 0,
+                             "max_violation": float("nan"), "time_s": 0.0, "history": []}
         self.al_phase["history"] = self.al_phase["history"] + fin["history"]
         self.al_phase["outer"] += fin["outer"]
         self.al_phase["inner_iterations"] += fin["inner_iterations"]
@@ -495,6 +606,7 @@ class ConstrainedFDDP(BoxFDDP):
 
         for it in range(1, s.max_iterations + 1):
             self._failed = snapshot()
+            qp_before = self.qp_iterations
             if need_diff:
                 self._calc_diff(xs, us)
             try:
@@ -537,15 +649,22 @@ class ConstrainedFDDP(BoxFDDP):
                 need_diff = False
                 stalled += 1
             reg = self._update_regularization(reg, alpha, accepted)
-            entry = dict(iteration=it, cost=float(cost), stop=float(stop),
+            per_kind = self._violation(self.datas, self.terminal_data)[2]
+            entry = dict(iteration=it, cost=float(cost),
+                         merit=float(cost + nu_merit * viol_sum), stop=float(stop),
+                         dual_infeasibility=float(np.sqrt(max(stop, 0.0))),
                          step=float(alpha if accepted else 0.0), reg=float(reg),
                          max_gap=float(max_gap), max_violation=float(viol_max),
-                         merit_weight=float(nu_merit), qp_failures=len(self.qp_failures))
+                         violation_per_kind={k: float(v) for k, v in sorted(per_kind.items())},
+                         merit_weight=float(nu_merit), qp_failures=len(self.qp_failures),
+                         qp_iterations=int(self.qp_iterations - qp_before))
             history.append(entry)
             if s.verbose:
-                print(f"[constrained] iter {it:4d} cost {cost:.6e} viol {viol_max:.2e} "
-                      f"dual {stop:.2e} step {entry['step']:.4f} reg {reg:.1e} "
-                      f"gap {max_gap:.1e} qp-fail {len(self.qp_failures)}",
+                worst = max(per_kind, key=per_kind.get) if per_kind else "-"
+                print(f"[constrained] iter {it:4d} cost {cost:.6e} merit {entry['merit']:.6e} "
+                      f"viol {viol_max:.2e} ({worst}) dual {entry['dual_infeasibility']:.2e} "
+                      f"step {entry['step']:.4f} reg {reg:.1e} gap {max_gap:.1e} "
+                      f"qp-it {entry['qp_iterations']} qp-fail {len(self.qp_failures)}",
                       file=sys.stderr, flush=True)
             if callback is not None:
                 callback(entry)
@@ -555,7 +674,7 @@ class ConstrainedFDDP(BoxFDDP):
                 "INFEASIBLE" in f[1] for f in self.qp_failures)
             if infeasible_qp and viol_max > s.violation_tolerance and \
                     stalled >= s.infeasible_patience:
-                status = "infeasible"
+                status = "stalled"  # decided by the minimum-violation solve (_certify)
                 break
             if reg > s.reg_max:
                 status, message = "diverged", "regularisation exceeded its maximum"
@@ -565,10 +684,10 @@ class ConstrainedFDDP(BoxFDDP):
         else:
             message = f"no convergence within {s.max_iterations} iterations"
         _, viol_max, per_kind = self._violation(self.datas, self.terminal_data)
-        if status == "infeasible":
+        if status == "stalled":
             where = sorted({(t, kk) for t, _, kinds in self.qp_failures for kk in kinds})
             knots = sorted({t for t, *_ in self.qp_failures})
-            message = (f"the constraints cannot be met: stage QPs primal infeasible at knots "
+            message = (f"no progress with stage QPs primal infeasible at knots "
                        f"{knots}; largest violation per kind {per_kind}")
             self.diagnostics = {**self.diagnostics, "qp_failures": [[t, st, list(kinds)] for t, st, kinds in
                                                 self.qp_failures],
