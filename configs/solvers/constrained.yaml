@@ -21,7 +21,7 @@ globalisation: {method: auto, trigger_violation: 1.0, penalty_initial: 10.0, pen
                 inner_tolerance_initial: 1.0e-2, inner_tolerance_factor: 0.1,
                 inner_max_iterations: 500, max_outer_iterations: 20,
                 stall_outer: 4,           # stop when the best violation has not halved for 4
-                max_inner_total: 3000}    # inner Box-FDDP iterations of the whole phase
+                max_inner_total: 1500}    # inner Box-FDDP iterations of the whole phase
 # Infeasibility (wbto.solvers.feasibility, docs/solver.md "Infeasibility"): a solve that ends
 # without convergence and with a violation above violation_tolerance minimises the violation of
 # all rows over the nonlinear dynamics; `infeasible` only at a stationary point of it that is

@@ -94,7 +94,7 @@ class ConstrainedSettings(SolverSettings):
     al_inner_min_step: float = 1e-3
     al_max_outer_iterations: int = 20
     al_stall_outer: int = 4  # outer iterations without halving the best violation: stop
-    al_max_inner_total: int = 3000  # inner Box-FDDP iterations of the whole AL phase
+    al_max_inner_total: int = 1500  # inner Box-FDDP iterations of the whole AL phase
     # certificate of infeasibility (wbto.solvers.feasibility): a solve that ends without
     # convergence and with a violation above violation_tolerance runs the minimum-violation solve
     certify_infeasibility: bool = True
