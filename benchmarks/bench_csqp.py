@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import importlib.metadata
 import json
 import os
 import platform
@@ -41,6 +40,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+from machine_info import cpu_model, package_versions
 
 import numpy as np
 
@@ -215,20 +216,8 @@ def run_one(robot, exp, solver, start, repeat, max_seconds) -> dict:
 
 
 def machine(cmdline, started, ended, csqp_settings) -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    versions = {}
-    for name in ("numpy", "scipy", "pin", "proxsuite", "example-robot-data", "wbto"):
-        try:
-            versions[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            versions[name] = None
+    cpu = cpu_model()
+    versions = package_versions()
     peer = subprocess.run([str(PEER_PYTHON), "-c", (
         "import importlib.metadata as m, json; print(json.dumps({n: m.version(n) for n in "
         "('pin', 'crocoddyl', 'mim-solvers', 'example-robot-data', 'numpy', 'proxsuite')}))")],

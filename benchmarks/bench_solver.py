@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import importlib.metadata
 import json
 import os
 import platform
@@ -30,6 +29,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+from machine_info import cpu_model, package_versions
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT_CFG = ROOT / "configs" / "robots" / "talos.yaml"
@@ -118,20 +119,8 @@ def worker(mode: str, knots: int, repeat: int) -> dict:
 
 # ----- machine ---------------------------------------------------------------------------------------
 def machine() -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    versions = {}
-    for name in ("numpy", "scipy", "pin", "proxsuite", "example-robot-data", "wbto"):
-        try:
-            versions[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            versions[name] = None
+    cpu = cpu_model()
+    versions = package_versions()
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
                              text=True, check=True).stdout.strip()

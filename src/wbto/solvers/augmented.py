@@ -25,7 +25,8 @@ from dataclasses import replace
 import numpy as np
 
 from .fddp import BoxFDDP
-from .problem import ShootingProblem, StageModel, TerminalModel
+from .problem import (ShootingProblem, StageModel, TerminalModel, changeable_rows,
+                      row_violation)
 
 
 class Multipliers:
@@ -70,10 +71,6 @@ class Multipliers:
             data.Lu = data.Lu + Gu.T @ c
             data.Luu = data.Luu + Gu.T @ (W * Gu)
             data.Lxu = data.Lxu + Gx.T @ (W * Gu)
-
-
-def _violation(g, lo, hi) -> np.ndarray:
-    return np.maximum(g - hi, 0.0) + np.maximum(lo - g, 0.0)
 
 
 class ALStage(StageModel):
@@ -149,18 +146,9 @@ def augmented_lagrangian_phase(problem: ShootingProblem, settings, xs, us, log=N
     s = settings
     t0 = time.perf_counter()
     models = list(problem.stages) + [problem.terminal]
-    fresh = mult is None
-    mult = mult or Multipliers(models, s.al_penalty_initial, rho_rows)
-    st0 = problem.stages[0]
-    if not fresh:
-        pass
-    elif st0.nc and st0.nu:  # pure state rows of knot 0: x_0 is fixed, they cannot be changed
-        d = st0.create_data()
-        st0.calc(d, np.asarray(xs[0], float), np.asarray(us[0], float))
-        st0.calc_diff(d, np.asarray(xs[0], float), np.asarray(us[0], float))
-        mult.mask[0] = np.any(d.Gu != 0.0, axis=1)
-    elif st0.nc:
-        mult.mask[0] = np.zeros(st0.nc, bool)
+    if mult is None:  # pure state rows of knot 0: x_0 is fixed, they cannot be changed
+        mult = Multipliers(models, s.al_penalty_initial, rho_rows)
+        mult.mask[0] = changeable_rows(problem, xs[0], us[0])[0]
     wrapped = ShootingProblem(problem.x0,
                               tuple(ALStage(st, i, mult) for i, st in enumerate(problem.stages)),
                               ALTerminal(problem.terminal, problem.horizon, mult), problem.state)
@@ -184,7 +172,7 @@ def augmented_lagrangian_phase(problem: ShootingProblem, settings, xs, us, log=N
             break
         xs, us = res.xs, res.us
         gs = constraint_values(problem, xs, us)
-        viol = [np.where(mult.mask[i], _violation(g, mult.lo[i], mult.hi[i]), 0.0)
+        viol = [np.where(mult.mask[i], row_violation(g, mult.lo[i], mult.hi[i]), 0.0)
                 for i, g in enumerate(gs)]
         vmax = max((float(v.max()) for v in viol if v.size), default=0.0)
         entry = dict(outer=outer, inner_status=res.status, inner_iterations=res.iterations,

@@ -47,10 +47,10 @@ from scipy.optimize import linprog
 
 from .faults import NUMERICAL_FAILURE, NumericalFailure, check_finite, check_settings
 from .fddp import SETTINGS_CHECKED, BoxFDDP, SolverResult, SolverSettings
-from .qp_backend import BUILD as QP_BUILD
 from .qp_backend import proxqp
 from .augmented import augmented_lagrangian_phase
 from .feasibility import minimum_violation
+from .problem import row_violation
 
 GLOBALISATIONS = ("auto", "augmented_lagrangian", "none")
 AL_STOP_CRITERION = (
@@ -167,7 +167,7 @@ class ConstrainedFDDP(BoxFDDP):
         for stage, d in zip(models, list(datas) + [terminal_data]):
             if not stage.nc:
                 continue
-            v = np.maximum(d.g - stage.g_upper, 0.0) + np.maximum(stage.g_lower - d.g, 0.0)
+            v = row_violation(d.g, stage.g_lower, stage.g_upper)
             total += float(v.sum())
             worst = max(worst, float(v.max()))
             for kind, value in zip(stage.g_kinds, v):
@@ -407,19 +407,16 @@ class ConstrainedFDDP(BoxFDDP):
             if s.globalisation not in GLOBALISATIONS:
                 raise ValueError(f"globalisation: '{s.globalisation}' is not allowed "
                                  f"(allowed: {list(GLOBALISATIONS)})")
-            al, log = None, None
-            self._log = None
-            if s.verbose:
-                log = lambda e: print(  # noqa: E731
-                    f"[constrained/AL] outer {e['outer']:3d} inner {e['inner_status']} "
-                    f"({e['inner_iterations']} it) cost {e['cost']:.6e} viol "
-                    f"{e['max_violation']:.2e} gap {e['max_gap']:.1e} "
-                    f"rho_max {e['max_rho']:.1e}", file=sys.stderr, flush=True)
-                self._log = log
+            al = None
+            self._log = (lambda e: print(  # noqa: E731  AL progress, one line per outer iteration
+                f"[constrained/AL] outer {e['outer']:3d} inner {e['inner_status']} "
+                f"({e['inner_iterations']} it) cost {e['cost']:.6e} viol "
+                f"{e['max_violation']:.2e} gap {e['max_gap']:.1e} "
+                f"rho_max {e['max_rho']:.1e}", file=sys.stderr, flush=True)) if s.verbose else None
             if s.globalisation == "augmented_lagrangian" or (
                     s.globalisation == "auto" and (not feasible
                                                    or viol_max > s.al_trigger_violation)):
-                al = augmented_lagrangian_phase(prob, s, xs, us, log,
+                al = augmented_lagrangian_phase(prob, s, xs, us, self._log,
                                                 rho_rows=self.al_penalty_rows)
                 self.al_phase = {k: al[k] for k in ("status", "outer", "inner_iterations",
                                                     "max_violation", "time_s", "history")}
@@ -446,10 +443,13 @@ class ConstrainedFDDP(BoxFDDP):
                                  callback)
             if self.al_phase is not None and result.status != "converged" and \
                     al["status"] == "converged":
-                result = self._al_final(al, result, start, log)
+                result = self._al_final(al, result, start)
             else:
                 result = self._rescue(result, start)
-            return self._certify(result, start, callback)
+            result = self._certify(result, start, callback)
+            if result.status == "stalled":  # no verdict: the stall ends as `diverged`
+                result.status = "diverged"
+            return result
         except NumericalFailure as err:  # raised with the iterate of the last accepted step
             res = self._failed
             res.status, res.message = NUMERICAL_FAILURE, err.text
@@ -467,7 +467,7 @@ class ConstrainedFDDP(BoxFDDP):
         if result.status in ("diverged", "max_iterations") and \
                 result.max_violation <= s.violation_tolerance and \
                 result.max_gap < s.gap_tolerance and self._has_rows():
-            return self._al_final({"xs": result.xs, "us": result.us}, result, start, self._log)
+            return self._al_final({"xs": result.xs, "us": result.us}, result, start)
         return result
 
     def _has_rows(self) -> bool:
@@ -479,13 +479,12 @@ class ConstrainedFDDP(BoxFDDP):
         (:mod:`wbto.solvers.feasibility`) from its end point. ``infeasible`` only when that
         solve reaches a stationary point of the violation that is still positive; a feasible
         point found there restarts the stagewise iterations once (restoration); otherwise the
-        status stays (a stall becomes ``diverged``). The verdict is in ``result.feasibility``."""
+        status stays (``solve`` turns a remaining stall into ``diverged``). The verdict is in
+        ``result.feasibility``."""
         s = self.settings
         stalled = result.status == "stalled"
         if not s.certify_infeasibility or result.status in ("converged", NUMERICAL_FAILURE) \
                 or (not stalled and result.max_violation <= s.violation_tolerance):
-            if stalled:
-                result.status = "diverged"
             return result
         if s.verbose:
             print(f"[constrained] {result.status} with violation {result.max_violation:.2e}: "
@@ -501,7 +500,7 @@ class ConstrainedFDDP(BoxFDDP):
             print(f"[constrained] minimum-violation solve: {mv['verdict']} "
                   f"({mv['iterations']} it, violation {mv['report']['max_violation']:.3e})",
                   file=sys.stderr, flush=True)
-        if mv["verdict"] == "feasible" and not getattr(self, "_restored", False):
+        if mv["verdict"] == "feasible" and not self._restored:
             self._restored = True
             xs, us, cost, fs, max_gap, feasible = self._start(mv["xs"], mv["us"])
             viol_sum, viol_max, _ = self._violation(self.datas, self.terminal_data)
@@ -512,8 +511,6 @@ class ConstrainedFDDP(BoxFDDP):
             new.history = history + new.history
             new.iterations += result.iterations
             new.feasibility = dict(summary, restored=True)
-            if new.status == "stalled":
-                new.status = "diverged"
             return new
         result.feasibility = summary
         if mv["verdict"] == "infeasible":
@@ -529,21 +526,20 @@ class ConstrainedFDDP(BoxFDDP):
                                   "kinds_violated": sorted(k for k, v in rep["per_kind"].items()
                                                            if v > s.violation_tolerance)}
         elif stalled:
-            result.status = "diverged"
             result.message = (result.message + "; the minimum-violation solve was inconclusive "
                               f"({mv['status']}, violation {mv['report']['max_violation']:.3e})")
         self.timings["total"] = time.perf_counter() - start
         result.timings = dict(self.timings)
         return result
 
-    def _al_final(self, al, polish, start, log):
+    def _al_final(self, al, polish, start):
         """The stagewise-QP solve from the AL point did not converge (its fixed points need not
         be KKT points when a pure state row and the torque box are active at the same knot, see
         docs/solver.md): continue the AL phase from its own point and multipliers down to
         ``violation_tolerance`` with the inner solve converged to ``stop_tolerance``. Returns
         that result when it converges, else the stagewise one."""
         s = self.settings
-        fin = augmented_lagrangian_phase(self.problem, s, al["xs"], al["us"], log,
+        fin = augmented_lagrangian_phase(self.problem, s, al["xs"], al["us"], self._log,
                                          mult=al.get("multipliers"), final=True,
                                          rho_rows=self.al_penalty_rows)
         if self.al_phase is None:  # no AL phase before: the stagewise solve started warm
@@ -593,13 +589,14 @@ class ConstrainedFDDP(BoxFDDP):
         stalled = 0
         need_diff = True
         it = 0
+        per_kind = self._violation(self.datas, self.terminal_data)[2]
 
         def snapshot():  # the result if a NumericalFailure interrupts this iteration
             r = SolverResult(status=NUMERICAL_FAILURE, xs=xs, us=us, K=K, k=k, iterations=it,
                              cost=float(cost), stop=float(stop), max_gap=float(max_gap),
                              timings={}, history=history)
             r.max_violation = viol_max
-            r.violation_per_kind = self._violation(self.datas, self.terminal_data)[2]
+            r.violation_per_kind = dict(per_kind)
             r.dual_infeasibility = float(np.sqrt(stop)) if np.isfinite(stop) else float("inf")
             r.qp_iterations = self.qp_iterations
             return r
@@ -632,7 +629,7 @@ class ConstrainedFDDP(BoxFDDP):
                 with np.errstate(all="ignore"):  # diverging trials are rejected below
                     xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha)
                 if xs_try is not None and np.isfinite(cost_try):
-                    vs_try, vm_try, _ = self._violation(self.try_datas, self.try_terminal)
+                    vs_try, vm_try, vk_try = self._violation(self.try_datas, self.try_terminal)
                     merit_try = cost_try + nu_merit * vs_try
                     if merit_try <= merit + s.merit_decrease * alpha * min(slope, 0.0) or (
                             slope > -1e-12 and merit_try <= merit + 1e-12 * (1 + abs(merit))):
@@ -642,14 +639,13 @@ class ConstrainedFDDP(BoxFDDP):
             if accepted:
                 xs, us, fs, max_gap, feasible = self._accept(xs_try, us_try, alpha, feasible)
                 progress = merit - merit_try
-                cost, viol_sum, viol_max = cost_try, vs_try, vm_try
+                cost, viol_sum, viol_max, per_kind = cost_try, vs_try, vm_try, vk_try
                 need_diff = True
                 stalled = 0 if progress > 1e-12 * (1 + abs(merit)) else stalled + 1
             else:
                 need_diff = False
                 stalled += 1
             reg = self._update_regularization(reg, alpha, accepted)
-            per_kind = self._violation(self.datas, self.terminal_data)[2]
             entry = dict(iteration=it, cost=float(cost),
                          merit=float(cost + nu_merit * viol_sum), stop=float(stop),
                          dual_infeasibility=float(np.sqrt(max(stop, 0.0))),

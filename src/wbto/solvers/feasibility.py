@@ -34,13 +34,10 @@ from dataclasses import replace
 import numpy as np
 
 from .fddp import BoxFDDP
-from .problem import ShootingProblem, StageModel, TerminalModel
+from .problem import (ShootingProblem, StageModel, TerminalModel, changeable_rows,
+                      row_violation)
 
 VERDICTS = ("feasible", "infeasible", "inconclusive")
-
-
-def _violation(g, lo, hi) -> np.ndarray:
-    return np.maximum(g - hi, 0.0) + np.maximum(lo - g, 0.0)
 
 
 def _excess(g, lo, hi) -> np.ndarray:
@@ -115,36 +112,14 @@ def _gauss_newton(data, p, nu) -> None:
         data.Lxu = Gx.T @ Gu
 
 
-def _masks(problem, x0, u0) -> list:
-    """(nc,) bool per stage: the rows that can be changed (all but the pure state rows of
-    knot 0, which depend on the fixed ``x_0`` only)."""
-    masks = [np.ones(st.nc, bool) for st in problem.stages]
-    st0 = problem.stages[0]
-    if st0.nc and st0.nu:
-        d = st0.create_data()
-        st0.calc(d, x0, u0)
-        st0.calc_diff(d, x0, u0)
-        masks[0] = np.any(d.Gu != 0.0, axis=1)
-    elif st0.nc:
-        masks[0] = np.zeros(st0.nc, bool)
-    return masks
-
-
-def violation_report(problem, xs, us, top: int = 10) -> dict:
-    """Violation of every row of ``(xs, us)``: {max_violation, sum_violation, per_kind,
-    violated_knots (sorted), worst: [[knot, kind, value], ...] (the ``top`` largest)}."""
+def _report(models, gs, top: int = 10) -> dict:
+    """{max_violation, sum_violation, per_kind, violated_knots (sorted), worst: [[knot, kind,
+    value], ...] (the ``top`` largest)} of the rows ``gs`` (one array per model)."""
     per_kind, rows = {}, []
-    models = list(problem.stages) + [problem.terminal]
-    for t, model in enumerate(models):
+    for t, (model, g) in enumerate(zip(models, gs)):
         if not model.nc:
             continue
-        d = model.create_data()
-        if t < problem.horizon:
-            model.calc(d, xs[t], us[t])
-        else:
-            model.calc(d, xs[-1])
-        v = _violation(np.asarray(d.g, float), model.g_lower, model.g_upper)
-        for kind, value in zip(model.g_kinds, v):
+        for kind, value in zip(model.g_kinds, row_violation(g, model.g_lower, model.g_upper)):
             per_kind[kind] = max(per_kind.get(kind, 0.0), float(value))
             if value > 0.0:
                 rows.append((float(value), t, kind))
@@ -154,6 +129,42 @@ def violation_report(problem, xs, us, top: int = 10) -> dict:
             "per_kind": dict(sorted(per_kind.items())),
             "violated_knots": sorted({r[1] for r in rows}),
             "worst": [[t, kind, value] for value, t, kind in rows[:top]]}
+
+
+def _evaluate(wrapped, xs, us) -> dict:
+    """One sweep over the violation problem ``wrapped`` at ``(xs, us)``: {objective (V),
+    max_gap, report (:func:`_report` of every row), fixed (largest violation of the rows of knot
+    0 that no control changes)}."""
+    state = wrapped.state
+    value, gap, gs = 0.0, float(np.max(np.abs(state.difference(xs[0], wrapped.x0)))), []
+    for st, x, u, xn in zip(wrapped.stages, xs, us, xs[1:]):
+        d = st.create_data()
+        st.calc(d, x, u)
+        value += d.cost
+        gap = max(gap, float(np.max(np.abs(state.difference(xn, d.xnext)))))
+        gs.append(np.asarray(d.g, float))
+    d = wrapped.terminal.create_data()
+    wrapped.terminal.calc(d, xs[-1])
+    gs.append(np.asarray(d.g, float))
+    models = [st.inner for st in wrapped.stages] + [wrapped.terminal.inner]
+    st0 = wrapped.stages[0]
+    fixed = row_violation(gs[0], st0.inner.g_lower, st0.inner.g_upper)[~st0.mask] \
+        if st0.inner.nc else np.zeros(0)
+    return {"objective": float(value + d.cost), "max_gap": gap, "report": _report(models, gs),
+            "fixed": float(fixed.max()) if fixed.size else 0.0}
+
+
+def violation_report(problem, xs, us, top: int = 10) -> dict:
+    """Violation of every row of ``problem`` at ``(xs, us)`` (:func:`_report`)."""
+    gs = []
+    for st, x, u in zip(problem.stages, xs, us):
+        d = st.create_data()
+        st.calc(d, x, u)
+        gs.append(np.asarray(d.g, float))
+    d = problem.terminal.create_data()
+    problem.terminal.calc(d, xs[-1])
+    gs.append(np.asarray(d.g, float))
+    return _report(list(problem.stages) + [problem.terminal], gs, top)
 
 
 def minimum_violation(problem: ShootingProblem, settings, xs, us) -> dict:
@@ -176,19 +187,19 @@ def minimum_violation(problem: ShootingProblem, settings, xs, us) -> dict:
     t0 = time.perf_counter()
     xs = [np.asarray(x, float) for x in xs]
     us = [np.asarray(u, float) for u in us]
-    masks = _masks(problem, xs[0], us[0])
+    masks = changeable_rows(problem, xs[0], us[0])
     wrapped = ShootingProblem(problem.x0,
                               tuple(ViolationStage(st, m) for st, m in zip(problem.stages, masks)),
                               ViolationTerminal(problem.terminal), problem.state)
-    start = violation_report(problem, xs, us)
+    start = _evaluate(wrapped, xs, us)
     floor = 0.5 * s.violation_tolerance ** 2  # V below this: every row within the tolerance
     base = replace(s, verbose=False, stop_tolerance=1e-3 * floor,
                    reg_initial=max(s.al_inner_reg_initial, s.reg_min),
                    reg_min=max(s.reg_min, s.feasibility_reg_min), min_step=s.al_inner_min_step)
     iterations, rounds, stationary = 0, 0, False
     res = None
-    value = _objective(wrapped, xs, us)
-    start_closed = _max_gap(wrapped, xs, us) < s.gap_tolerance
+    value = start["objective"]
+    start_closed = start["max_gap"] < s.gap_tolerance
     while iterations < s.feasibility_max_iterations:
         if value <= floor and (rounds or start_closed):
             break
@@ -211,12 +222,11 @@ def minimum_violation(problem: ShootingProblem, settings, xs, us) -> dict:
                 and before - value <= s.feasibility_stall * before:
             stationary = True
             break
-    report = violation_report(problem, xs, us)
-    gaps = _max_gap(wrapped, xs, us)
+    end = _evaluate(wrapped, xs, us)
+    report, gaps = end["report"], end["max_gap"]
     closed = np.isfinite(gaps) and gaps < s.gap_tolerance
-    fixed = _fixed_violation(problem, masks, xs[0], us[0])
-    report["fixed_rows_violation"] = fixed
-    if fixed > s.violation_tolerance:
+    report["fixed_rows_violation"] = end["fixed"]
+    if end["fixed"] > s.violation_tolerance:
         verdict = "infeasible"  # rows of knot 0 that depend on the fixed x_0 only
     elif closed and report["max_violation"] <= s.violation_tolerance:
         verdict = "feasible"
@@ -228,36 +238,4 @@ def minimum_violation(problem: ShootingProblem, settings, xs, us) -> dict:
             "status": res.status if res else "not_run",
             "stop": float(res.stop) if res else float("nan"), "objective": value,
             "max_gap": float(gaps), "time_s": time.perf_counter() - t0, "report": report,
-            "start": start}
-
-
-def _fixed_violation(problem, masks, x0, u0) -> float:
-    """Largest violation of the rows that no control can change (pure state rows of knot 0)."""
-    st = problem.stages[0]
-    if not st.nc or masks[0].all():
-        return 0.0
-    d = st.create_data()
-    st.calc(d, x0, u0)
-    v = _violation(np.asarray(d.g, float), st.g_lower, st.g_upper)[~masks[0]]
-    return float(v.max()) if v.size else 0.0
-
-
-def _objective(problem, xs, us) -> float:
-    """``V`` of the violation problem at ``(xs, us)`` (no gap term)."""
-    total = 0.0
-    for st, x, u in zip(problem.stages, xs, us):
-        d = st.create_data()
-        st.calc(d, x, u)
-        total += d.cost
-    d = problem.terminal.create_data()
-    problem.terminal.calc(d, xs[-1])
-    return float(total + d.cost)
-
-
-def _max_gap(problem, xs, us) -> float:
-    gap = float(np.max(np.abs(problem.state.difference(xs[0], problem.x0))))
-    for st, x, u, xn in zip(problem.stages, xs, us, xs[1:]):
-        d = st.create_data()
-        st.calc(d, x, u)
-        gap = max(gap, float(np.max(np.abs(problem.state.difference(xn, d.xnext)))))
-    return gap
+            "start": start["report"]}

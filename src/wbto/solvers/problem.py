@@ -158,3 +158,24 @@ class ShootingProblem:
             stage.calc(data, xs[-1], u)
             xs.append(data.xnext.copy())
         return xs
+
+
+def row_violation(g, lower, upper) -> np.ndarray:
+    """Distance of each constraint row ``g`` (nc,) outside ``[lower, upper]`` (nc,), >= 0."""
+    return np.maximum(g - upper, 0.0) + np.maximum(lower - g, 0.0)
+
+
+def changeable_rows(problem: "ShootingProblem", x0, u0) -> list:
+    """(nc,) bool per stage: the rows a solver can change. All but the pure state rows of
+    knot 0 (rows whose ``Gu`` is zero there, or every row of a knot 0 without control): they
+    depend on the fixed ``x_0`` only."""
+    masks = [np.ones(st.nc, bool) for st in problem.stages]
+    st0 = problem.stages[0]
+    if st0.nc and st0.nu:
+        d = st0.create_data()
+        st0.calc(d, np.asarray(x0, float), np.asarray(u0, float))
+        st0.calc_diff(d, np.asarray(x0, float), np.asarray(u0, float))
+        masks[0] = np.any(d.Gu != 0.0, axis=1)
+    elif st0.nc:
+        masks[0] = np.zeros(st0.nc, bool)
+    return masks
