@@ -1,0 +1,182 @@
+"""Terms shared by the problem builders (jumps, walks): JSON descriptions of residuals with
+their weight, activation and, for the terms that mode ``constrained`` makes hard, their set.
+
+A term is ``{"name", "role", "weight", "residual", "activation"[, "kind", "set"]}`` (see
+docs/data-format.md); ``role`` ``cost`` stays a cost in both modes, ``penalty`` is a cost in mode
+penalty and a hard constraint (residual + set, or the bounds of its quadratic barrier) in mode
+constrained.
+"""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pinocchio as pin
+
+from ..robots import Robot
+
+
+def state_weights(robot: Robot, w: dict) -> np.ndarray:
+    """(ndx,) per-component weights of a state residual from a ``*_weights`` config block.
+
+    ``joint_overrides`` maps regular expressions (``re.fullmatch`` on the joint name) to the
+    joint-position weight of the matching joints (first match wins), e.g. the torso's."""
+    nu = robot.nu
+    joints = np.full(nu, float(w["joint_position"]))
+    for i, name in enumerate(robot.actuated_joints):
+        for pattern, value in (w.get("joint_overrides") or {}).items():
+            if re.fullmatch(pattern, name):
+                joints[i] = float(value)
+                break
+    return np.concatenate([[w["base_position"]] * 3, [w["base_orientation"]] * 3, joints,
+                           [w["base_velocity"]] * 6,
+                           [w["joint_velocity"]] * nu]).astype(float)
+
+
+def quasi_static_torques(robot: Robot, q: np.ndarray, feet) -> np.ndarray:
+    """(nu,) minimum-norm torques and sole wrenches that hold ``q`` at rest: S'u + J'f = g(q)."""
+    model = robot.model
+    data = model.createData()
+    g = pin.computeGeneralizedGravity(model, data, q)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    J = [pin.getFrameJacobian(model, data, robot.feet[f].frame_id, pin.ReferenceFrame.LOCAL)
+         for f in feet]
+    S = np.zeros((model.nv, robot.nu))
+    S[6:] = np.eye(robot.nu)
+    A = np.hstack([S] + [j.T for j in J])
+    sol = np.linalg.lstsq(A, g, rcond=None)[0]
+    return sol[:robot.nu]
+
+
+def free_velocity_indices(robot: Robot) -> list:
+    """Velocity indices (into v, nv) of the base and of every joint that is not on the chain
+    from the base to a sole frame: with both soles rigidly on the ground, these velocities at
+    zero stop the whole robot (the leg joints then follow from the contact constraints)."""
+    model = robot.model
+    chain = set()
+    for foot in robot.feet.values():
+        for jid in model.supports[model.frames[foot.frame_id].parentJoint]:
+            if jid > 1:
+                chain.add(model.joints[jid].idx_v)
+    return list(range(6)) + [i for i in range(6, model.nv) if i not in chain]
+
+
+def se3_dict(M: pin.SE3) -> dict:
+    return {"translation": M.translation.tolist(), "rotation": M.rotation.tolist()}
+
+
+def quadratic(weights) -> dict:
+    return {"type": "weighted_quadratic", "weights": [float(w) for w in weights]}
+
+
+def term(name, residual, weights, weight, role="cost", kind=None, equality=False) -> dict:
+    term = {"name": name, "role": role, "weight": float(weight), "residual": residual,
+            "activation": quadratic(weights)}
+    if kind:
+        term["kind"] = kind
+    if equality:  # the set of the hard constraint (mode constrained): r = 0
+        term["set"] = {"lower": [0.0] * len(weights), "upper": [0.0] * len(weights)}
+    return term
+
+
+def state_term(name, x_ref, weights, weight):
+    return term(name, {"type": "state", "reference": list(map(float, x_ref))}, weights, weight)
+
+
+def control_term(u_ref, weight):
+    return term("torque", {"type": "control", "reference": list(map(float, u_ref))},
+                 [1.0] * len(u_ref), weight)
+
+
+def placement_residual(foot, frame, M: pin.SE3) -> dict:
+    return {"type": "frame_placement", "foot": foot, "frame": frame, **se3_dict(M)}
+
+
+def placement_term(name, foot, frame, M: pin.SE3, weight, weights=(1.0,) * 6, **kw):
+    return term(name, placement_residual(foot, frame, M), weights, weight, **kw)
+
+
+def stability_terms(robot: Robot, exp: dict, feet, weights: dict, impulse=False) -> list:
+    """Friction-pyramid and CoP terms of the soles in contact (role ``penalty``). At an impact
+    knot they act on the contact impulses (N s), with a zero minimal normal impulse."""
+    terms = []
+    fmin = 0.0 if impulse else float(exp.get("min_normal_force", 0.0))
+    frac = float(exp.get("cop_fraction", 1.0))
+    for foot in feet:
+        spec = robot.feet[foot]
+        if "friction" in exp["stability"]:
+            terms.append({
+                "name": f"friction_{foot}", "role": "penalty", "kind": "friction",
+                "weight": float(weights["friction_penalty"]),
+                "residual": {"type": "friction", "foot": foot, "mu": robot.friction_coefficient},
+                "activation": {"type": "quadratic_barrier", "lower": [None] * 5,
+                               "upper": [0.0, 0.0, 0.0, 0.0, -fmin]}})
+        if "cop" in exp["stability"]:
+            terms.append({
+                "name": f"cop_{foot}", "role": "penalty", "kind": "cop",
+                "weight": float(weights["cop_penalty"]),
+                "residual": {"type": "cop", "foot": foot,
+                             "half_length": 0.5 * frac * spec.length,
+                             "half_width": 0.5 * frac * spec.width},
+                "activation": {"type": "quadratic_barrier", "lower": [None] * 4,
+                               "upper": [0.0] * 4}})
+    return terms
+
+
+def joint_limit_terms(robot: Robot, exp: dict, weights: dict) -> list:
+    """Joint position / velocity bounds of the robot when the experiment applies them (role
+    ``penalty``: quadratic outside the bounds in mode penalty, hard in mode constrained)."""
+    terms = []
+    applied = exp.get("applied_limits", [])
+    if "joint_position" in applied:
+        lo, hi = robot.position_limits
+        terms.append({"name": "joint_position_limits", "role": "penalty", "kind": "joint_position",
+                      "weight": float(weights["joint_limit_penalty"]),
+                      "residual": {"type": "joint_position"},
+                      "activation": {"type": "quadratic_barrier", "lower": lo.tolist(),
+                                     "upper": hi.tolist()}})
+    if "joint_velocity" in applied:
+        vmax = robot.velocity_limits
+        terms.append({"name": "joint_velocity_limits", "role": "penalty", "kind": "joint_velocity",
+                      "weight": float(weights["joint_limit_penalty"]),
+                      "residual": {"type": "joint_velocity"},
+                      "activation": {"type": "quadratic_barrier", "lower": (-vmax).tolist(),
+                                     "upper": vmax.tolist()}})
+    return terms
+
+
+def piecewise_linear(start, apex, end, s: float) -> np.ndarray:
+    """Point at fraction ``s`` in [0, 1] of the path start -> apex (s = 0.5) -> end."""
+    if s <= 0.5:
+        return start + (apex - start) * (s / 0.5)
+    return apex + (end - apex) * ((s - 0.5) / 0.5)
+
+
+#: rows of a sole wrench (f_x, f_y, f_z, tau_x, tau_y, tau_z) that vanish when a foot stands at
+#: rest with its CoP at the sole centre: tangential forces and all three moments
+REST_WRENCH_ROWS = (0, 1, 3, 4, 5)
+
+
+def task_terms(robot: Robot, tasks, contacts, targets: dict, weights: dict, nu: int) -> list:
+    """Terms of a phase's ``tasks`` (see the module docstring)."""
+    terms = []
+    if "com" in tasks:
+        terms.append(term("com", {"type": "com_position", "reference": targets["com"].tolist()},
+                           [1.0] * 3, weights["com"]))
+    if "feet" in tasks:
+        terms += [placement_term(f"feet_{f}", f, robot.feet[f].frame, targets["land"][f],
+                                  weights["feet_placement"]) for f in contacts]
+    if "joint_posture" in tasks:
+        w = np.zeros(2 * robot.model.nv)
+        w[6:robot.model.nv] = 1.0
+        terms.append(state_term("joint_posture", targets["x"], w, weights["joint_posture"]))
+    if "rest" in tasks:
+        terms.append(term("rest_velocity", {"type": "velocity",
+                                             "indices": list(range(robot.model.nv))},
+                           [1.0] * robot.model.nv, weights["rest_velocity"]))
+        A = np.eye(6)[list(REST_WRENCH_ROWS)]
+        terms += [term(f"rest_wrench_{f}", {"type": "wrench_linear", "foot": f,
+                                             "matrix": A.tolist()},
+                        [1.0] * A.shape[0], weights["rest_wrench"]) for f in contacts]
+    return terms
