@@ -193,6 +193,66 @@ def jump_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
                                         else None)}
 
 
+def walk_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
+    """Gait characteristics from the saved plan (thesis chapter 4 tables): per step the swing
+    foot, its step length (m, horizontal displacement of the sole from lift-off to touchdown),
+    its apex (m, highest sole height during the step) and its single-support duration (s); the
+    durations of single and double support (s), the total time (s), the CoM travel and the
+    average forward CoM speed (m/s, CoM displacement along the travel direction / total time),
+    the largest lateral CoM excursion (m, from the line joining the start and end stance
+    midpoints), the peak summed vertical ground-reaction force (N and multiples of the weight,
+    running knots only) and, over the landing soles, the largest touchdown height and position
+    error (m, 3D distance to the planned footstep)."""
+    task = desc["task"]
+    kinds = np.asarray(arrays["knot_kind"])
+    running = kinds != "impulse"
+    t = np.asarray(arrays["t"], float)
+    dts = np.diff(t)
+    feet = sorted(robot.feet)
+    contact = {f: np.asarray(arrays[f"in_contact_{f}"], bool) for f in feet}
+    single = running & (np.sum([contact[f] for f in feet], axis=0) == 1)
+    double = running & np.all([contact[f] for f in feet], axis=0)
+    steps = []
+    for fs in task["footsteps"]:
+        foot, k_td = fs["foot"], fs["knot"]
+        swing = [ph for ph in desc["phases"] if ph.get("swing") == foot
+                 and ph["first_knot"] + ph["knots"] == k_td]
+        k0 = swing[0]["first_knot"] if swing else k_td
+        p = np.asarray(arrays[f"foot_{foot}"])
+        steps.append({"foot": foot, "touchdown_knot": k_td,
+                      "length_m": float(np.linalg.norm(p[k_td, :2] - p[k0, :2])),
+                      "apex_m": float(np.max(p[k0:k_td + 1, 2])),
+                      "single_support_s": float(dts[k0:k_td].sum())})
+    com = np.asarray(arrays["com"])
+    travel = np.array(task["travel_m"], float)
+    direction = travel / np.linalg.norm(travel) if np.linalg.norm(travel) > 1e-9 else \
+        np.array([1.0, 0.0])
+    rel = com[:, :2] - com[0, :2]
+    lateral = rel[:, 0] * -direction[1] + rel[:, 1] * direction[0]
+    fz = sum(np.asarray(arrays[f"wrench_{f}"])[:, 2] for f in feet)
+    peak = float(np.max(np.where(running, fz, 0.0)))
+    total = float(t[-1] - t[0])
+    forward = float((com[-1, :2] - com[0, :2]) @ direction)
+    by_knot = {td["knot"]: td["feet"] for td in touchdown}
+    landed = [by_knot[fs["knot"]][fs["foot"]] for fs in task["footsteps"]
+              if fs["foot"] in by_knot.get(fs["knot"], {})]
+    heights = [ft["height_m"] for ft in landed]
+    errors = [ft["position_error_m"] for ft in landed]
+    return {"planned": {"step_height_m": task["step_height"], "travel_m": task["travel_m"],
+                        "steps": len(task["footsteps"]), "duration_s": task["duration_s"]},
+            "steps": steps,
+            "single_support_s": float(dts[single].sum()),
+            "double_support_s": float(dts[double].sum()),
+            "total_time_s": total,
+            "com_travel_m": float(np.linalg.norm(com[-1, :2] - com[0, :2])),
+            "average_forward_com_speed_mps": forward / total if total > 0 else None,
+            "max_lateral_com_excursion_m": float(np.max(np.abs(lateral))),
+            "peak_vertical_grf_n": peak,
+            "peak_vertical_grf_bw": peak / (robot.mass * 9.81),
+            "touchdown_height_max_m": max(heights, key=abs) if heights else None,
+            "touchdown_placement_error_max_m": max(errors) if errors else None}
+
+
 APEX_RELATIVE_TOLERANCE = 0.20
 """Apex height of the soles: within 20 % of the requested ``jump.height``."""
 LANDING_TOLERANCE_M = 0.01
@@ -202,6 +262,12 @@ TOUCHDOWN_HEIGHT_TOLERANCE_M = 0.002
 """Touchdown: every sole within 2 mm of the ground at the impulse knot."""
 FINAL_VELOCITY_TOLERANCE = 0.05
 """The plan ends at rest: largest |v| of the last state below 0.05 (m/s, rad/s)."""
+
+
+WALK_TOUCHDOWN_HEIGHT_TOLERANCE_M = 1e-4
+"""Walks: every landing sole within 0.1 mm of the ground at its touchdown knot."""
+WALK_PLACEMENT_TOLERANCE_M = 1e-3
+"""Walks: every landing sole within 1 mm (3D) of its footstep at its touchdown knot."""
 
 
 def _entry(measured, requested, tolerance, ok, unit=""):
@@ -225,7 +291,10 @@ def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tupl
     ``jump.length`` and the largest placement error at a touchdown (both within
     :data:`LANDING_TOLERANCE_M`), the largest sole height at a touchdown
     (:data:`TOUCHDOWN_HEIGHT_TOLERANCE_M`) and the final rest (largest |v| below
-    :data:`FINAL_VELOCITY_TOLERANCE`). Each entry of ``task_errors``: ``measured``,
+    :data:`FINAL_VELOCITY_TOLERANCE`). Walks (``task.kind == "walk"``): the apex of every
+    step's swing sole (within :data:`APEX_RELATIVE_TOLERANCE` of ``walk.step_height``), every
+    landing sole on the ground (:data:`WALK_TOUCHDOWN_HEIGHT_TOLERANCE_M`) and on its footstep
+    (:data:`WALK_PLACEMENT_TOLERANCE_M`), and the final rest. Each entry of ``task_errors``: ``measured``,
     ``requested``, ``tolerance``, ``unit``, ``ok``; a value that is missing or not finite is not
     ``ok``. ``task_achieved`` is true when every entry is ``ok``."""
     errors = {"status": _entry(meta.get("status"), "converged", None,
@@ -260,6 +329,23 @@ def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tupl
         errors["touchdown_height_m"] = _entry(td_h, 0.0, TOUCHDOWN_HEIGHT_TOLERANCE_M,
                                               _within(td_h, 0.0, TOUCHDOWN_HEIGHT_TOLERANCE_M),
                                               "m")
+    if task.get("kind") == "walk":
+        walk = meta.get("walk") or {}
+        height = float(task["step_height"])
+        for i, step in enumerate(walk.get("steps") or [None] * len(task["footsteps"])):
+            apex = None if step is None else step["apex_m"]
+            errors[f"step{i + 1}_apex_height_m"] = _entry(
+                apex, height, APEX_RELATIVE_TOLERANCE * height,
+                _within(apex, height, APEX_RELATIVE_TOLERANCE * height), "m")
+        td_h = walk.get("touchdown_height_max_m")
+        errors["touchdown_height_m"] = _entry(
+            td_h, 0.0, WALK_TOUCHDOWN_HEIGHT_TOLERANCE_M,
+            _within(td_h, 0.0, WALK_TOUCHDOWN_HEIGHT_TOLERANCE_M), "m")
+        place = walk.get("touchdown_placement_error_max_m")
+        errors["footstep_position_error_m"] = _entry(
+            place, 0.0, WALK_PLACEMENT_TOLERANCE_M,
+            _within(place, 0.0, WALK_PLACEMENT_TOLERANCE_M), "m")
+    if task.get("kind") in ("jump", "walk"):
         vmax = (meta.get("final_state") or {}).get("max_abs_velocity")
         errors["final_max_abs_velocity"] = _entry(
             vmax, 0.0, FINAL_VELOCITY_TOLERANCE,

@@ -468,9 +468,11 @@ def _check_phases(exp: dict, file) -> None:
 
 # weights each part of an experiment needs: (condition on the experiment, weight key)
 REQUIRED_WEIGHTS = (
-    (lambda e: e.get("motion") == "jump", ("foot_tracking", "posture", "torque", "terminal",
-                                           "terminal_velocity", "touchdown_posture",
-                                           "touchdown_placement")),
+    (lambda e: e.get("motion") in ("jump", "walk"),
+     ("foot_tracking", "posture", "torque", "terminal", "terminal_velocity", "touchdown_posture",
+      "touchdown_placement")),
+    (lambda e: e.get("motion") == "walk", ("rest_velocity", "rest_wrench")),
+    (lambda e: (e.get("walk") or {}).get("com_reference") == "stance", ("com",)),
     (lambda e: any("com" in p.get("tasks", []) for p in e.get("phases", [])), ("com",)),
     (lambda e: any("feet" in p.get("tasks", []) for p in e.get("phases", [])),
      ("feet_placement",)),
@@ -486,6 +488,39 @@ REQUIRED_WEIGHTS = (
 
 
 KNOWN_WEIGHTS = tuple(sorted({k for _, keys in REQUIRED_WEIGHTS for k in keys}))
+
+
+def _check_walk(exp: dict, file) -> None:
+    """Timings of a walk are positive multiples of ``dt``; the feet alternate. (Whether the legs
+    reach the footsteps depends on the robot: :func:`check_walk_reach`.)"""
+    dt, walk = exp["dt"], exp["walk"]
+    knots = 0
+    for key, seconds in walk["timing"].items():
+        steps = seconds / dt
+        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+            _fail(file, f"walk.timing.{key}", seconds, f"must be a positive multiple of dt = {dt} "
+                  "(s, and >= dt)")
+        knots += round(steps) * (len(walk["footsteps"]) if key == "single_support" else 1)
+    if knots > MAX_KNOTS:
+        _fail(file, "walk.timing", walk["timing"], f"the walk has more than {MAX_KNOTS} knots")
+    for i, step in enumerate(walk["footsteps"][1:], start=1):
+        if step["foot"] == walk["footsteps"][i - 1]["foot"]:
+            _fail(file, f"walk.footsteps[{i}].foot", step["foot"],
+                  "the same foot steps twice in a row: alternate the feet (the other foot "
+                  "carries the robot during a step)")
+
+
+def check_walk_reach(exp: dict, robot_cfg: dict, file) -> None:
+    """Reject footsteps that the robot's legs cannot reach (wbto.problems.walk.check_reach),
+    naming the footstep's key."""
+    from wbto.problems.walk import GaitError, footstep_placements
+    from wbto.robots import load_robot
+
+    try:
+        robot = load_robot(robot_cfg, exp["reduction"])
+        footstep_placements(robot, exp["walk"])
+    except GaitError as exc:
+        _fail(file, f"walk.{exc.key}", exc.value, f"{exc.allowed} (robot {robot_cfg['name']})")
 
 
 def _check_weights(exp: dict, file) -> None:
@@ -517,7 +552,10 @@ def _check_experiment(exp: dict, file) -> None:
     if BUILDERS is not None and exp["motion"] not in BUILDERS:
         _fail(file, "motion", exp["motion"],
               f"no problem builder for this motion (implemented: {', '.join(sorted(BUILDERS))})")
-    _check_phases(exp, file)
+    if "phases" in exp:
+        _check_phases(exp, file)
+    if "walk" in exp:
+        _check_walk(exp, file)
     _check_weights(exp, file)
     for block in ("posture_weights", "touchdown_weights", "terminal_weights"):
         for pattern in (exp.get(block) or {}).get("joint_overrides", {}):
@@ -716,6 +754,8 @@ def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = N
             if exp["reduction"] not in rcfg["reductions"]:
                 _fail(path, "reduction", exp["reduction"],
                       f"robot '{robot}' has reductions {', '.join(sorted(rcfg['reductions']))}")
+            if "walk" in exp and out["available"][robot]:
+                check_walk_reach(exp, rcfg, path)
         out["experiments"][name] = exp
     for i, name in enumerate(project["solvers"]):
         out["solvers"][name] = sub("solvers", name, "solver", f"solvers[{i}]")

@@ -12,6 +12,7 @@ import numpy as np
 from ..analysis.io import load_json, load_npz
 from ..analysis.solution import (final_state_report, jump_report, kinematics, limit_excess,
                                  stability_violation, stage_wrenches, task_achievement,
+                                 walk_report,
                                  touchdown_report)
 from ..config import load_config
 from ..problems import build_problem, initial_guess
@@ -167,6 +168,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
     }
     if desc.get("task", {}).get("kind") == "jump":
         meta["jump"] = jump_report(robot, desc, arrays, meta["touchdown"])
+    if desc.get("task", {}).get("kind") == "walk":
+        meta["walk"] = walk_report(robot, desc, arrays, meta["touchdown"])
     physics = newton_euler_residual(robot, arrays)
     physics.pop("per_knot_relative", None)
     meta["physics_check"] = physics
