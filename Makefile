@@ -26,6 +26,9 @@ SNAKEMAKE := $(SNAKEMAKE_BIN) --rerun-incomplete
 UNLOCK = $(PYTHON) workflow/tools/stale_lock.py $(SNAKEMAKE_BIN)
 CORES ?= 2
 TEX_PACKAGES := latexmk texlive-latex-base texlive-latex-recommended poppler-utils
+# EGL + OpenGL (glvnd) and Mesa's EGL with its software driver: MuJoCo offscreen rendering of the
+# motion snapshots (wbto.simulation.render); installed by `latex` when missing and we are root
+EGL_PACKAGES := libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri
 INSTALLED := $(VENV)/.wbto-installed
 INSTALLED_TEST := $(VENV)/.wbto-installed-test
 
@@ -62,6 +65,18 @@ latex:
 	else \
 	  echo "wbto: latexmk is missing and cannot be installed (not root or no apt-get):" \
 	       "thesis/build/thesis.pdf will NOT be built; every figure and table still is."; \
+	fi
+	@libs="$$({ ldconfig -p || /sbin/ldconfig -p; } 2>/dev/null || true)"; \
+	if grep -q 'libEGL\.so\.1 ' <<<"$$libs" && grep -q 'lib\(OpenGL\.so\.0\|GL\.so\.1\) ' <<<"$$libs" \
+	   && { grep -q 'libEGL_nvidia\.so\.0 ' <<<"$$libs" || { grep -q 'libEGL_mesa\.so\.0 ' <<<"$$libs" \
+	        && compgen -G '/usr/lib/*/dri/swrast_dri.so' >/dev/null; }; }; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	  echo "wbto: installing $(EGL_PACKAGES) (MuJoCo EGL rendering of the motion snapshots)"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q \
+	    --no-install-recommends $(EGL_PACKAGES); \
+	else \
+	  echo "wbto: EGL libraries are missing and cannot be installed (not root or no apt-get):" \
+	       "the motion snapshot figures will only say that rendering was unavailable."; \
 	fi
 
 all: $(INSTALLED) latex

@@ -4,6 +4,7 @@ from pathlib import Path
 
 FIGURES_TRAJECTORY = ["joint_states", "joint_torques", "contact_wrenches", "stability"]
 FIGURES_VALIDATION = ["mujoco_tracking", "base_motion"]
+FIGURES_MOTION = ["snapshots"]  # rendered frames of the plans (chapters 4 and 5)
 # chapter 3 compares the solver modes on the jumps (table) and on the forward jump (CoP figure)
 MODES_EXPERIMENTS = [e for e in EXPERIMENTS if CFG["experiments"][e]["motion"] == "jump"]
 COP_MODES_EXPERIMENTS = [e for e in EXPERIMENTS if e == "jump_forward"]
@@ -63,6 +64,15 @@ def chapter_targets(chapter):
             robot=ROBOTS,
             experiment=exps,
             name=FIGURES_TRAJECTORY,
+            suffix=suffixes(),
+        )
+    if chapter in (4, 5) and exps and ROBOTS:
+        targets += expand(
+            "figures/chapter{chapter}/{robot}/{experiment}/{name}{suffix}.pdf",
+            chapter=chapter,
+            robot=ROBOTS,
+            experiment=exps,
+            name=FIGURES_MOTION,
             suffix=suffixes(),
         )
     if exps and ROBOTS:  # the physics check of every plan of the chapter

@@ -191,3 +191,30 @@ rule fig_cop_modes:
         "logs/benchmarks/figures/chapter3/{robot}/{experiment}/cop_modes.tsv"
     script:
         "../scripts/figures/cop_modes.py"
+
+
+rule fig_snapshots:
+    """Chapters 4, 5: motion snapshots, rendered frames (MuJoCo, EGL) along the plan; without
+    GL the PDF says why in one line and the sidecar has rendered: false (never fails)."""
+    input:
+        npz=solution("npz"),
+        json=solution("json"),
+        robot=cfg_path("robots", "{robot}"),
+        simulation=f"{CONFIGS}/simulation.yaml",
+        code=["workflow/scripts/figures/snapshots.py", *CODE_ANALYSIS, *CODE_SIMULATE],
+    output:
+        pdf="figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.pdf",
+        json="figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.json",
+    params:
+        frames=FIG_CFG.get("snapshot_frames", 6),
+        height=FIG_CFG.get("snapshot_height_px", 480),  # the width follows the robot's extent
+        width=FIG_CFG.get("snapshot_width_px", None),
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.log",
+    benchmark:
+        "logs/benchmarks/figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.tsv"
+    script:
+        "../scripts/figures/snapshots.py"
