@@ -5,6 +5,7 @@ import json
 import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -67,6 +68,46 @@ def al_penalty_rows(desc: dict, problem) -> list | None:
     return out
 
 
+def solve_constrained(problem, settings, al_rows, xs0, us0):
+    """:class:`ConstrainedFDDP` from (xs0, us0), with the retry of ``globalisation: auto``.
+
+    ``auto`` skips the augmented-Lagrangian (AL) phase when the start is nearly feasible (a
+    penalty warm start). When the stagewise iterations then fail (not converged), the solve is
+    repeated from the same start with the AL phase (``augmented_lagrangian``): measured on the
+    walks, where the touchdown rows of an impulse knot (its placement equality and the
+    friction / CoP of its impulses: pure state rows, reachable only through the control of the
+    knot before) make the stage QP there infeasible from the penalty solution, while the AL
+    phase followed by the stagewise iterations converges (docs/solver.md, "Walks"). The first
+    attempt skips the infeasibility certificate (the retry runs it when it fails too). The
+    result reports both attempts (``result.attempts``): status, iterations, time; its
+    ``timings``, ``iterations`` and ``history`` add up both."""
+    if settings.globalisation != "auto":
+        result = ConstrainedFDDP(problem, settings, al_rows).solve(xs0, us0)
+        result.attempts = []
+        return result
+    first = ConstrainedFDDP(problem, replace(settings, certify_infeasibility=False),
+                            al_rows).solve(xs0, us0)
+    first.attempts = []
+    if first.status == "converged" or first.al_phase is not None:
+        return first
+    print(f"[constrained] stagewise iterations from the start ended {first.status}: "
+          "retrying with the augmented-Lagrangian phase", file=sys.stderr, flush=True)
+    second = ConstrainedFDDP(problem, replace(settings, globalisation="augmented_lagrangian"),
+                             al_rows).solve(xs0, us0)
+    second.attempts = [
+        {"globalisation": "auto (AL phase skipped)", "status": first.status,
+         "iterations": first.iterations, "message": first.message,
+         "time_s": first.timings.get("total", 0.0)},
+        {"globalisation": "augmented_lagrangian", "status": second.status,
+         "iterations": second.iterations, "message": second.message,
+         "time_s": second.timings.get("total", 0.0)}]
+    for key, value in first.timings.items():
+        second.timings[key] = second.timings.get(key, 0.0) + value
+    second.iterations += first.iterations
+    second.history = list(first.history) + list(second.history)
+    return second
+
+
 def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = None,
                       warm_start: dict | None = None):
     """(robot, problem, result) of a problem description in the mode ``solver_cfg['name']``.
@@ -110,12 +151,15 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         xs0, us0 = warm.xs, warm.us
         info = {"solver": "penalty", "status": warm.status, "iterations": warm.iterations,
                 "solve_time_s": warm.timings["total"], "from_file": False}
-    result = ConstrainedFDDP(problem, ConstrainedSettings.from_config(solver_cfg),
-                             al_penalty_rows(desc, problem)).solve(xs0, us0)
+    result = solve_constrained(problem, ConstrainedSettings.from_config(solver_cfg),
+                               al_penalty_rows(desc, problem), xs0, us0)
     if result.al_phase is not None:  # the AL phase's summary (its time is in solve_time_s)
         info["al_phase"] = {k: result.al_phase[k] for k in ("status", "outer",
                                                            "inner_iterations", "max_violation")}
     result.warm_start = info
+    if result.attempts:  # the run times stay out of the solution JSON (split_timings)
+        info["attempts"] = [{k: v for k, v in a.items() if k != "time_s"}
+                            for a in result.attempts]
     return robot, problem, result
 
 
