@@ -9,7 +9,8 @@ Powell-Hestenes-Rockafellar term
     psi(g) = rho/2 * dist(g + lambda/rho, [g_lower, g_upper])^2 - lambda^2 / (2 rho)
 
 (summed over rows) with the Gauss-Newton Hessian ``rho G' D G`` (``D`` selects the rows whose
-shifted value ``g + lambda/rho`` is outside its interval). The torque box stays a hard box in
+shifted value ``g + lambda/rho`` is outside its interval, and every equality row: there the term
+is the smooth ``rho/2 (g + lambda/rho - c)^2``). The torque box stays a hard box in
 the inner solver's stage QPs. After an inner solve: first-order multiplier update
 ``lambda <- rho (w - clip(w, g_lower, g_upper))``, ``w = g + lambda/rho``, and ``rho <- factor
 rho`` on the rows whose violation did not fall below ``decrease`` times their previous one.
@@ -43,13 +44,18 @@ class Multipliers:
             self.rho = [np.where(np.asarray(r, float) > 0.0, np.asarray(r, float), rho)
                         for r, rho in zip(rows, self.rho)]
         self.mask = [np.ones(m.nc, bool) for m in models]
+        # equality rows (g_lower = g_upper): dist(w, {c})^2 = (w - c)^2 is smooth, its
+        # Gauss-Newton Hessian is rho G'G also where w = c (as the penalty mode's weighted
+        # quadratic); only an inequality row is inactive at its bound
+        self.eq = [lo == hi for lo, hi in zip(self.lo, self.hi)]
 
     def shifted(self, i, g):
-        """(excess p = w - clip(w), active rows) with ``w = g + lam/rho``."""
+        """(excess p = w - clip(w), rows in the Hessian) with ``w = g + lam/rho``: the rows
+        outside their interval and every equality row."""
         w = g + self.lam[i] / self.rho[i]
         p = w - np.clip(w, self.lo[i], self.hi[i])
         p = np.where(self.mask[i], p, 0.0)
-        return p, p != 0.0
+        return p, ((p != 0.0) | self.eq[i]) & self.mask[i]
 
     def value(self, i, g) -> float:
         p, _ = self.shifted(i, g)
