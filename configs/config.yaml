@@ -3,7 +3,7 @@
 # description is not on this machine (RH5 without WBTO_RH5_DIR or ../shared/robots/rh5) are skipped.
 # Override on the command line, e.g. `snakemake --config robots='[talos]'`.
 robots: [talos, rh5]
-experiments: [jump_vertical, jump_forward]
+experiments: [walk_static, walk_dynamic, walk_dynamic_cop50, jump_vertical, jump_forward]
 solvers: [penalty, constrained]
 controllers: [pd, feedback]
 validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo

@@ -40,13 +40,13 @@ def load_warm_start(npz_path, json_path, desc: dict) -> dict:
     return {"xs": arrays["xs"], "us": arrays["us"], "meta": meta}
 
 
-def al_penalty_rows(desc: dict, problem) -> list | None:
+def al_penalty_rows(desc: dict, problem, floor: float = 1e-12) -> list | None:
     """Start values of the AL penalty parameters per constraint row (docs/solver.md, "Cold
     start"): the weights that the penalty formulation gives the same rows, ``weight * dt *
     activation weight`` on running knots, ``weight * activation weight`` on the impulse and
-    terminal knots (1e-12 where that weight is 0), so that the first AL subproblem is the
-    penalty problem up to those rows. ``None`` when the
-    rows do not match the problem's."""
+    terminal knots (``floor`` where that weight is smaller, 1e-12 by default), so that the first
+    AL subproblem is the penalty problem up to those rows. ``None`` when the rows do not match
+    the problem's."""
     def rows(terms, scale):
         out = []
         for t in terms:
@@ -56,7 +56,7 @@ def al_penalty_rows(desc: dict, problem) -> list | None:
             n = len(act.get("weights") or act.get("lower") or [])
             w = act.get("weights") or [1.0] * n
             # rows without weight (e.g. the touchdown orientation): a small start value
-            out += [max(float(t["weight"]) * scale * float(v), 1e-12) for v in w]
+            out += [max(float(t["weight"]) * scale * float(v), floor) for v in w]
         return np.array(out, float)
 
     out = [rows(k["terms"], 1.0 if k["kind"] == "impulse" else float(k["dt"]))
@@ -68,7 +68,7 @@ def al_penalty_rows(desc: dict, problem) -> list | None:
     return out
 
 
-def solve_constrained(problem, settings, al_rows, xs0, us0):
+def solve_constrained(problem, settings, al_rows, xs0, us0, retry_rows=None):
     """:class:`ConstrainedFDDP` from (xs0, us0), with the retry of ``globalisation: auto``.
 
     ``auto`` skips the augmented-Lagrangian (AL) phase when the start is nearly feasible (a
@@ -78,8 +78,11 @@ def solve_constrained(problem, settings, al_rows, xs0, us0):
     friction / CoP of its impulses: pure state rows, reachable only through the control of the
     knot before) make the stage QP there infeasible from the penalty solution, while the AL
     phase followed by the stagewise iterations converges (docs/solver.md, "Walks"). The first
-    attempt skips the infeasibility certificate (the retry runs it when it fails too). The
-    result reports both attempts (``result.attempts``): status, iterations, time; its
+    attempt skips the infeasibility certificate (the retry runs it when it fails too). The retry
+    starts the AL penalty parameters at ``retry_rows`` (default ``al_rows``): from a penalty
+    solution the first AL subproblem need not be the penalty problem, and rows that the penalty
+    formulation leaves without weight (the touchdown orientation) need a penalty that can grow
+    within the phase's outer iterations. The result reports both attempts (``result.attempts``): status, iterations, time; its
     ``timings``, ``iterations`` and ``history`` add up both."""
     if settings.globalisation != "auto":
         result = ConstrainedFDDP(problem, settings, al_rows).solve(xs0, us0)
@@ -93,7 +96,7 @@ def solve_constrained(problem, settings, al_rows, xs0, us0):
     print(f"[constrained] stagewise iterations from the start ended {first.status}: "
           "retrying with the augmented-Lagrangian phase", file=sys.stderr, flush=True)
     second = ConstrainedFDDP(problem, replace(settings, globalisation="augmented_lagrangian"),
-                             al_rows).solve(xs0, us0)
+                             al_rows if retry_rows is None else retry_rows).solve(xs0, us0)
     second.attempts = [
         {"globalisation": "auto (AL phase skipped)", "status": first.status,
          "iterations": first.iterations, "message": first.message,
@@ -151,8 +154,9 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         xs0, us0 = warm.xs, warm.us
         info = {"solver": "penalty", "status": warm.status, "iterations": warm.iterations,
                 "solve_time_s": warm.timings["total"], "from_file": False}
-    result = solve_constrained(problem, ConstrainedSettings.from_config(solver_cfg),
-                               al_penalty_rows(desc, problem), xs0, us0)
+    settings = ConstrainedSettings.from_config(solver_cfg)
+    result = solve_constrained(problem, settings, al_penalty_rows(desc, problem), xs0, us0,
+                               al_penalty_rows(desc, problem, settings.al_penalty_initial))
     if result.al_phase is not None:  # the AL phase's summary (its time is in solve_time_s)
         info["al_phase"] = {k: result.al_phase[k] for k in ("status", "outer",
                                                            "inner_iterations", "max_violation")}
