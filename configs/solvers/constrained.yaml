@@ -2,9 +2,10 @@
 # bounds where an experiment applies them) as hard constraints, stagewise QPs solved by ProxQP.
 # Warm start: `penalty` = the solution of the penalty formulation (configs/solvers/penalty.yaml
 # settings); `none` = cold start from the penalty config's `initial_guess`, globalised by the
-# augmented-Lagrangian phase below (docs/solver.md, "Cold start"). The default stays `penalty`:
-# the cold start does not converge on the Talos vertical jump within its budget (measured,
-# docs/solver.md).
+# augmented-Lagrangian phase below (docs/solver.md, "Cold start"). Both reach the same optima on
+# the four jumps; the default stays `penalty`: faster on three of them and within the noise on the
+# Talos vertical one (measured, docs/solver.md "Measured: cold vs warm start"), and the workflow
+# reuses the saved penalty solution.
 name: constrained
 warm_start: penalty           # penalty | none
 max_iterations: 100
