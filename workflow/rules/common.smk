@@ -5,6 +5,7 @@ from pathlib import Path
 FIGURES_TRAJECTORY = ["joint_states", "joint_torques", "contact_wrenches", "stability"]
 FIGURES_VALIDATION = ["mujoco_tracking", "base_motion"]
 FIGURES_MOTION = ["snapshots"]  # rendered frames of the plans (chapters 4 and 5)
+FIGURES_WALK = ["task_space", "joint_kinematics"]  # chapter 4 only: every walk, both solvers
 # chapter 3 compares the solver modes on the jumps (table) and on the forward jump (CoP figure)
 MODES_EXPERIMENTS = [e for e in EXPERIMENTS if CFG["experiments"][e]["motion"] == "jump"]
 COP_MODES_EXPERIMENTS = [e for e in EXPERIMENTS if e == "jump_forward"]
@@ -75,6 +76,21 @@ def chapter_targets(chapter):
             name=FIGURES_MOTION,
             suffix=suffixes(),
         )
+    walks = [e for e in exps if CFG["experiments"][e]["motion"] == "walk"]
+    if chapter == 4 and ROBOTS and walks:  # walk figures; CoP100 vs CoP50 when both exist
+        targets += expand(
+            "figures/chapter4/{robot}/{experiment}/{name}{suffix}.pdf",
+            robot=ROBOTS,
+            experiment=walks,
+            name=FIGURES_WALK,
+            suffix=suffixes(),
+        )
+        if {"walk_dynamic", "walk_dynamic_cop50"} <= set(EXPERIMENTS):
+            targets += expand(
+                "figures/chapter4/{robot}/walk_dynamic/cop_compare{suffix}.pdf",
+                robot=ROBOTS,
+                suffix=suffixes(),
+            )
     if exps and ROBOTS:  # the physics check of every plan of the chapter
         targets += expand(
             "data/checks/{robot}/{experiment}/{solver}.json",

@@ -218,3 +218,91 @@ rule fig_snapshots:
         "logs/benchmarks/figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.tsv"
     script:
         "../scripts/figures/snapshots.py"
+
+
+# --- chapter 4: the walks ---------------------------------------------------------------------
+# regex of the joints in joint_kinematics.pdf (torso and legs of Talos and RH5) and its columns
+KINEMATICS_JOINTS = FIG_CFG.get("kinematics_joints", "torso_.*|leg_.*|Body.*|LL.*|LR.*")
+KINEMATICS_GROUPS = FIG_CFG.get(
+    "kinematics_groups",
+    {"left leg": "leg_left_.*|LL.*", "right leg": "leg_right_.*|LR.*", "torso": "torso_.*|Body.*"},
+)
+# cop_compare.pdf: (panel label, experiment), the first one names the figure's folder
+COP_COMPARE = [("CoP100", "walk_dynamic"), ("CoP50", "walk_dynamic_cop50")]
+
+
+rule fig_task_space:
+    """Chapter 4: CoM (x, y, z) and both soles' position and velocity (x, z), phases shaded."""
+    input:
+        npz=solution("npz"),
+        json=solution("json"),
+        code=["workflow/scripts/figures/task_space.py", *CODE_ANALYSIS],
+    output:
+        pdf="figures/chapter4/{robot}/{experiment}/task_space{suffix}.pdf",
+        json="figures/chapter4/{robot}/{experiment}/task_space{suffix}.json",
+    params:
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/chapter4/{robot}/{experiment}/task_space{suffix}.log",
+    benchmark:
+        "logs/benchmarks/figures/chapter4/{robot}/{experiment}/task_space{suffix}.tsv"
+    script:
+        "../scripts/figures/task_space.py"
+
+
+rule fig_joint_kinematics:
+    """Chapter 4: q, qd, qdd of the torso and leg joints with their limits, phases shaded."""
+    input:
+        npz=solution("npz"),
+        json=solution("json"),
+        code=["workflow/scripts/figures/joint_kinematics.py", *CODE_ANALYSIS],
+    output:
+        pdf="figures/chapter4/{robot}/{experiment}/joint_kinematics{suffix}.pdf",
+        json="figures/chapter4/{robot}/{experiment}/joint_kinematics{suffix}.json",
+    params:
+        joints=KINEMATICS_JOINTS,
+        groups=KINEMATICS_GROUPS,
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/chapter4/{robot}/{experiment}/joint_kinematics{suffix}.log",
+    benchmark:
+        "logs/benchmarks/figures/chapter4/{robot}/{experiment}/joint_kinematics{suffix}.tsv"
+    script:
+        "../scripts/figures/joint_kinematics.py"
+
+
+rule fig_cop_compare:
+    """Chapter 4: top views of the dynamic walk with CoP100 and CoP50 side by side: soles, CoP
+    regions, CoM, CoP of each foot and the ZMP (sole rotations from the states: robot config)."""
+    input:
+        npz=lambda wildcards: [
+            f"data/solutions/{wildcards.robot}/{exp}/{solver_of(wildcards.suffix)}.npz"
+            for _, exp in COP_COMPARE
+        ],
+        json=lambda wildcards: [
+            f"data/solutions/{wildcards.robot}/{exp}/{solver_of(wildcards.suffix)}.json"
+            for _, exp in COP_COMPARE
+        ],
+        robot=cfg_path("robots", "{robot}"),
+        code=["workflow/scripts/figures/cop_compare.py", *CODE_ANALYSIS],
+    output:
+        pdf=f"figures/chapter4/{{robot}}/{COP_COMPARE[0][1]}/cop_compare{{suffix}}.pdf",
+        json=f"figures/chapter4/{{robot}}/{COP_COMPARE[0][1]}/cop_compare{{suffix}}.json",
+    params:
+        labels=[label for label, _ in COP_COMPARE],
+        sole=lambda wildcards: CFG["robots"][wildcards.robot]["sole"],
+        cop_fractions=[CFG["experiments"].get(exp, {}).get("cop_fraction", 1.0)
+                       for _, exp in COP_COMPARE],
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/chapter4/{robot}/cop_compare{suffix}.log",
+    benchmark:
+        "logs/benchmarks/figures/chapter4/{robot}/cop_compare{suffix}.tsv"
+    script:
+        "../scripts/figures/cop_compare.py"
