@@ -7,7 +7,7 @@ FIGURES_VALIDATION = ["mujoco_tracking", "base_motion"]
 FIGURES_MOTION = ["snapshots"]  # rendered frames of the plans (chapters 4 and 5)
 FIGURES_WALK = ["task_space", "joint_kinematics"]  # chapter 4 only: every walk, both solvers
 # chapter 3 compares the solver modes on the jumps (table) and on the forward jump (CoP figure)
-MODES_EXPERIMENTS = [e for e in EXPERIMENTS if CFG["experiments"][e]["motion"] == "jump"]
+MODES_EXPERIMENTS = [e for e in EXPERIMENTS if CFG["experiments"][e]["motion"] in ("jump", "walk")]
 COP_MODES_EXPERIMENTS = [e for e in EXPERIMENTS if e == "jump_forward"]
 
 
@@ -98,6 +98,13 @@ def chapter_targets(chapter):
             experiment=exps,
             solver=SOLVERS,
         )
+    walks = [e for e in exps if CFG["experiments"][e]["motion"] == "walk"]
+    if chapter == 4 and ROBOTS and walks:
+        targets += [
+            "thesis/generated/chapter4/gait_table.tex",
+            "thesis/generated/chapter4/walk_constraints_table.tex",
+            "thesis/generated/chapter4/macros.tex",
+        ]
     jumps = [e for e in exps if CFG["experiments"][e]["motion"] == "jump"]
     if chapter == 5 and ROBOTS and jumps:
         targets += expand("thesis/generated/chapter5/{experiment}_table.tex", experiment=jumps)

@@ -142,3 +142,110 @@ rule macros_chapter5:
         "logs/benchmarks/tables/chapter5/macros.tsv"
     script:
         "../scripts/tables/chapter5_macros.py"
+
+
+# Chapter 4: the walks (experiments of chapter 4 with motion walk)
+WALKS = [e for e in experiments_of(4) if CFG["experiments"][e]["motion"] == "walk"]
+
+
+rule table_gait:
+    """Chapter 4: gait characteristics per walk, robot and solver (from the solution JSONs)."""
+    input:
+        solutions=expand(
+            "data/solutions/{robot}/{experiment}/{solver}.json",
+            robot=ROBOTS,
+            experiment=WALKS,
+            solver=SOLVERS,
+        ),
+        code=["workflow/scripts/tables/gait_table.py", *CODE_ANALYSIS],
+    output:
+        tex="thesis/generated/chapter4/gait_table.tex",
+        csv="thesis/generated/chapter4/gait_table.csv",
+    params:
+        robots=ROBOTS,
+        experiments=WALKS,
+        solvers=SOLVERS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter4/gait_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter4/gait_table.tsv"
+    script:
+        "../scripts/tables/gait_table.py"
+
+
+rule table_walk_constraints:
+    """Chapter 4: the constraint set of each walk (configs) and the largest violation per kind
+    measured in each mode (solution JSONs)."""
+    input:
+        experiments=[cfg_path("experiments", e) for e in WALKS],
+        robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
+        solutions=expand(
+            "data/solutions/{robot}/{experiment}/{solver}.json",
+            robot=ROBOTS,
+            experiment=WALKS,
+            solver=SOLVERS,
+        ),
+        code=["workflow/scripts/tables/walk_constraints_table.py", *CODE_ANALYSIS],
+    output:
+        tex="thesis/generated/chapter4/walk_constraints_table.tex",
+        csv="thesis/generated/chapter4/walk_constraints_table.csv",
+    params:
+        robots=ROBOTS,
+        experiments=WALKS,
+        solvers=SOLVERS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter4/walk_constraints_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter4/walk_constraints_table.tsv"
+    script:
+        "../scripts/tables/walk_constraints_table.py"
+
+
+rule macros_chapter4:
+    """Chapter 4: the walk numbers the thesis text quotes, as LaTeX macros (\\walk...)."""
+    input:
+        solutions=expand(
+            "data/solutions/{robot}/{experiment}/{solver}.json",
+            robot=ROBOTS,
+            experiment=WALKS,
+            solver=SOLVERS,
+        ),
+        arrays=expand(
+            "data/solutions/{robot}/{experiment}/{solver}.npz",
+            robot=ROBOTS,
+            experiment=WALKS,
+            solver=SOLVERS,
+        ),
+        experiments=[cfg_path("experiments", e) for e in WALKS],
+        robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
+        code=["workflow/scripts/tables/chapter4_macros.py", *CODE_ANALYSIS],
+    output:
+        tex="thesis/generated/chapter4/macros.tex",
+        csv="thesis/generated/chapter4/macros.csv",
+    params:
+        robots=ROBOTS,
+        experiments=WALKS,
+        solvers=SOLVERS,
+        # Measured once (not a target of the pipeline) on the RH5 walk_dynamic penalty plan
+        # solved with walk.swing_profile: linear (the thesis's piecewise-linear swing): horizontal
+        # speed of the landing sole at the touchdown and the tangential / normal impulse of that
+        # sole (mu 0.7): the reason for wbto's smooth profile (walking chapter).
+        linear_profile={
+            "robot": "rh5",
+            "experiment": "walk_dynamic",
+            "touchdown_speed_mps": 0.33,
+            "tangential_impulse_ns": 0.19,
+            "normal_impulse_ns": 0.26,
+        },
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter4/macros.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter4/macros.tsv"
+    script:
+        "../scripts/tables/chapter4_macros.py"

@@ -4,7 +4,9 @@ Reads the solution metadata JSONs only. Iterations of mode `constrained` include
 (the penalty solve it starts from), shown as "own (+warm start)". No solve times (they would make
 the table differ between builds; the solve rule writes them to ``logs/timings/solve/``). A kind
 that the experiment does not apply (no entry in `max_violation`, e.g. joint
-limits) is shown as the largest limit excess of the solution (`limit_excess`) in parentheses.
+limits) is shown as the largest limit excess of the solution (`limit_excess`) in parentheses; a
+stability term that it does not apply (e.g. the CoP in the static walk) as '--'. The experiments
+are the jumps and the walks (``MODES_EXPERIMENTS``), in the order of the config.
 """
 from pathlib import Path
 
@@ -50,6 +52,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     ncols = len(header)
     lines, cells_csv = [], []
     not_applied = False
+    unused = False  # a kind that an experiment does not apply and that is no limit ('--')
     for e, experiment in enumerate(experiments):
         if e:
             lines.append("\\midrule")
@@ -63,6 +66,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
                 for kind, _ in KINDS:
                     text, applied = violation(meta, kind)
                     not_applied |= not applied and text != "--"
+                    unused |= text == "--"
                     cells.append(text)
                 row = ([latex.escape(robot), latex.escape(solver),
                         latex.status(meta), latex.iterations(meta),
@@ -79,10 +83,13 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
                "task), iterations (mode constrained: "
                "its own iterations + those of its penalty warm start), final cost and the largest "
                "violation of each constraint kind over the trajectory (CoP: the four linear rows "
-               "$A\\,w \\ge 0$; friction: the pyramid rows).")
+               "$A\\,w \\ge 0$; friction: the pyramid and unilaterality rows, in N\\,s at "
+               "an impulse knot).")
     if not_applied:
         caption += (" Values in parentheses: limits not applied by the experiment; largest "
                     "excess of the limit instead.")
+    if unused:
+        caption += " A dash: a stability term that the experiment does not apply."
     text = "\n".join([
         "\\begin{table}[htbp]", "\\centering", "\\small", "\\resizebox{\\linewidth}{!}{%",
         body + "}", f"\\caption{{{caption}}}", "\\label{tab:modes}", "\\end{table}"])
