@@ -132,12 +132,18 @@ def draw_panel(ax, arrays: dict, walk: dict, sole: dict, fraction: float) -> Non
     ax.set_ylabel("y (m)")
 
 
+def warning(meta: dict, width: int = 55) -> str:
+    """The title line(s) of a plan that did not converge / achieve its task, wrapped."""
+    text = sidecar.plan_warning(meta).strip()
+    return "\n" + "\n".join(textwrap.wrap(text, width)) if text else ""
+
+
 def cop_compare_figure(runs: list) -> tuple:
     """(figure, sidecar numbers) of runs [(label, arrays, meta, sole, fraction, rotations)]."""
-    lines = max(len(textwrap.wrap(sidecar.plan_warning(r[2]), 55)) for r in runs)
+    lines = max(warning(r[2]).count("\n") for r in runs)
     fig, axes = plt.subplots(1, len(runs), squeeze=False, sharex=True, sharey=True,
                              figsize=(plotting.TEXT_WIDTH_IN * 1.2,
-                                      plotting.TEXT_WIDTH_IN * 0.42 + 0.15 * lines))
+                                      plotting.TEXT_WIDTH_IN * 0.42 + 0.25 * lines))
     numbers = {"figure": "cop_compare", "experiments": {}}
     lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
     for ax, (label, arrays, meta, sole, fraction, rotations) in zip(axes[0], runs):
@@ -151,8 +157,7 @@ def cop_compare_figure(runs: list) -> tuple:
         ax.set_title(f"{label}: {meta.get('experiment', '')}, CoP region {fraction:.0%} of the "
                      f"sole\nZMP max. distance outside the support polygon: "
                      f"{max(zn['max_signed_distance_m'] or 0.0, 0.0) * 1e3:.1f} mm"
-                     + "\n".join(textwrap.wrap(sidecar.plan_warning(meta), 55,
-                                               replace_whitespace=False)))
+                     + warning(meta))
         numbers["experiments"][label] = {"experiment": meta.get("experiment"),
                                          "plan": sidecar.plan_info(meta),
                                          "cop_fraction": fraction, "sole": sole,

@@ -11,6 +11,7 @@ samples beyond the limits and the smallest distance to the position / velocity l
 beyond). Reads the solution npz/json only.
 """
 import re
+import textwrap
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -120,7 +121,7 @@ def joint_kinematics_figure(arrays: dict, meta: dict, pattern: str = DEFAULT_JOI
                               label="limit (joint's colour)"))
     fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), frameon=False)
     fig.suptitle(f"{plotting.run_label(meta)}: torso and leg joints ({meta.get('solver', '')}); "
-                 "qdd: (v[k+1] - v[k]) / dt over the running knots" + sidecar.plan_warning(meta))
+                 "qdd: (v[k+1] - v[k]) / dt over the running knots" + warning(meta))
     near = sorted(joints, key=lambda n: joints[n]["q_limit_margin"]
                   if joints[n]["q_limit_margin"] is not None else np.inf)
     numbers = {"figure": "joint_kinematics", "plan": sidecar.plan_info(meta),
@@ -131,6 +132,12 @@ def joint_kinematics_figure(arrays: dict, meta: dict, pattern: str = DEFAULT_JOI
                "qd_limit_crossings": sum(j["qd_limit_crossings"] for j in joints.values()),
                "qdd_absmax": max(j["qdd"]["absmax"] or 0.0 for j in joints.values())}
     return fig, numbers
+
+
+def warning(meta: dict, width: int = 110) -> str:
+    """The title line(s) of a plan that did not converge / achieve its task, wrapped."""
+    text = sidecar.plan_warning(meta).strip()
+    return "\n" + "\n".join(textwrap.wrap(text, width)) if text else ""
 
 
 def main(smk) -> None:

@@ -9,6 +9,8 @@ the extrema of every plotted series, the phase durations, the touchdown times, t
 and the soles' largest speed while in contact (0 for a sole that does not slip). Reads the
 solution npz/json only.
 """
+import textwrap
+
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Patch
@@ -109,11 +111,17 @@ def task_space_figure(arrays: dict, meta: dict) -> tuple:
                ncols=4, frameon=False)
     fig.suptitle(f"{plotting.run_label(meta)}: CoM and soles ({meta.get('solver', '')}); "
                  "sole velocities: finite differences over the running knots"
-                 + sidecar.plan_warning(meta))
+                 + warning(meta))
     numbers = {"figure": "task_space", "plan": sidecar.plan_info(meta), "knots": int(len(t)),
                "duration_s": float(t[-1] - t[0]), "touchdown_s": touchdowns,
                "phase_durations_s": phase_durations(segments), **numbers}
     return fig, numbers
+
+
+def warning(meta: dict, width: int = 120) -> str:
+    """The title line(s) of a plan that did not converge / achieve its task, wrapped."""
+    text = sidecar.plan_warning(meta).strip()
+    return "\n" + "\n".join(textwrap.wrap(text, width)) if text else ""
 
 
 def main(smk) -> None:
