@@ -552,6 +552,10 @@ def _check_experiment(exp: dict, file) -> None:
     if BUILDERS is not None and exp["motion"] not in BUILDERS:
         _fail(file, "motion", exp["motion"],
               f"no problem builder for this motion (implemented: {', '.join(sorted(BUILDERS))})")
+    if exp["motion"] == "walk" and "phases" in exp:
+        _fail(file, "phases", [p.get("name") for p in exp["phases"]],
+              "a walk's phases are built from walk.footsteps and walk.timing (docs/walks.md): "
+              "remove `phases`")
     if "phases" in exp:
         _check_phases(exp, file)
     if "walk" in exp:
