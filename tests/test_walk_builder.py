@@ -196,3 +196,32 @@ def test_shipped_walk_configs_validate():
     cfg = validate_all(ROOT / "configs/config.yaml")
     for name in ("walk_static", "walk_dynamic", "walk_dynamic_cop50"):
         assert cfg["experiments"][name]["motion"] == "walk"
+
+
+def test_cop50_region_on_forces_and_whole_sole_on_impulses(talos_free):
+    desc = describe("walk_dynamic_cop50")
+    length = talos_free.feet["left"].length
+    for knot in desc["knots"]:
+        for t in knot["terms"]:
+            if t.get("kind") == "cop":
+                frac = 1.0 if knot["kind"] == "impulse" else 0.5
+                assert np.isclose(t["residual"]["half_length"], 0.5 * frac * length), knot["phase"]
+
+
+def test_measured_cop_violation_uses_the_impulse_region(talos_free):
+    """The analysis measures the impulses against ``impulse_cop_fraction``, the forces against
+    ``cop_fraction``: a CoP at 70 % of the half sole violates 50 % only on the force knot."""
+    from wbto.analysis.solution import stability_violation
+    X = 0.5 * talos_free.feet["left"].length
+    fz = 100.0
+    w = np.zeros((2, 6))
+    w[:, 2] = fz
+    w[:, 4] = -0.7 * X * fz  # tau_y = -p_x f_z: CoP at p_x = 0.7 X
+    wrenches = {"left": {"wrench": w, "contact": np.array([True, True])}}
+    kinds = np.array(["contact", "impulse"])
+    both = stability_violation(wrenches, talos_free, 0.5, 0.0, kinds)
+    forces_only = stability_violation(wrenches, talos_free, 0.5, 0.0, kinds, 1.0)
+    assert both["cop_distance"] > 0.19 * X and forces_only["cop_distance"] > 0.19 * X
+    wrenches["left"]["contact"] = np.array([False, True])  # only the impulse knot
+    assert stability_violation(wrenches, talos_free, 0.5, 0.0, kinds)["cop"] > 0
+    assert stability_violation(wrenches, talos_free, 0.5, 0.0, kinds, 1.0)["cop"] == 0.0

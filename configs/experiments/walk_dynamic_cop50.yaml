@@ -24,6 +24,11 @@ restitution: 0.0
 applied_limits: [torque, joint_position, joint_velocity]
 stability: [cop, friction]
 cop_fraction: 0.5                      # CoP rectangle shrunk to 50 % of the sole (RH5: 0.10 x 0.04 m)
+impulse_cop_fraction: 1.0              # wbto: the touchdown impulses' CoP anywhere on the sole
+                                       # (docs/walks.md: with 50 % there too, mode constrained
+                                       # on RH5 stalls at a violation of 1e-5 N m s at the second
+                                       # touchdown, a stationary point of the minimum-violation
+                                       # solve)
 min_normal_force: 0.0
 weights:                               # Crocoddyl weights: w * 0.5 |W r|^2 (thesis values)
   friction_penalty: 1.0e+2

@@ -66,23 +66,29 @@ def limit_excess(robot, xs, us) -> dict:
 
 
 def stability_violation(wrenches: dict, robot, cop_fraction: float, min_normal_force: float,
-                        knot_kinds) -> dict:
+                        knot_kinds, impulse_cop_fraction: float | None = None) -> dict:
     """Largest violation of the contact-stability conditions over the contact knots of all feet,
     from the saved wrenches (impulses at impact knots, where ``f_min`` is 0).
 
     ``friction`` (N): largest row of the friction pyramid ``|f_x| - mu f_z``, ``|f_y| - mu f_z``
     and of unilaterality ``f_min - f_z``. ``cop`` (N m): largest row of the 4x6 CoP form
-    ``A_cop w <= 0`` (chapter 3); ``cop_distance`` (m): how far the CoP lies outside the sole.
+    ``A_cop w <= 0`` (chapter 3) of the region ``cop_fraction`` of the sole
+    (``impulse_cop_fraction`` at impulse knots, default the same); ``cop_distance`` (m): how far
+    the CoP lies outside that region.
     """
     mu = robot.friction_coefficient
     fric = cop = dist = 0.0
     for foot, w in wrenches.items():
         spec = robot.feet[foot]
-        X, Y = 0.5 * cop_fraction * spec.length, 0.5 * cop_fraction * spec.width
-        A_fric, A_cop = friction_matrix(mu), cop_matrix(X, Y)
+        frac_impulse = cop_fraction if impulse_cop_fraction is None else impulse_cop_fraction
+        A_fric = friction_matrix(mu)
         for k in np.flatnonzero(w["contact"]):
             f = w["wrench"][k]
-            fmin = 0.0 if knot_kinds[k] == "impulse" else min_normal_force
+            impulse = knot_kinds[k] == "impulse"
+            frac = frac_impulse if impulse else cop_fraction
+            X, Y = 0.5 * frac * spec.length, 0.5 * frac * spec.width
+            A_cop = cop_matrix(X, Y)
+            fmin = 0.0 if impulse else min_normal_force
             rows = A_fric @ f
             rows[4] += fmin
             fric = max(fric, float(rows.max()))

@@ -68,7 +68,7 @@ def al_penalty_rows(desc: dict, problem, floor: float = 1e-12) -> list | None:
     return out
 
 
-def solve_constrained(problem, settings, al_rows, xs0, us0, retry_rows=None):
+def solve_constrained(problem, settings, al_rows, xs0, us0):
     """:class:`ConstrainedFDDP` from (xs0, us0), with the retry of ``globalisation: auto``.
 
     ``auto`` skips the augmented-Lagrangian (AL) phase when the start is nearly feasible (a
@@ -78,11 +78,8 @@ def solve_constrained(problem, settings, al_rows, xs0, us0, retry_rows=None):
     friction / CoP of its impulses: pure state rows, reachable only through the control of the
     knot before) make the stage QP there infeasible from the penalty solution, while the AL
     phase followed by the stagewise iterations converges (docs/solver.md, "Walks"). The first
-    attempt skips the infeasibility certificate (the retry runs it when it fails too). The retry
-    starts the AL penalty parameters at ``retry_rows`` (default ``al_rows``): from a penalty
-    solution the first AL subproblem need not be the penalty problem, and rows that the penalty
-    formulation leaves without weight (the touchdown orientation) need a penalty that can grow
-    within the phase's outer iterations. The result reports both attempts (``result.attempts``): status, iterations, time; its
+    attempt skips the infeasibility certificate (the retry runs it when it fails too). The result
+    reports both attempts (``result.attempts``): status, iterations, time; its
     ``timings``, ``iterations`` and ``history`` add up both."""
     if settings.globalisation != "auto":
         result = ConstrainedFDDP(problem, settings, al_rows).solve(xs0, us0)
@@ -96,7 +93,7 @@ def solve_constrained(problem, settings, al_rows, xs0, us0, retry_rows=None):
     print(f"[constrained] stagewise iterations from the start ended {first.status}: "
           "retrying with the augmented-Lagrangian phase", file=sys.stderr, flush=True)
     second = ConstrainedFDDP(problem, replace(settings, globalisation="augmented_lagrangian"),
-                             al_rows if retry_rows is None else retry_rows).solve(xs0, us0)
+                             al_rows).solve(xs0, us0)
     second.attempts = [
         {"globalisation": "auto (AL phase skipped)", "status": first.status,
          "iterations": first.iterations, "message": first.message,
@@ -155,8 +152,12 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         info = {"solver": "penalty", "status": warm.status, "iterations": warm.iterations,
                 "solve_time_s": warm.timings["total"], "from_file": False}
     settings = ConstrainedSettings.from_config(solver_cfg)
-    result = solve_constrained(problem, settings, al_penalty_rows(desc, problem), xs0, us0,
-                               al_penalty_rows(desc, problem, settings.al_penalty_initial))
+    # cold start: the first AL subproblem is the penalty problem (rows without penalty weight
+    # start at 1e-12); from a penalty solution those rows start at penalty_initial instead, so
+    # that their penalty can grow within the AL phase's outer iterations (the touchdown
+    # orientation of the walks: measured, docs/walks.md)
+    floor = 1e-12 if info["solver"] == "none" else settings.al_penalty_initial
+    result = solve_constrained(problem, settings, al_penalty_rows(desc, problem, floor), xs0, us0)
     if result.al_phase is not None:  # the AL phase's summary (its time is in solve_time_s)
         info["al_phase"] = {k: result.al_phase[k] for k in ("status", "outer",
                                                            "inner_iterations", "max_violation")}
@@ -188,7 +189,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
     applied = set(exp.get("applied_limits", [])) | set(exp.get("stability", []))
     excess = limit_excess(robot, xs, us)
     stab = stability_violation(wrenches, robot, float(exp.get("cop_fraction", 1.0)),
-                               float(exp.get("min_normal_force", 0.0)), kinds)
+                               float(exp.get("min_normal_force", 0.0)), kinds,
+                               exp.get("impulse_cop_fraction"))
     violation = {}
     for kind in sorted(applied):
         violation[kind] = stab[kind] if kind in stab else excess[kind]["max"]

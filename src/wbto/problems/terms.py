@@ -103,6 +103,8 @@ def stability_terms(robot: Robot, exp: dict, feet, weights: dict, impulse=False)
     terms = []
     fmin = 0.0 if impulse else float(exp.get("min_normal_force", 0.0))
     frac = float(exp.get("cop_fraction", 1.0))
+    if impulse:  # the CoP region of the touchdown impulses (default: that of the forces)
+        frac = float(exp.get("impulse_cop_fraction", frac))
     for foot in feet:
         spec = robot.feet[foot]
         if "friction" in exp["stability"]:
