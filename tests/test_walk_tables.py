@@ -119,8 +119,12 @@ def test_constraint_rows_from_the_configs(constraints):
     exps = [exp_config(w) for w in WALKS]
     rows = {r[0]: r[1:] for r in constraints.constraint_rows(exps, {"talos": 0.7, "rh5": 0.7})}
     assert all(len(v) == 3 for v in rows.values())
-    assert rows["CoP rectangle"] == ["--", "100\\,\\% of the sole: pen.\\ $10^{2}$ / hard",
-                                     "50\\,\\% of the sole: pen.\\ $10^{2}$ / hard"]
+    assert rows["CoP rectangle"][:2] == ["--", "100\\,\\% of the sole: pen.\\ $10^{2}$ / hard"]
+    assert rows["CoP rectangle"][2].startswith("50\\,\\% of the sole")
+    exps[2] = dict(exps[2], cop_fraction=0.5, impulse_cop_fraction=1.0)
+    rows = {r[0]: r[1:] for r in constraints.constraint_rows(exps, {"talos": 0.7})}
+    assert rows["CoP rectangle"][2] == ("50\\,\\% of the sole (impulses: 100\\,\\%): "
+                                        "pen.\\ $10^{2}$ / hard")
     assert rows["friction pyramid ($\\mu = 0.7$)"] == ["pen.\\ $10^{2}$ / hard"] * 3
     assert rows["joint velocity limits"] == ["pen.\\ $10^{1}$ / hard"] * 3
     assert rows["torque limits"] == ["hard box (both)"] * 3
@@ -159,7 +163,9 @@ def synthetic_macros(chapter4):
     robots = {r: yaml.safe_load((ROOT / "configs/robots" / f"{r}.yaml").read_text())
               for r in ("talos", "rh5")}
     linear = {"robot": "rh5", "experiment": "walk_dynamic", "touchdown_speed_mps": 0.33,
-              "tangential_impulse_ns": 0.19, "normal_impulse_ns": 0.26}
+              "vertical_speed_mps": 0.09, "tangential_impulse_ns": 0.19,
+              "normal_impulse_ns": 0.26, "constrained_status": "stalled",
+              "constrained_friction_violation": 3.6e-4}
     return chapter4.macros(plans, {e: exp_config(e) for e in WALKS}, robots, linear)
 
 
@@ -184,9 +190,12 @@ def test_macros_file_defines_each_macro_once(chapter4, tmp_path):
     assert values["walkRhfiveDynamicPenaltyCopDistanceRunningMm"] == "20"
     assert values["walkRhfiveDynamicCopfiftyPenaltyCopDistanceRunningMm"] == "70"
     assert "walkRhfiveStaticPenaltyCopDistanceRunningMm" not in values  # no CoP term
+    assert values["walkRhfiveDynamicPenaltyCopForwardPercent"] == "120"
+    assert values["walkRhfiveDynamicPenaltyFrictionWorstAt"] == "a touchdown, on the standing sole"
     assert values["walkDynamicCopfiftyCopPercent"] == "50"
     assert values["walkStaticSingleSupportKnots"] == "90"
     assert values["walkLinearTouchdownSpeed"] == "0.33"
+    assert values["walkLinearConstrainedViolFriction"] == "$3.60 \\times 10^{-4}$"
     assert "walkStaticPenaltyViolCop" not in values  # not applied: no macro
     # duplicate names are refused
     with pytest.raises(ValueError, match="twice"):

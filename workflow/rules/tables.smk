@@ -230,16 +230,20 @@ rule macros_chapter4:
         robots=ROBOTS,
         experiments=WALKS,
         solvers=SOLVERS,
-        # Measured once (not a target of the pipeline) on the RH5 walk_dynamic penalty plan
-        # solved with walk.swing_profile: linear (the thesis's piecewise-linear swing): horizontal
-        # speed of the landing sole at the touchdown and the tangential / normal impulse of that
-        # sole (mu 0.7): the reason for wbto's smooth profile (walking chapter).
+        # Measured once (not a target of the pipeline; docs/walks.md, "Deviations") on the RH5
+        # walk_dynamic plan solved with walk.swing_profile: linear (the thesis's piecewise-linear
+        # swing), mode penalty: forward and downward speed of the landing sole at the touchdown,
+        # the tangential / normal impulse of that sole (mu 0.7); mode constrained from it: its
+        # status and friction violation. The reason for wbto's smooth profile (walking chapter).
         linear_profile={
             "robot": "rh5",
             "experiment": "walk_dynamic",
             "touchdown_speed_mps": 0.33,
+            "vertical_speed_mps": 0.09,
             "tangential_impulse_ns": 0.19,
             "normal_impulse_ns": 0.26,
+            "constrained_status": "stalled",
+            "constrained_friction_violation": 3.6e-4,
         },
     conda:
         "../envs/wbto.yaml"

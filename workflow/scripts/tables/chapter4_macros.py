@@ -25,6 +25,8 @@ ONES = ["zero", "one", "two", "three", "four", "five", "six", "seven", "eight", 
         "eighteen", "nineteen"]
 TENS = ["", "", "twenty", "thirty", "forty", "fifty", "sixty", "seventy", "eighty", "ninety"]
 ORDINAL = ["One", "Two", "Three", "Four", "Five", "Six", "Seven", "Eight", "Nine", "Ten"]
+#: friction rows (N, N s) up to this are met (friction_worst)
+FRICTION_TOLERANCE = 1e-9
 #: a valid macro name of this file
 NAME = re.compile(r"^walk[A-Za-z]+$")
 
@@ -125,6 +127,47 @@ def running_cop_distance(arrays: dict, half: tuple) -> float:
     return max(worst, 0.0)
 
 
+def cop_usage(arrays: dict, half: tuple) -> tuple:
+    """(forward, lateral): the largest |CoP| of a sole over the running knots in contact, as a
+    fraction of the sole's half-length and half-width ``half`` (1 = the sole's edge)."""
+    running = np.asarray(arrays["knot_kind"]) != "impulse"
+    fwd = lat = 0.0
+    for foot in ("left", "right"):
+        if f"wrench_{foot}" not in arrays:
+            continue
+        w = np.asarray(arrays[f"wrench_{foot}"])
+        rows = running & np.asarray(arrays[f"in_contact_{foot}"], bool) & (w[:, 2] > 1e-9)
+        if rows.any():
+            fz = w[rows, 2]
+            fwd = max(fwd, float(np.max(np.abs(w[rows, 4] / fz))) / half[0])
+            lat = max(lat, float(np.max(np.abs(w[rows, 3] / fz))) / half[1])
+    return fwd, lat
+
+
+def friction_worst(arrays: dict, mu: float, steps: list) -> str | None:
+    """Where the largest row of the friction pyramid and unilaterality (``f_min`` 0) lies:
+    'a running knot', or 'a touchdown, on the landing sole' / '..., on the standing sole'."""
+    kinds = np.asarray(arrays["knot_kind"])
+    landing = {int(s["touchdown_knot"]): s["foot"] for s in steps}
+    worst = None
+    for foot in ("left", "right"):
+        if f"wrench_{foot}" not in arrays:
+            continue
+        w = np.asarray(arrays[f"wrench_{foot}"])
+        for k in np.flatnonzero(np.asarray(arrays[f"in_contact_{foot}"], bool)):
+            fx, fy, fz = w[k, :3]
+            row = max(abs(fx) - mu * fz, abs(fy) - mu * fz, -fz)
+            if worst is None or row > worst[0]:
+                worst = (row, int(k), foot)
+    if worst is None or worst[0] <= FRICTION_TOLERANCE:
+        return None
+    _, k, foot = worst
+    if kinds[k] != "impulse":
+        return "a running knot"
+    return "a touchdown, on the " + ("landing" if landing.get(k) == foot else "standing") + \
+        " sole"
+
+
 def plan_values(meta: dict, arrays: dict | None = None) -> dict:
     """{Key: text} of one plan (solution JSON, optionally its arrays)."""
     walk = meta.get("walk") or {}
@@ -183,12 +226,14 @@ def config_values(exp: dict) -> dict:
     walk, w, dt = exp["walk"], exp["weights"], float(exp["dt"])
     timing = walk["timing"]
     steps = walk["footsteps"]
+    cop = float(exp.get("cop_fraction", 1.0))
     out = {
         "Dt": f"{dt:g}",
         "Steps": str(len(steps)),
         "StepLength": f"{float(steps[0].get('forward', 0.0)):.2f}",
         "StepHeightCm": f"{100 * float(walk['step_height']):.0f}",
-        "CopPercent": f"{100 * float(exp.get('cop_fraction', 1.0)):.0f}",
+        "CopPercent": f"{100 * cop:.0f}",
+        "ImpulseCopPercent": f"{100 * float(exp.get('impulse_cop_fraction', cop)):.0f}",
         "BaumgarteBeta": f"{float(exp['baumgarte']['beta']):g}",
         "TrackingWeight": power(w["foot_tracking"]),
         "TouchdownWeight": power(w["touchdown_placement"]),
@@ -225,10 +270,14 @@ def robot_values(cfg: dict) -> dict:
 def linear_values(measured: dict) -> dict:
     """The measurement with the thesis's linear swing profile (rule params)."""
     out = {}
-    for key, digits in (("touchdown_speed_mps", 2), ("tangential_impulse_ns", 2),
-                        ("normal_impulse_ns", 2)):
+    for key, digits in (("touchdown_speed_mps", 2), ("vertical_speed_mps", 2),
+                        ("tangential_impulse_ns", 2), ("normal_impulse_ns", 2)):
         if measured.get(key) is not None:
             out["Linear" + camel(key.rsplit("_", 1)[0])] = fixed(measured[key], digits)
+    if measured.get("constrained_status"):
+        out["LinearConstrainedStatus"] = latex.escape(measured["constrained_status"])
+    if measured.get("constrained_friction_violation") is not None:
+        out["LinearConstrainedViolFriction"] = sig(measured["constrained_friction_violation"])
     if measured.get("robot"):
         out["LinearRobot"] = "RH5" if measured["robot"] == "rh5" else latex.escape(
             str(measured["robot"]).capitalize())
@@ -243,12 +292,19 @@ def macros(plans: dict, configs: dict, robots: dict, linear: dict | None = None)
     for (robot, experiment, solver), (meta, arrays) in plans.items():
         values = plan_values(meta, arrays)
         exp, sole = configs.get(experiment) or {}, (robots.get(robot) or {}).get("sole")
-        if arrays is not None and sole and "cop" in exp.get("stability", []) \
-                and "knot_kind" in arrays:
-            c = 0.5 * float(exp.get("cop_fraction", 1.0))
-            dist = running_cop_distance(arrays, (c * float(sole["length"]),
-                                                 c * float(sole["width"])))
-            values["CopDistanceRunningMm"] = sig(1e3 * dist)
+        if arrays is not None and sole and "knot_kind" in arrays:
+            half = (0.5 * float(sole["length"]), 0.5 * float(sole["width"]))
+            fwd, lat = cop_usage(arrays, half)
+            values["CopForwardPercent"] = fixed(100 * fwd, 0)
+            values["CopLateralPercent"] = fixed(100 * lat, 0)
+            if "cop" in exp.get("stability", []):
+                c = float(exp.get("cop_fraction", 1.0))
+                dist = running_cop_distance(arrays, (c * half[0], c * half[1]))
+                values["CopDistanceRunningMm"] = sig(1e3 * dist)
+        mu = (robots.get(robot) or {}).get("friction_coefficient")
+        if arrays is not None and mu is not None and "knot_kind" in arrays:
+            where = friction_worst(arrays, float(mu), (meta.get("walk") or {}).get("steps") or [])
+            values["FrictionWorstAt"] = where or "no knot (no violation)"
         for key, value in values.items():
             out.append((f"walk{camel(robot)}{camel(experiment)}{camel(solver)}{key}",
                         robot, experiment, solver, key, value))

@@ -37,6 +37,10 @@ def treated(exp: dict, key: str, hard: str = "hard") -> str:
     return f"pen.\\ {weight(exp['weights'][key])} / {hard}"
 
 
+def percent(fraction) -> str:
+    return f"{float(fraction):.0%}".replace("%", "\\,\\%")
+
+
 def seconds(value) -> str:
     return f"{float(value):.2f}"
 
@@ -69,8 +73,10 @@ def constraint_rows(exps: list, mu: dict) -> list:
                 return "--"
             text = treated(e, key)
             if kind == "cop":
-                frac = f"{float(e.get('cop_fraction', 1.0)):.0%}".replace("%", "\\,\\%")
-                text = f"{frac} of the sole: " + text
+                force = float(e.get("cop_fraction", 1.0))
+                impulse = float(e.get("impulse_cop_fraction", force))
+                text = f"{percent(force)} of the sole" + (
+                    f" (impulses: {percent(impulse)})" if impulse != force else "") + ": " + text
             return text
         return cell
 
