@@ -121,6 +121,7 @@ def test_cop_compare(tmp_path):
                                               ("CoP50", arrays, meta, SOLE, 0.5, None)])
     titles = [ax.get_title() for ax in fig.axes]
     assert "NOT CONVERGED" not in titles[0] and "NOT CONVERGED" in titles[1]
+    assert "ZMP inside the support polygon (margin >= 40.0 mm)" in titles[0]
     plotting.save(fig, tmp_path / "cop_compare.pdf", dpi=50)
     sidecar.write(tmp_path / "cop_compare.json", numbers)
     numbers = json.loads((tmp_path / "cop_compare.json").read_text())

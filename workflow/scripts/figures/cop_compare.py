@@ -132,6 +132,16 @@ def draw_panel(ax, arrays: dict, walk: dict, sole: dict, fraction: float) -> Non
     ax.set_ylabel("y (m)")
 
 
+def zmp_text(distance: dict) -> str:
+    """'ZMP inside the support polygon (margin >= 31.4 mm)' or 'ZMP up to 2.1 mm outside ...'."""
+    d = distance["max_signed_distance_m"]
+    if d is None:
+        return "no ZMP (no contact force)"
+    if d <= 1e-9:
+        return f"ZMP inside the support polygon (margin >= {-d * 1e3:.1f} mm)"
+    return f"ZMP up to {d * 1e3:.1f} mm outside the support polygon"
+
+
 def warning(meta: dict, width: int = 55) -> str:
     """The title line(s) of a plan that did not converge / achieve its task, wrapped."""
     text = sidecar.plan_warning(meta).strip()
@@ -140,32 +150,36 @@ def warning(meta: dict, width: int = 55) -> str:
 
 def cop_compare_figure(runs: list) -> tuple:
     """(figure, sidecar numbers) of runs [(label, arrays, meta, sole, fraction, rotations)]."""
-    lines = max(warning(r[2]).count("\n") for r in runs)
-    fig, axes = plt.subplots(1, len(runs), squeeze=False, sharex=True, sharey=True,
-                             figsize=(plotting.TEXT_WIDTH_IN * 1.2,
-                                      plotting.TEXT_WIDTH_IN * 0.42 + 0.25 * lines))
-    numbers = {"figure": "cop_compare", "experiments": {}}
-    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
-    for ax, (label, arrays, meta, sole, fraction, rotations) in zip(axes[0], runs):
+    walks, lo, hi = [], np.full(2, np.inf), np.full(2, -np.inf)
+    for label, arrays, meta, sole, fraction, rotations in runs:
         walk = walk_stability(arrays, sole, fraction, rotations)
-        draw_panel(ax, arrays, walk, sole, fraction)
         corners = [zmp.sole_corners(c, sole["length"], sole["width"], y)
                    for f in FEET for c, y in walk["footsteps"][f]]
         points = np.concatenate(corners + [np.asarray(arrays["com"], float)[:, :2]])
         lo, hi = np.minimum(lo, points.min(axis=0)), np.maximum(hi, points.max(axis=0))
-        zn = walk["numbers"]["zmp_support_polygon"]
+        walks.append(walk)
+    pad = 0.03
+    lo, hi = lo - pad, hi + pad
+    # figure height from the panels' (equal-aspect) data box, the title lines and the legend
+    width = plotting.TEXT_WIDTH_IN * 1.2
+    panel_w = (width - 0.6) / len(runs) - 0.15
+    lines = max(warning(r[2]).count("\n") for r in runs) + 2
+    height = panel_w * (hi[1] - lo[1]) / (hi[0] - lo[0]) + 0.14 * lines + 1.0
+    fig, axes = plt.subplots(1, len(runs), squeeze=False, sharex=True, sharey=True,
+                             figsize=(width, height))
+    numbers = {"figure": "cop_compare", "experiments": {}}
+    for ax, walk, (label, arrays, meta, sole, fraction, _) in zip(axes[0], walks, runs):
+        draw_panel(ax, arrays, walk, sole, fraction)
         ax.set_title(f"{label}: {meta.get('experiment', '')}, CoP region {fraction:.0%} of the "
-                     f"sole\nZMP max. distance outside the support polygon: "
-                     f"{max(zn['max_signed_distance_m'] or 0.0, 0.0) * 1e3:.1f} mm"
+                     f"sole\n{zmp_text(walk['numbers']['zmp_support_polygon'])}"
                      + warning(meta))
         numbers["experiments"][label] = {"experiment": meta.get("experiment"),
                                          "plan": sidecar.plan_info(meta),
                                          "cop_fraction": fraction, "sole": sole,
                                          **walk["numbers"]}
-    pad = 0.03
     for ax in axes[0]:
-        ax.set_xlim(lo[0] - pad, hi[0] + pad)
-        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal", adjustable="box")
     for ax in axes[0][1:]:
         ax.set_ylabel("")
