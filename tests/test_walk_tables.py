@@ -86,7 +86,8 @@ def arrays():
     w_left[4] = [0.1, 0.0, 1.0, 0, 0, 0]        # landing: ratio 0.1
     w_right[1] = [0.0, 0.0, 1.0, 0.0, -0.12, 0]  # running knot: CoP 0.12 m ahead
     w_left[3] = [0.0, 0.0, 2e-10, 1.0, 0.0, 0]   # no normal force: no CoP
-    return {"t": t, "foot_right": right, "foot_left": left, "wrench_right": w_right,
+    return {"t": t, "com": np.array([[0.0, 0.0, 1.0]] * 5 + [[0.4, 0.0, 1.05]]),
+            "foot_right": right, "foot_left": left, "wrench_right": w_right,
             "wrench_left": w_left, "knot_kind": np.array(["contact", "contact", "impulse",
                                                           "contact", "impulse"]),
             "in_contact_right": np.ones(5, bool), "in_contact_left": np.ones(5, bool)}
@@ -193,6 +194,7 @@ def test_macros_file_defines_each_macro_once(chapter4, tmp_path):
     assert values["walkRhfiveDynamicPenaltyCopForwardPercent"] == "120"
     assert values["walkRhfiveDynamicPenaltyFrictionWorstAt"] == "a touchdown, on the standing sole"
     assert values["walkDynamicCopfiftyCopPercent"] == "50"
+    assert values["walkRhfiveDynamicPenaltyComRiseCm"] == "5.0"
     assert values["walkStaticSingleSupportKnots"] == "90"
     assert values["walkLinearTouchdownSpeed"] == "0.33"
     assert values["walkLinearConstrainedViolFriction"] == "$3.60 \\times 10^{-4}$"

@@ -218,6 +218,9 @@ def plan_values(meta: dict, arrays: dict | None = None) -> dict:
             out["AlViolation"] = sig(al["max_violation"])
     if arrays is not None:
         out.update(touchdown_impulses(arrays, meta))
+        if "com" in arrays:  # the CoM height is not tracked: its largest rise above the start
+            z = np.asarray(arrays["com"], float)[:, 2]
+            out["ComRiseCm"] = fixed(100 * float(z.max() - z[0]), 1)
     return out
 
 
@@ -234,7 +237,9 @@ def config_values(exp: dict) -> dict:
         "StepHeightCm": f"{100 * float(walk['step_height']):.0f}",
         "CopPercent": f"{100 * cop:.0f}",
         "ImpulseCopPercent": f"{100 * float(exp.get('impulse_cop_fraction', cop)):.0f}",
+        "BaumgarteAlpha": f"{float(exp['baumgarte']['alpha']):g}",
         "BaumgarteBeta": f"{float(exp['baumgarte']['beta']):g}",
+        "Restitution": f"{float(exp.get('restitution', 0.0)):g}",
         "TrackingWeight": power(w["foot_tracking"]),
         "TouchdownWeight": power(w["touchdown_placement"]),
         "RestWeight": power(w["terminal_velocity"]),
