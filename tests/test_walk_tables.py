@@ -165,8 +165,10 @@ def synthetic_macros(chapter4):
               for r in ("talos", "rh5")}
     linear = {"robot": "rh5", "experiment": "walk_dynamic", "touchdown_speed_mps": 0.33,
               "vertical_speed_mps": 0.09, "tangential_impulse_ns": 0.19,
-              "normal_impulse_ns": 0.26, "constrained_status": "stalled",
-              "constrained_friction_violation": 3.6e-4}
+              "normal_impulse_ns": 0.26, "touchdown_ratio": 0.73, "penalty_iterations": 68,
+              "penalty_friction_violation": 3.6e-4, "constrained_status": "converged",
+              "constrained_iterations": 154, "constrained_attempts": 2,
+              "constrained_touchdown_ratio": 0.877}
     return chapter4.macros(plans, {e: exp_config(e) for e in WALKS}, robots, linear)
 
 
@@ -197,7 +199,9 @@ def test_macros_file_defines_each_macro_once(chapter4, tmp_path):
     assert values["walkRhfiveDynamicPenaltyComRiseCm"] == "5.0"
     assert values["walkStaticSingleSupportKnots"] == "90"
     assert values["walkLinearTouchdownSpeed"] == "0.33"
-    assert values["walkLinearConstrainedViolFriction"] == "$3.60 \\times 10^{-4}$"
+    assert values["walkLinearPenaltyViolFriction"] == "$3.60 \\times 10^{-4}$"
+    assert values["walkLinearConstrainedIterations"] == "154"
+    assert values["walkLinearConstrainedTouchdownRatio"] == "0.88"
     assert "walkStaticPenaltyViolCop" not in values  # not applied: no macro
     # duplicate names are refused
     with pytest.raises(ValueError, match="twice"):

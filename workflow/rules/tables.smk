@@ -230,20 +230,27 @@ rule macros_chapter4:
         robots=ROBOTS,
         experiments=WALKS,
         solvers=SOLVERS,
-        # Measured once (not a target of the pipeline; docs/walks.md, "Deviations") on the RH5
-        # walk_dynamic plan solved with walk.swing_profile: linear (the thesis's piecewise-linear
-        # swing), mode penalty: forward and downward speed of the landing sole at the touchdown,
-        # the tangential / normal impulse of that sole (mu 0.7); mode constrained from it: its
-        # status and friction violation. The reason for wbto's smooth profile (walking chapter).
+        # Measured once, not a target of the pipeline: the RH5 walk_dynamic config with
+        # walk.swing_profile: linear (the thesis's piecewise-linear swing), generated and solved
+        # with wbto.pipeline.generate.run / solve.run (penalty, then constrained from it) at
+        # commit a4dff99; the quantities as in chapter4_macros.touchdown_impulses (largest
+        # horizontal speed of a landing sole over the knot before its touchdown and its downward
+        # speed there; tangential / normal impulse of the landing sole at the touchdown with the
+        # largest ratio; mu 0.7). The reason for wbto's smooth profile (walking chapter).
         linear_profile={
             "robot": "rh5",
             "experiment": "walk_dynamic",
-            "touchdown_speed_mps": 0.33,
-            "vertical_speed_mps": 0.09,
-            "tangential_impulse_ns": 0.19,
-            "normal_impulse_ns": 0.26,
-            "constrained_status": "stalled",
-            "constrained_friction_violation": 3.6e-4,
+            "touchdown_speed_mps": 0.220,
+            "vertical_speed_mps": 0.106,
+            "tangential_impulse_ns": 0.2551,
+            "normal_impulse_ns": 0.2582,
+            "touchdown_ratio": 0.988,
+            "penalty_iterations": 68,
+            "penalty_friction_violation": 0.01377,
+            "constrained_status": "converged",
+            "constrained_iterations": 154,
+            "constrained_attempts": 2,
+            "constrained_touchdown_ratio": 0.877,
         },
     conda:
         "../envs/wbto.yaml"

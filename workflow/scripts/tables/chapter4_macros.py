@@ -272,17 +272,33 @@ def robot_values(cfg: dict) -> dict:
     return out
 
 
+#: keys of the linear-profile measurement (rule params) -> (macro key, format)
+LINEAR_KEYS = {
+    "touchdown_speed_mps": ("TouchdownSpeed", "2"),          # largest horizontal sole speed
+    "vertical_speed_mps": ("VerticalSpeed", "2"),            # downward speed, same touchdown
+    "tangential_impulse_ns": ("TouchdownTangential", "2"),   # touchdown with the largest ratio
+    "normal_impulse_ns": ("TouchdownNormal", "2"),
+    "touchdown_ratio": ("TouchdownRatio", "2"),
+    "penalty_friction_violation": ("PenaltyViolFriction", "sig"),
+    "penalty_iterations": ("PenaltyIterations", "int"),
+    "constrained_status": ("ConstrainedStatus", "text"),
+    "constrained_iterations": ("ConstrainedIterations", "int"),
+    "constrained_attempts": ("ConstrainedAttempts", "int"),
+    "constrained_touchdown_ratio": ("ConstrainedTouchdownRatio", "2"),
+}
+
+
 def linear_values(measured: dict) -> dict:
-    """The measurement with the thesis's linear swing profile (rule params)."""
+    """The one-off measurement with the thesis's linear swing profile (rule params; keys of
+    LINEAR_KEYS, in the definitions of :func:`touchdown_impulses`)."""
     out = {}
-    for key, digits in (("touchdown_speed_mps", 2), ("vertical_speed_mps", 2),
-                        ("tangential_impulse_ns", 2), ("normal_impulse_ns", 2)):
-        if measured.get(key) is not None:
-            out["Linear" + camel(key.rsplit("_", 1)[0])] = fixed(measured[key], digits)
-    if measured.get("constrained_status"):
-        out["LinearConstrainedStatus"] = latex.escape(measured["constrained_status"])
-    if measured.get("constrained_friction_violation") is not None:
-        out["LinearConstrainedViolFriction"] = sig(measured["constrained_friction_violation"])
+    for key, (name, form) in LINEAR_KEYS.items():
+        value = measured.get(key)
+        if value is None:
+            continue
+        out["Linear" + name] = (fixed(value, int(form)) if form.isdigit() else
+                                sig(value) if form == "sig" else
+                                str(int(value)) if form == "int" else latex.escape(value))
     if measured.get("robot"):
         out["LinearRobot"] = "RH5" if measured["robot"] == "rh5" else latex.escape(
             str(measured["robot"]).capitalize())
