@@ -57,8 +57,11 @@ def test_short_walk_converges_and_achieves_its_task(solved, mode):
 
 def test_constrained_walk_meets_every_applied_constraint(solved):
     _, metas, _ = solved
-    viol = metas["constrained"]["max_violation"]
-    assert set(viol) >= {"friction", "joint_position", "joint_velocity", "torque", "cop"}
+    viol = dict(metas["constrained"]["max_violation"])
+    # cop_distance (m) is not a constraint row: the distance of the CoP from its region, which
+    # a tiny normal force makes large while the linear CoP rows (N m) hold
+    viol.pop("cop_distance")
+    assert set(viol) == {"friction", "joint_position", "joint_velocity", "torque", "cop"}
     assert max(viol.values()) <= 1e-6, viol
 
 
