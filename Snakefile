@@ -62,9 +62,14 @@ FIG_CFG = config.get("figures", {})
 CHAPTER = {exp: f"chapter{cfg['chapter']}" for exp, cfg in CFG["experiments"].items()}
 
 
+SWEEP_POINTS = CFG["sweeps"]  # [{point, experiment, key, value}] (wbto.pipeline.sweep)
+EXPERIMENT_ID = "|".join(EXPERIMENTS)
+
+
 wildcard_constraints:
     robot="|".join(ALL_ROBOTS),
-    experiment="|".join(EXPERIMENTS),
+    # an experiment id, or a sweep point of one: {experiment}@{leaf}={value}
+    experiment=f"({EXPERIMENT_ID})(@[a-z][a-z0-9_]*=[-0-9.e+]+)?",
     solver="penalty|constrained",
     controller="[a-z][a-z0-9_]*",
     chapter="chapter[0-9]",

@@ -23,6 +23,25 @@ CODE_SOLVE = library("robots", "problems", "dynamics", "residuals", "costs", "co
 CODE_SIMULATE = library("robots", "simulation")
 
 
+def sweep_point(name):
+    """The sweep point called ``name`` ({point, experiment, key, value})."""
+    for p in SWEEP_POINTS:
+        if p["point"] == name:
+            return p
+    raise ValueError(f"'{name}' is not a sweep point of config.yaml `sweeps`")
+
+
+def sweep_solutions(solver, ext="json"):
+    """Solutions of every robot x sweep point in mode ``solver``."""
+    return expand(
+        "data/solutions/{robot}/{point}/{solver}.{ext}",
+        robot=ROBOTS,
+        point=[p["point"] for p in SWEEP_POINTS],
+        solver=solver,
+        ext=ext,
+    )
+
+
 def cfg_path(kind, name):
     """Path of a robot/experiment/solver/controller config."""
     return f"{CONFIGS}/{kind}/{name}.yaml"

@@ -8,4 +8,5 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         snakemake.input.robot,
         snakemake.input.experiment,
         snakemake.output.json,
+        point=snakemake.params.point,
     )

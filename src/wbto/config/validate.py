@@ -715,6 +715,40 @@ def check_robot_model(cfg: dict, file):
     return model
 
 
+def _check_sweeps(project: dict, experiments: dict, cdir: Path, file) -> list:
+    """Every sweep point of config.yaml ``sweeps`` (wbto.pipeline.sweep): its experiment is
+    built, its key is a number of the experiment config, and the changed config is valid (the
+    error names the point's value). Returns the points."""
+    from wbto.pipeline.sweep import get_key, point_config, sweep_points
+
+    for name, spec in (project.get("sweeps") or {}).items():
+        if name not in experiments:
+            _fail(file, f"sweeps.{name}", name, "must be one of experiments: "
+                  + ", ".join(experiments))
+        try:
+            current = get_key(experiments[name], spec["key"])
+        except (KeyError, TypeError):
+            current = None
+        if isinstance(current, bool) or not isinstance(current, (int, float)):
+            _fail(file, f"sweeps.{name}.key", spec["key"], f"must name a number of "
+                  f"configs/experiments/{name}.yaml (e.g. jump.height)")
+        for i, value in enumerate(spec["values"]):
+            try:
+                check(point_config(experiments[name], spec["key"], value), "experiment",
+                      cdir / "experiments" / f"{name}.yaml")
+            except ConfigError as err:
+                _fail(file, f"sweeps.{name}.values[{i}]", value,
+                      f"{spec['key']} = {value:g} makes an invalid experiment: "
+                      f"{err.problems[0] if getattr(err, 'problems', None) else err}")
+    points = sweep_points(project.get("sweeps"))
+    names = [p["point"] for p in points]
+    for p in points:
+        if names.count(p["point"]) > 1:
+            _fail(file, f"sweeps.{p['experiment']}.values", p["value"],
+                  f"two values give the same point name {p['point']}")
+    return points
+
+
 def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = None,
                  root=None) -> dict:
     """Validate config.yaml (or the already-merged ``config`` dict) and every config it names.
@@ -788,6 +822,7 @@ def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = N
             if sim_dt is not None and sim_dt > exp["dt"]:
                 _fail(sim, "dt", sim_dt, f"must be <= the knot step dt = {exp['dt']} of "
                       f"experiment {name}")
+    out["sweeps"] = _check_sweeps(project, out["experiments"], cdir, file)
     vs = project.get("validation_solver")
     if vs is not None and vs not in project["solvers"]:
         _fail(file, "validation_solver", vs, "must be one of solvers: " + ", ".join(project["solvers"]))

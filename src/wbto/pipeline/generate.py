@@ -4,11 +4,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..config import load_config
+from ..config import check, load_config
 from ..problems import BUILDERS
 from ..provenance import provenance
 from ..robots import load_robot
 from .io import write_json
+from .sweep import point_config
 
 
 def describe(robot_cfg: dict, exp_cfg: dict) -> dict:
@@ -27,11 +28,21 @@ def describe(robot_cfg: dict, exp_cfg: dict) -> dict:
     return {**head, **desc}
 
 
-def run(project_cfg_path, robot_cfg_path, experiment_cfg_path, out_json) -> None:
+def run(project_cfg_path, robot_cfg_path, experiment_cfg_path, out_json, point=None) -> None:
+    """Write the description of an experiment, or of one of its sweep points (``point`` =
+    ``{point, experiment, key, value}`` from :func:`wbto.pipeline.sweep.sweep_points`): the
+    experiment config with ``key`` set to ``value``, validated like any experiment config."""
     robot_cfg = load_config(robot_cfg_path, "robot")
     exp_cfg = load_config(experiment_cfg_path, "experiment")
+    if point is not None:
+        exp_cfg = check(point_config(exp_cfg, point["key"], point["value"]), "experiment",
+                        f"{experiment_cfg_path} with {point['key']} = {point['value']:g} "
+                        f"(sweep point {point['point']})")
     desc = describe(robot_cfg, exp_cfg)
+    if point is not None:
+        desc["sweep"] = dict(point)
     desc["provenance"] = provenance(robot_cfg, exp_cfg)
     write_json(Path(out_json), desc)
-    print(f"[generate] {desc['robot']['name']}/{desc['experiment']}: {len(desc['knots'])} knots, "
+    name = point["point"] if point is not None else desc["experiment"]
+    print(f"[generate] {desc['robot']['name']}/{name}: {len(desc['knots'])} knots, "
           f"{len(desc['phases'])} phases -> {out_json}", file=sys.stderr)

@@ -220,6 +220,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         meta["jump"] = jump_report(robot, desc, arrays, meta["touchdown"])
     if desc.get("task", {}).get("kind") == "walk":
         meta["walk"] = walk_report(robot, desc, arrays, meta["touchdown"])
+    if desc.get("sweep"):  # a sweep point (wbto.pipeline.sweep)
+        meta["sweep"] = desc["sweep"]
     physics = newton_euler_residual(robot, arrays)
     physics.pop("per_knot_relative", None)
     meta["physics_check"] = physics
@@ -254,6 +256,8 @@ def fallback_results(desc, solver_cfg, problem, result, error) -> tuple:
             "solver": solver_cfg["name"], "dt": desc["dt"], "knots": problem.horizon,
             "history": result.history, "diagnostics": dict(result.diagnostics),
             "analysis_error": f"{type(error).__name__}: {error}"}
+    if desc.get("sweep"):
+        meta["sweep"] = desc["sweep"]
     if getattr(result, "warm_start", None):
         meta["warm_start"] = result.warm_start
     if getattr(result, "feasibility", None):

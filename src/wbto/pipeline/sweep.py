@@ -1,0 +1,75 @@
+"""Parameter sweeps (chapter 5 system-limit study): an experiment with one config value changed.
+
+``configs/config.yaml``::
+
+    sweeps:
+      jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30]}
+
+makes one *sweep point* per value. A point is named ``{experiment}@{leaf}={value:g}``, e.g.
+``jump_vertical@height=0.2`` (``leaf``: the last part of ``key``), and is an ordinary target of
+the workflow: ``data/problems/{robot}/jump_vertical@height=0.2.json``,
+``data/solutions/{robot}/jump_vertical@height=0.2/{solver}.npz/.json``. Its problem is the
+experiment's config with ``key`` set to the value (validated like any experiment config); the
+description carries ``sweep`` = ``{point, experiment, key, value}``.
+"""
+from __future__ import annotations
+
+import copy
+import re
+
+POINT = re.compile(r"^(?P<experiment>[a-z][a-z0-9_]*)@(?P<leaf>[a-z][a-z0-9_]*)="
+                   r"(?P<value>-?[0-9][0-9.e+-]*)$")
+
+
+def point_id(experiment: str, key: str, value: float) -> str:
+    """``{experiment}@{leaf}={value:g}`` (``leaf`` = last component of the dotted ``key``)."""
+    return f"{experiment}@{key.split('.')[-1]}={float(value):g}"
+
+
+def parse_point(name: str) -> dict | None:
+    """``{experiment, leaf, value}`` of a point name, or None for a plain experiment id."""
+    m = POINT.match(name)
+    if m is None:
+        return None
+    return {"experiment": m["experiment"], "leaf": m["leaf"], "value": float(m["value"])}
+
+
+def get_key(cfg: dict, key: str):
+    """The value at the dotted ``key`` of a config (KeyError when absent)."""
+    node = cfg
+    for part in key.split("."):
+        node = node[part]
+    return node
+
+
+def point_config(exp_cfg: dict, key: str, value: float) -> dict:
+    """A copy of the experiment config with the dotted ``key`` set to ``value``."""
+    cfg = copy.deepcopy(exp_cfg)
+    parts = key.split(".")
+    node = cfg
+    for part in parts[:-1]:
+        node = node[part]
+    if parts[-1] not in node:
+        raise KeyError(key)
+    node[parts[-1]] = float(value)
+    return cfg
+
+
+def sweep_points(sweeps: dict) -> list:
+    """Every point of the ``sweeps`` block, in config order: ``[{point, experiment, key,
+    value}]``."""
+    out = []
+    for experiment, spec in (sweeps or {}).items():
+        for value in spec["values"]:
+            out.append({"point": point_id(experiment, spec["key"], value),
+                        "experiment": experiment, "key": spec["key"], "value": float(value)})
+    return out
+
+
+def find_point(sweeps: dict, name: str) -> dict:
+    """The point called ``name`` (ValueError naming the sweeps when it is not one of them)."""
+    for p in sweep_points(sweeps):
+        if p["point"] == name:
+            return p
+    raise ValueError(f"sweep point '{name}' is not in config.yaml `sweeps` (points: "
+                     f"{', '.join(p['point'] for p in sweep_points(sweeps)) or 'none'})")

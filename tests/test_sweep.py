@@ -1,0 +1,104 @@
+"""Parameter sweeps (wbto.pipeline.sweep): point names, configs, validation and the targets the
+workflow makes of them."""
+import copy
+import json
+
+import pytest
+import yaml
+
+from conftest import ROOT, config
+from test_workflow import copy_configs, snakemake
+from wbto.config import ConfigError, validate_all
+from wbto.pipeline import generate
+from wbto.pipeline.sweep import (find_point, parse_point, point_config, point_id,
+                                 sweep_points)
+
+SWEEPS = {"jump_vertical": {"key": "jump.height", "values": [0.01, 0.2]},
+          "jump_forward": {"key": "jump.length", "values": [0.5]}}
+
+
+def test_point_names_round_trip():
+    assert point_id("jump_vertical", "jump.height", 0.20) == "jump_vertical@height=0.2"
+    assert point_id("jump_forward", "jump.length", 0.1) == "jump_forward@length=0.1"
+    assert parse_point("jump_vertical@height=0.2") == {"experiment": "jump_vertical",
+                                                       "leaf": "height", "value": 0.2}
+    assert parse_point("jump_vertical") is None
+
+
+def test_points_from_config_in_order():
+    points = sweep_points(SWEEPS)
+    assert [p["point"] for p in points] == ["jump_vertical@height=0.01",
+                                            "jump_vertical@height=0.2",
+                                            "jump_forward@length=0.5"]
+    assert points[1] == {"point": "jump_vertical@height=0.2", "experiment": "jump_vertical",
+                         "key": "jump.height", "value": 0.2}
+    with pytest.raises(ValueError, match="not in config.yaml `sweeps`"):
+        find_point(SWEEPS, "jump_vertical@height=0.3")
+
+
+def test_point_config_changes_one_key_only():
+    exp = config("experiments", "jump_vertical")
+    before = copy.deepcopy(exp)
+    changed = point_config(exp, "jump.height", 0.2)
+    assert changed["jump"]["height"] == 0.2 and exp == before
+    assert {k: v for k, v in changed.items() if k != "jump"} == \
+        {k: v for k, v in exp.items() if k != "jump"}
+    with pytest.raises(KeyError):
+        point_config(exp, "jump.width", 0.2)
+
+
+def test_point_description_has_the_value_and_its_flight(tmp_path):
+    point = find_point(SWEEPS, "jump_vertical@height=0.2")
+    out = tmp_path / "p.json"
+    cfg = ROOT / "configs"
+    generate.run(cfg / "config.yaml", cfg / "robots/talos.yaml",
+                 cfg / "experiments/jump_vertical.yaml", out, point=point)
+    desc = json.loads(out.read_text())
+    assert desc["sweep"] == point
+    assert desc["experiment"] == "jump_vertical"
+    assert desc["task"]["height"] == 0.2
+    flight = [p for p in desc["phases"] if p["name"] == "flight"][0]
+    assert flight["knots"] == round(2 * (2 * 0.2 / 9.81) ** 0.5 / 0.01)  # 40
+
+
+@pytest.mark.parametrize("sweeps, key, words", [
+    ({"jump_sideways": {"key": "jump.height", "values": [0.1]}}, "sweeps.jump_sideways",
+     ["one of experiments"]),
+    ({"jump_vertical": {"key": "jump.width", "values": [0.1]}}, "sweeps.jump_vertical.key",
+     ["must name a number"]),
+    ({"jump_vertical": {"key": "jump.height", "values": [0.1, -0.2]}},
+     "sweeps.jump_vertical.values[1]", ["-0.2", "invalid experiment", "jump.height"]),
+    ({"jump_vertical": {"key": "jump.height", "values": [0.1, 0.1000000001]}},
+     "sweeps.jump_vertical.values", ["same point name"]),
+    ({"jump_vertical": {"key": "jump.height"}}, "sweeps.jump_vertical", ["values"]),
+])
+def test_bad_sweeps_are_rejected_with_their_key(tmp_path, sweeps, key, words):
+    configs = copy_configs(tmp_path)
+    project = yaml.safe_load((configs / "config.yaml").read_text())
+    project["sweeps"] = sweeps
+    with pytest.raises(ConfigError) as err:
+        validate_all(configs / "config.yaml", config=project)
+    text = str(err.value)
+    assert key in text and all(w in text for w in words), text
+
+
+def test_shipped_sweeps_validate():
+    points = validate_all(ROOT / "configs/config.yaml")["sweeps"]
+    names = [p["point"] for p in points]
+    assert "jump_vertical@height=0.3" in names and "jump_forward@length=0.5" in names
+    assert len(names) == 10
+
+
+def test_each_point_is_its_own_target():
+    """A point's solution is an ordinary target: generate_point builds its problem, solve
+    solves it (dry run)."""
+    target = "data/solutions/talos/jump_vertical@height=0.05/penalty.json"
+    result = snakemake("-n", "--forceall", "--cores", "1", "--nolock", target)
+    out = result.stdout + result.stderr
+    assert result.returncode == 0, out
+    assert "generate_point" in out and "data/problems/talos/jump_vertical@height=0.05.json" in out
+    # a value that is not a point of the sweep is not a target
+    result = snakemake("-n", "--cores", "1", "--nolock",
+                       "data/solutions/talos/jump_vertical@height=0.07/penalty.json")
+    assert result.returncode != 0
+    assert "not a sweep point" in result.stdout + result.stderr
