@@ -260,3 +260,30 @@ rule macros_chapter4:
         "logs/benchmarks/tables/chapter4/macros.tsv"
     script:
         "../scripts/tables/chapter4_macros.py"
+
+
+rule table_limits:
+    """Chapter 5: system limits of the jump sweep (penalty mode): per robot and sweep point,
+    whether the joint position, velocity and torque limits hold (torque held at its limit for
+    more than reserve_ms in one run: reserve concerns). sweep_solutions (common.smk) is called
+    inside the lambdas only, so this file parses before it exists."""
+    input:
+        solutions=lambda w: sweep_solutions("penalty"),
+        arrays=lambda w: sweep_solutions("penalty", "npz"),
+        code=["workflow/scripts/tables/limits_table.py", *CODE_ANALYSIS],
+    output:
+        tex="thesis/generated/chapter5/limits_table.tex",
+        csv="thesis/generated/chapter5/limits_table.csv",
+    params:
+        # the thesis's rule: a torque within at_limit_fraction of its limit for longer than
+        # reserve_ms (ms, contiguous) is "satisfied with reserve concerns"
+        reserve_ms=50.0,
+        at_limit_fraction=0.99,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter5/limits_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter5/limits_table.tsv"
+    script:
+        "../scripts/tables/limits_table.py"

@@ -1,0 +1,160 @@
+"""Which joint limits a saved plan respects (thesis chapter 5, the "system-limit" table).
+
+Per limit kind (``joint_position``, ``joint_velocity``, ``torque``) a plan either satisfies the
+limit or exceeds it in some joints; a torque limit that is satisfied but held at its maximum for
+longer than ``reserve_ms`` in one go counts as satisfied "with reserve concerns" (the thesis's
+bracketed tick). In mode penalty only the torque box is applied (a hard box on u), so the joint
+position and velocity limits can be exceeded and are read off the solution here.
+
+Everything is computed from the saved solution (``{solver}.npz`` arrays and ``{solver}.json``
+metadata); nothing is re-solved.
+
+Two torque-time quantities must not be confused:
+
+* ``jump.time_at_torque_limit_ms`` in the solution JSON (wbto.analysis.solution.jump_report) is
+  the TOTAL time per joint within 1 % of its torque limit, summed over all running knots, even
+  when the knots are far apart;
+* the reserve rule here uses the LONGEST CONTIGUOUS run of running knots at the limit, computed
+  from the npz (``us``, ``t``, ``knot_kind``, ``tau_limit``). Two separate 30 ms runs give 60 ms
+  total but a 30 ms longest run: satisfied, not reserve.
+
+Without the arrays :func:`classify` falls back to the JSON: positions / velocities / torques
+from ``limit_excess`` and, for the reserve rule, the total time as an upper bound of the
+contiguous run (marked ``"source": "json"``; it can flag a reserve the npz would not).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+KINDS = ("joint_position", "joint_velocity", "torque")
+
+#: an excess above this counts as exceeding the limit (as in solution.limit_excess)
+EXCESS_TOL = 1e-9
+#: slack (ms) of the reserve comparison: a run of 5 knots of 0.01 s is 50 ms, not 50.000001 ms
+TIME_TOL_MS = 1e-6
+
+
+def knot_durations(t, knot_kind=None) -> np.ndarray:
+    """(N,) duration (s) of each knot: ``t[k+1] - t[k]`` of the (N+1,) knot times ``t`` (s);
+    0 at the impulse knots (``knot_kind == "impulse"``, the touchdown impacts take no time)."""
+    dts = np.diff(np.asarray(t, float))
+    if knot_kind is not None:
+        kinds = np.asarray(knot_kind).astype(str)[:len(dts)]
+        dts = np.where(kinds == "impulse", 0.0, dts)
+    return dts
+
+
+def longest_runs_ms(mask, dts, impulse=None) -> np.ndarray:
+    """(nu,) longest contiguous run (ms) per column of the (N, nu) boolean ``mask`` (True: the
+    joint is at its limit at that knot), each knot weighted by its duration ``dts`` (N,) in s.
+
+    An impulse knot (``impulse`` (N,) True) adds no time and does not break a run either: the
+    impact is instantaneous, the torque before and after it is held continuously in time
+    (it holds no torque in the saved plans anyway: its row of ``us`` is zero)."""
+    mask = np.asarray(mask, bool)
+    dts = np.asarray(dts, float)
+    impulse = np.zeros(len(dts), bool) if impulse is None else np.asarray(impulse, bool)
+    best = np.zeros(mask.shape[1])
+    run = np.zeros(mask.shape[1])
+    for k in range(mask.shape[0]):
+        if impulse[k]:
+            continue
+        run = np.where(mask[k], run + dts[k], 0.0)
+        best = np.maximum(best, run)
+    return 1e3 * best
+
+
+def _kind_result(per_joint_excess, names, longest=None, reserve_ms=None, source="npz") -> dict:
+    """The classification of one limit kind from its (nu,) largest excess per joint."""
+    per_joint_excess = np.asarray(per_joint_excess, float)
+    over = np.flatnonzero(per_joint_excess > EXCESS_TOL)
+    longest = {} if longest is None else longest
+    reserve = sorted((j for j, ms in longest.items() if ms > reserve_ms + TIME_TOL_MS),
+                     key=list(names).index) if reserve_ms is not None else []
+    status = "exceeded" if len(over) else ("reserve" if reserve else "satisfied")
+    return {"status": status, "joints": int(len(over)), "names": [names[i] for i in over],
+            "max_excess": float(per_joint_excess.max()) if per_joint_excess.size else 0.0,
+            "longest_at_limit_ms": longest, "reserve_names": reserve, "source": source}
+
+
+def classify(meta: dict, arrays: dict | None = None, reserve_ms: float = 50.0,
+             at_limit_fraction: float = 0.99) -> dict:
+    """Per limit kind, whether the saved plan respects it.
+
+    Parameters
+    ----------
+    meta : the solution JSON (uses ``actuated_joints``; without ``arrays`` also
+        ``limit_excess`` and ``jump.time_at_torque_limit_ms``).
+    arrays : the solution npz, or None: ``xs`` (N+1, nx) states with q = base position (3),
+        quaternion (4), joints (nu) [m, -, rad] and v = base twist (6), joints (nu) [rad/s]
+        (nq = 7 + nu), ``us`` (N, nu) joint torques [N m] (zero rows at impulse knots), ``t``
+        (N+1,) knot times [s], ``knot_kind`` (N,) ("impulse" for the touchdown knots),
+        ``tau_limit``, ``v_limit``, ``q_lower``, ``q_upper`` (nu,) [N m, rad/s, rad, rad].
+    reserve_ms : a torque held within ``at_limit_fraction`` of its limit for longer than this
+        (ms, one contiguous run of running knots) marks a satisfied torque limit as "reserve".
+    at_limit_fraction : |u| >= at_limit_fraction * tau_limit counts as at the limit.
+
+    Returns
+    -------
+    {kind: {"status": "satisfied" | "reserve" | "exceeded", "joints": number of joints that
+    exceed the limit (excess > 1e-9), "names": their names, "max_excess": largest excess over
+    all knots and joints (rad, rad/s, N m; 0 when satisfied), "longest_at_limit_ms": {joint:
+    longest contiguous run at the limit in ms} (torque only, joints with a run > 0; empty for
+    the state limits), "reserve_names": joints whose run exceeds ``reserve_ms`` (torque only),
+    "source": "npz" | "json"}} for kind in :data:`KINDS`. "reserve" only applies to the torque
+    limit and only when no joint exceeds it.
+    """
+    if arrays is None:
+        return _classify_json(meta, reserve_ms)
+    us = np.asarray(arrays["us"], float)
+    nu = us.shape[1]
+    names = list(meta.get("actuated_joints") or [])
+    if len(names) != nu:
+        names = [f"joint {i}" for i in range(nu)]
+    xs = np.asarray(arrays["xs"], float)
+    nq = 7 + nu
+    q, v = xs[:, 7:nq], xs[:, nq + 6:nq + 6 + nu]
+    lo, hi = np.asarray(arrays["q_lower"], float), np.asarray(arrays["q_upper"], float)
+    v_lim, tau_lim = np.asarray(arrays["v_limit"], float), np.asarray(arrays["tau_limit"], float)
+    kinds = np.asarray(arrays.get("knot_kind", np.array(["contact"] * len(us)))).astype(str)
+    impulse = kinds[:len(us)] == "impulse"
+    dts = knot_durations(arrays["t"], kinds)
+    running = ~impulse
+    excess_q = (np.maximum(q - hi, 0) + np.maximum(lo - q, 0)).max(axis=0)
+    excess_v = np.maximum(np.abs(v) - v_lim, 0).max(axis=0)
+    excess_u = (np.maximum(np.abs(us[running]) - tau_lim, 0).max(axis=0) if running.any()
+                else np.zeros(nu))
+    at_limit = (np.abs(us) >= at_limit_fraction * tau_lim[None, :]) & running[:, None]
+    runs = longest_runs_ms(at_limit, dts, impulse)
+    longest = {names[i]: float(runs[i]) for i in range(nu) if runs[i] > 0}
+    return {"joint_position": _kind_result(excess_q, names),
+            "joint_velocity": _kind_result(excess_v, names),
+            "torque": _kind_result(excess_u, names, longest, reserve_ms)}
+
+
+def _classify_json(meta: dict, reserve_ms: float) -> dict:
+    """:func:`classify` from the JSON only (``limit_excess``; the total time at the torque limit
+    as an upper bound of the contiguous run)."""
+    excess = meta.get("limit_excess") or {}
+    names = list(meta.get("actuated_joints") or [])
+    out = {}
+    for kind in KINDS:
+        entry = excess.get(kind) or {}
+        over = list(entry.get("exceeding") or [])
+        status = "exceeded" if entry.get("joints", len(over)) else "satisfied"
+        out[kind] = {"status": status, "joints": int(entry.get("joints", len(over))),
+                     "names": over, "max_excess": float(entry.get("max", 0.0)),
+                     "longest_at_limit_ms": {}, "reserve_names": [], "source": "json"}
+    total = dict(((meta.get("jump") or {}).get("time_at_torque_limit_ms")) or {})
+    order = names + sorted(set(total) - set(names))
+    reserve = [j for j in order if j in total and total[j] > reserve_ms + TIME_TOL_MS]
+    out["torque"]["longest_at_limit_ms"] = total
+    out["torque"]["reserve_names"] = reserve
+    if out["torque"]["status"] == "satisfied" and reserve:
+        out["torque"]["status"] = "reserve"
+    return out
+
+
+def counts(plan: dict) -> bool:
+    """Whether a plan counts in the system-limit table: converged and its task achieved."""
+    return plan.get("status") == "converged" and plan.get("task_achieved") is not False

@@ -1,0 +1,130 @@
+"""Table (chapter 5): the system limits of the jump sweep, per robot and motion point.
+
+Reads the penalty-mode solutions of the sweep points (``data/solutions/{robot}/{point}/
+penalty.json`` + ``.npz``; the JSON's ``sweep`` block names the experiment, the swept config key
+and its value). Per plan and limit kind (joint position, joint velocity, torque), as classified by
+wbto.analysis.limits.classify from the saved arrays: $\\checkmark$ satisfied; ($\\checkmark$)
+satisfied with reserve concerns (the torque of one joint held within 1 % of its limit for longer
+than ``reserve_ms`` in one contiguous run of running knots); otherwise the number of joints that
+exceed the limit. In mode penalty only the torque box is applied (hard), so the joint position
+and velocity limits can be exceeded. A plan that did not converge or does not meet its task does
+not count: its cells carry a dagger. Rows: robot (input order), then experiment (input order),
+then the swept value. No run times (byte-identical rebuilds).
+"""
+import logging
+from pathlib import Path
+
+from wbto.analysis import latex, limits, sidecar
+from wbto.analysis.io import load_json, load_npz, log_of, logged
+
+HEADER = ["robot", "motion", "joint position", "joint velocity", "torque", "plan"]
+#: symbol of a swept config leaf in the row label
+SYMBOLS = {"height": "h", "length": "l"}
+DAGGER = "$^\\dagger$"
+log = logging.getLogger("wbto.tables.limits")
+
+
+def sweep_of(meta: dict, path=None) -> dict:
+    """The ``sweep`` block of a solution JSON ({point, experiment, key, value}); without one,
+    parsed from the folder name ``{experiment}@{leaf}={value}`` of ``path`` (key ``jump.{leaf}``
+    assumed)."""
+    if meta.get("sweep"):
+        return dict(meta["sweep"])
+    point = Path(path).parent.name if path is not None else ""
+    if "@" not in point or "=" not in point:
+        raise ValueError(f"{path}: no 'sweep' block and not a sweep point folder ({point!r})")
+    experiment, rest = point.split("@", 1)
+    leaf, value = rest.split("=", 1)
+    return {"point": point, "experiment": experiment, "key": f"jump.{leaf}",
+            "value": float(value)}
+
+
+def point_label(sweep: dict) -> str:
+    """'vertical, $h = 0.20$\\,m' of a sweep block (experiment without the 'jump_' prefix, the
+    symbol of the swept leaf, the value in m)."""
+    motion = str(sweep["experiment"])
+    motion = motion[len("jump_"):] if motion.startswith("jump_") else motion
+    leaf = str(sweep["key"]).rsplit(".", 1)[-1]
+    symbol = SYMBOLS.get(leaf, "\\text{" + latex.escape(leaf) + "}")
+    return f"{latex.escape(motion)}, ${symbol} = {float(sweep['value']):.2f}$\\,m"
+
+
+def limit_cell(result: dict) -> str:
+    """The cell of one limit kind (a limits.classify entry)."""
+    if result["status"] == "satisfied":
+        return "$\\checkmark$"
+    if result["status"] == "reserve":
+        return "($\\checkmark$)"
+    n = result["joints"]
+    return f"{n} joint" + ("" if n == 1 else "s")
+
+
+def limit_rows(plans: list, reserve_ms: float = 50.0, at_limit_fraction: float = 0.99) -> list:
+    """Rows (cells as in HEADER) of ``plans``: a list of (robot, sweep block, meta, arrays or
+    None), ordered by robot and experiment (first appearance) and then by the swept value."""
+    robots, experiments = [], []
+    for robot, sweep, _, _ in plans:
+        robots += [robot] if robot not in robots else []
+        experiments += [sweep["experiment"]] if sweep["experiment"] not in experiments else []
+    order = sorted(plans, key=lambda p: (robots.index(p[0]), experiments.index(p[1]["experiment"]),
+                                         float(p[1]["value"])))
+    rows = []
+    for robot, sweep, meta, arrays in order:
+        result = limits.classify(meta, arrays, reserve_ms=reserve_ms,
+                                 at_limit_fraction=at_limit_fraction)
+        counted = limits.counts(meta)
+        mark = "" if counted else DAGGER
+        cells = [limit_cell(result[k]) + mark for k in limits.KINDS]
+        rows.append([latex.escape(robot), point_label(sweep)] + cells
+                    + [latex.status(meta) + mark])
+        log.info("%s %s: %s; longest runs at the torque limit (ms): %s%s", robot,
+                     sweep.get("point"), ", ".join(f"{k} {result[k]['status']} "
+                                                   f"({result[k]['joints']}: "
+                                                   f"{', '.join(result[k]['names'])})"
+                                                   for k in limits.KINDS),
+                     result["torque"]["longest_at_limit_ms"], "" if counted else " (not counted)")
+    return rows
+
+
+def limits_table(rows: list, reserve_ms: float = 50.0) -> str:
+    """The LaTeX table of ``rows``."""
+    body = latex.tabular("llccc" + "l", HEADER, rows)
+    caption = ("System limits of the jump sweep (mode penalty: only the torque box is applied, "
+               "the joint position and velocity limits are read off the plan). $\\checkmark$: "
+               "the limit is respected at every knot; ($\\checkmark$): respected, but the torque "
+               "of a joint stays within 1\\,\\% of its limit for more than "
+               f"{reserve_ms:g}\\,ms in one go (reserve concerns); otherwise the number of "
+               "joints that exceed the limit. " + DAGGER + ": the plan did not converge or does "
+               "not meet its task and does not count.")
+    return "\n".join(["\\begin{table}[htbp]", "\\centering", "\\small", body,
+                      f"\\caption{{{caption}}}", "\\label{tab:jump:limits}", "\\end{table}"])
+
+
+def load_plans(json_paths, npz_paths=()) -> list:
+    """(robot, sweep block, meta, arrays) of solution JSON paths; the npz of the same stem in
+    ``npz_paths`` (or next to the JSON) when present, else None (classified from the JSON)."""
+    npz = {Path(p).with_suffix(""): p for p in npz_paths}
+    plans = []
+    for path in json_paths:
+        p = Path(path)
+        meta = load_json(p)
+        arrays_path = npz.get(p.with_suffix(""))
+        if arrays_path is None and p.with_suffix(".npz").exists():
+            arrays_path = p.with_suffix(".npz")
+        arrays = load_npz(arrays_path) if arrays_path is not None else None
+        robot = (meta.get("robot") or {}).get("name") or p.parent.parent.name
+        plans.append((robot, sweep_of(meta, p), meta, arrays))
+    return plans
+
+
+def main(smk) -> None:
+    with logged(log_of(smk)):
+        reserve_ms = float(smk.params.reserve_ms)
+        plans = load_plans(smk.input.solutions, smk.input.arrays)
+        rows = limit_rows(plans, reserve_ms, float(smk.params.at_limit_fraction))
+        latex.write(smk.output.tex, limits_table(rows, reserve_ms))
+        sidecar.write_csv(smk.output.csv, HEADER, rows)
+
+
+if "snakemake" in globals():
+    main(snakemake)  # noqa: F821 (injected by Snakemake)
