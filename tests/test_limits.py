@@ -1,0 +1,181 @@
+"""wbto.analysis.limits.classify and the chapter 5 system-limit table
+(workflow/scripts/tables/limits_table.py) on hand-made solutions (no solver run): the 50 ms
+reserve rule on contiguous runs, impulse knots, exceeded velocity / position limits, the
+agreement with a real saved solution's ``limit_excess``, and the table cells."""
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wbto.analysis.io import load_solution
+from wbto.analysis.limits import classify, longest_runs_ms
+
+ROOT = Path(__file__).resolve().parents[1]
+NU = 4
+NAMES = ["hip", "knee_left", "knee_right", "ankle"]
+TAU = np.array([100.0, 200.0, 200.0, 50.0])
+VLIM = np.array([5.0, 8.0, 8.0, 6.0])
+QLO, QHI = np.full(NU, -1.0), np.full(NU, 1.0)
+
+
+def plan(N=40, dt=0.01, impulse=()):
+    """(meta, arrays) of a resting plan of N knots of ``dt`` s (impulse knots: dt 0, zero u)."""
+    kinds = np.array(["impulse" if k in impulse else "contact" for k in range(N)])
+    steps = np.where(kinds == "impulse", 0.0, dt)
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    nq = 7 + NU
+    xs = np.zeros((N + 1, nq + 6 + NU))
+    xs[:, 6] = 1.0
+    arrays = {"t": t, "xs": xs, "us": np.zeros((N, NU)), "knot_kind": kinds, "tau_limit": TAU,
+              "v_limit": VLIM, "q_lower": QLO, "q_upper": QHI}
+    meta = {"actuated_joints": NAMES, "status": "converged", "task_achieved": True}
+    return meta, arrays
+
+
+def test_torque_held_60ms_is_reserve():
+    meta, arrays = plan()
+    arrays["us"][10:16, 0] = 0.995 * TAU[0]          # 6 knots of 0.01 s in one run
+    result = classify(meta, arrays)["torque"]
+    assert result["status"] == "reserve" and result["joints"] == 0
+    assert result["longest_at_limit_ms"]["hip"] == pytest.approx(60.0)
+    assert result["reserve_names"] == ["hip"]
+
+
+def test_two_separate_30ms_runs_are_satisfied():
+    meta, arrays = plan()
+    arrays["us"][5:8, 1] = -0.995 * TAU[1]           # 30 ms (negative torque counts too)
+    arrays["us"][20:23, 1] = 0.995 * TAU[1]          # another 30 ms, 60 ms in total
+    result = classify(meta, arrays)["torque"]
+    assert result["status"] == "satisfied"
+    assert result["longest_at_limit_ms"] == {"knee_left": pytest.approx(30.0)}
+
+
+def test_exactly_50ms_is_satisfied_and_below_fraction_does_not_count():
+    meta, arrays = plan()
+    arrays["us"][10:15, 0] = TAU[0]                  # 5 knots: 50 ms, not more than 50
+    arrays["us"][20:30, 3] = 0.98 * TAU[3]           # 100 ms but below 99 %
+    result = classify(meta, arrays)["torque"]
+    assert result["status"] == "satisfied"
+    assert set(result["longest_at_limit_ms"]) == {"hip"}
+    assert classify(meta, arrays, reserve_ms=40.0)["torque"]["status"] == "reserve"
+
+
+def test_impulse_knots_add_no_time():
+    meta, arrays = plan(impulse=(13,))
+    arrays["us"][10:16, 0] = 0.995 * TAU[0]          # 6 knots, one of them the impulse: 50 ms
+    result = classify(meta, arrays)["torque"]
+    assert result["longest_at_limit_ms"]["hip"] == pytest.approx(50.0)
+    assert result["status"] == "satisfied"
+    # the impulse knot (zero torque in the saved plans) does not break the run either
+    arrays["us"][13, 0] = 0.0
+    arrays["us"][16, 0] = 0.995 * TAU[0]
+    assert classify(meta, arrays)["torque"]["longest_at_limit_ms"]["hip"] == pytest.approx(60.0)
+
+
+def test_longest_runs_weights_by_duration():
+    mask = np.array([[1, 0], [1, 1], [0, 1], [1, 1]], bool)
+    runs = longest_runs_ms(mask, np.array([0.01, 0.02, 0.01, 0.05]))
+    np.testing.assert_allclose(runs, [50.0, 80.0])
+
+
+def test_velocity_exceeded_in_two_knees():
+    meta, arrays = plan()
+    nq = 7 + NU
+    arrays["xs"][12, nq + 6 + 1] = VLIM[1] + 0.5
+    arrays["xs"][14, nq + 6 + 2] = -(VLIM[2] + 1.5)
+    arrays["xs"][14, nq + 6 + 0] = VLIM[0] + 1e-12   # within the 1e-9 tolerance
+    result = classify(meta, arrays)
+    assert result["joint_velocity"]["status"] == "exceeded"
+    assert result["joint_velocity"]["joints"] == 2
+    assert result["joint_velocity"]["names"] == ["knee_left", "knee_right"]
+    assert result["joint_velocity"]["max_excess"] == pytest.approx(1.5)
+    assert result["joint_position"]["status"] == result["torque"]["status"] == "satisfied"
+
+
+def test_position_below_lower_limit():
+    meta, arrays = plan()
+    arrays["xs"][3, 7 + 3] = QLO[3] - 0.2
+    result = classify(meta, arrays)["joint_position"]
+    assert (result["status"], result["joints"], result["names"]) == ("exceeded", 1, ["ankle"])
+    assert result["max_excess"] == pytest.approx(0.2)
+
+
+def test_torque_exceeded_is_not_reserve():
+    meta, arrays = plan()
+    arrays["us"][10:20, 0] = 1.01 * TAU[0]
+    result = classify(meta, arrays)["torque"]
+    assert (result["status"], result["joints"]) == ("exceeded", 1)
+    assert result["max_excess"] == pytest.approx(0.01 * TAU[0])
+
+
+def test_json_fallback_uses_total_time():
+    meta = {"actuated_joints": NAMES,
+            "limit_excess": {"joint_position": {"max": 0.0, "joints": 0, "exceeding": []},
+                             "joint_velocity": {"max": 2.0, "joints": 1, "exceeding": ["hip"]},
+                             "torque": {"max": 0.0, "joints": 0, "exceeding": []}},
+            "jump": {"time_at_torque_limit_ms": {"ankle": 60.0, "hip": 10.0}}}
+    result = classify(meta)
+    assert result["joint_velocity"]["status"] == "exceeded"
+    assert result["torque"]["status"] == "reserve" and result["torque"]["source"] == "json"
+
+
+@pytest.mark.parametrize("robot", ["talos", "rh5"])
+def test_agrees_with_saved_limit_excess(robot):
+    base = ROOT / "data" / "solutions" / robot / "jump_vertical"
+    if not (base / "penalty.npz").exists() or not (base / "penalty.json").exists():
+        pytest.skip(f"no saved solution {base}/penalty.{{npz,json}} (run the pipeline first)")
+    arrays, meta = load_solution(base / "penalty.npz", base / "penalty.json")
+    result = classify(meta, arrays)
+    for kind, saved in meta["limit_excess"].items():
+        assert result[kind]["joints"] == saved["joints"], kind
+        assert result[kind]["names"] == saved["exceeding"], kind
+        assert result[kind]["max_excess"] == pytest.approx(saved["max"], abs=1e-12), kind
+    # the contiguous run is never longer than the JSON's total time at the limit
+    total = meta["jump"]["time_at_torque_limit_ms"]
+    longest = result["torque"]["longest_at_limit_ms"]
+    assert set(longest) == set(total)
+    assert all(longest[j] <= total[j] + 1e-9 for j in longest)
+
+
+@pytest.fixture(scope="module")
+def table():
+    spec = importlib.util.spec_from_file_location(
+        "wbto_table_limits", ROOT / "workflow/scripts/tables/limits_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_table_cells_of_three_points(table, tmp_path):
+    nq = 7 + NU
+    ok, held, failed = plan(), plan(), plan()
+    held[1]["us"][0:6, 3] = 0.999 * TAU[3]              # 60 ms: reserve
+    held[1]["xs"][5, nq + 6 + 1] = 9.0                 # knee_left over its velocity limit
+    held[1]["xs"][6, nq + 6 + 2] = -9.0
+    held[1]["xs"][7, 7] = 1.3                          # hip over its upper position limit
+    failed[0].update(status="max_iterations", task_achieved=False)
+    failed[1]["xs"][5, nq + 6 + 1] = 9.0
+
+    def sweep(exp, key, value):
+        return {"point": f"{exp}@{key.split('.')[-1]}={value:g}", "experiment": exp,
+                "key": key, "value": value}
+    # given out of order: rows by experiment (first appearance), then value
+    plans = [("talos", sweep("jump_vertical", "jump.height", 0.2), *held),
+             ("talos", sweep("jump_forward", "jump.length", 0.3), *failed),
+             ("talos", sweep("jump_vertical", "jump.height", 0.05), *ok)]
+    rows = table.limit_rows(plans, reserve_ms=50.0, at_limit_fraction=0.99)
+    assert [r[1] for r in rows] == ["vertical, $h = 0.05$\\,m", "vertical, $h = 0.20$\\,m",
+                                    "forward, $l = 0.30$\\,m"]
+    assert rows[0][2:5] == ["$\\checkmark$"] * 3
+    assert rows[1][2:5] == ["1 joint", "2 joints", "($\\checkmark$)"]
+    assert rows[2][2:5] == ["$\\checkmark$$^\\dagger$", "1 joint$^\\dagger$",
+                            "$\\checkmark$$^\\dagger$"]
+    assert rows[0][5] == "converged, task met" and rows[2][5].endswith("$^\\dagger$")
+    assert "NOT met" in rows[2][5]
+    tex = table.limits_table(rows)
+    assert "\\label{tab:jump:limits}" in tex and tex.count("\\\\") == len(rows) + 1
+    # the sweep block parsed from the folder name when the JSON has none
+    parsed = table.sweep_of({}, tmp_path / "jump_forward@length=0.3" / "penalty.json")
+    assert parsed == {"point": "jump_forward@length=0.3", "experiment": "jump_forward",
+                      "key": "jump.length", "value": 0.3}
