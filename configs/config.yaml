@@ -8,12 +8,16 @@ solvers: [penalty, constrained]
 controllers: [pd, feedback]
 validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo
 # Chapter 5 system-limit study (wbto.pipeline.sweep, docs/sweeps.md): each value makes a sweep
-# point, the experiment with `key` set to it, solved in mode penalty (the thesis's formulation)
-# as data/solutions/{robot}/{experiment}@{leaf}={value}/penalty.json, e.g.
-# data/solutions/rh5/jump_vertical@height=0.2/penalty.json. Add a value for a finer grid.
+# point, the experiment with `key` set to it, e.g. data/solutions/rh5/jump_vertical@height=0.2/
+# {penalty,constrained}.json. `limits` are added with zero penalty weight: mode penalty solves
+# the thesis's formulation (torque box only) and the table reads which limits its plan breaks;
+# mode constrained makes them hard (is a jump possible within every limit?). Add a value for a
+# finer grid.
 sweeps:
-  jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30]}   # (m)
-  jump_forward: {key: jump.length, values: [0.10, 0.20, 0.30, 0.40, 0.50]}    # (m), h = 0.10 m
+  jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30],            # (m)
+                  limits: [joint_position, joint_velocity]}
+  jump_forward: {key: jump.length, values: [0.10, 0.20, 0.30, 0.40, 0.50],             # (m)
+                 limits: [joint_position, joint_velocity]}                  # at h = 0.10 m
 figures:
   tracking_joints: 4             # number of key joints in mujoco_tracking.pdf
   dpi: 150

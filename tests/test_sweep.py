@@ -3,6 +3,7 @@ workflow makes of them."""
 import copy
 import json
 
+import numpy as np
 import pytest
 import yaml
 
@@ -31,7 +32,7 @@ def test_points_from_config_in_order():
                                             "jump_vertical@height=0.2",
                                             "jump_forward@length=0.5"]
     assert points[1] == {"point": "jump_vertical@height=0.2", "experiment": "jump_vertical",
-                         "key": "jump.height", "value": 0.2}
+                         "key": "jump.height", "value": 0.2, "limits": []}
     with pytest.raises(ValueError, match="not in config.yaml `sweeps`"):
         find_point(SWEEPS, "jump_vertical@height=0.3")
 
@@ -45,6 +46,31 @@ def test_point_config_changes_one_key_only():
         {k: v for k, v in exp.items() if k != "jump"}
     with pytest.raises(KeyError):
         point_config(exp, "jump.width", 0.2)
+
+
+def test_limits_are_zero_weight_rows_in_penalty_and_hard_in_constrained(talos):
+    """A sweep's ``limits``: mode penalty keeps the experiment's formulation (the rows weigh
+    nothing), mode constrained gets joint position and velocity rows."""
+    from wbto.problems import build_problem
+
+    exp = config("experiments", "jump_vertical")
+    cfg = point_config(exp, "jump.height", 0.05, ["joint_position", "joint_velocity"])
+    assert cfg["applied_limits"] == ["torque", "joint_position", "joint_velocity"]
+    desc = generate.describe(config("robots", "talos"), cfg)
+    plain = generate.describe(config("robots", "talos"), point_config(exp, "jump.height", 0.05))
+    limits = [t for k in desc["knots"] for t in k["terms"]
+              if t.get("kind") in ("joint_position", "joint_velocity")]
+    assert limits and all(t["weight"] == 0.0 for t in limits)
+    pen, pen0 = (build_problem(d, talos, roles=("cost", "penalty")) for d in (desc, plain))
+    xs, us = [pen.x0] * (pen.horizon + 1), [np.zeros(s.nu) for s in pen.stages]
+    for k in (0, 20, len(pen.stages) - 1):
+        a, b = pen.stages[k].create_data(), pen0.stages[k].create_data()
+        pen.stages[k].calc(a, xs[k], us[k])
+        pen0.stages[k].calc(b, xs[k], us[k])
+        assert a.cost == b.cost
+    con = build_problem(desc, talos, roles=("cost",), constraint_roles=("penalty",))
+    kinds = set(con.stages[20].g_kinds)
+    assert {"joint_position", "joint_velocity"} <= kinds
 
 
 def test_point_description_has_the_value_and_its_flight(tmp_path):

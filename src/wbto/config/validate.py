@@ -734,7 +734,8 @@ def _check_sweeps(project: dict, experiments: dict, cdir: Path, file) -> list:
                   f"configs/experiments/{name}.yaml (e.g. jump.height)")
         for i, value in enumerate(spec["values"]):
             try:
-                check(point_config(experiments[name], spec["key"], value), "experiment",
+                check(point_config(experiments[name], spec["key"], value,
+                                   spec.get("limits", ())), "experiment",
                       cdir / "experiments" / f"{name}.yaml")
             except ConfigError as err:
                 _fail(file, f"sweeps.{name}.values[{i}]", value,

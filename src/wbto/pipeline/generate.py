@@ -35,7 +35,8 @@ def run(project_cfg_path, robot_cfg_path, experiment_cfg_path, out_json, point=N
     robot_cfg = load_config(robot_cfg_path, "robot")
     exp_cfg = load_config(experiment_cfg_path, "experiment")
     if point is not None:
-        exp_cfg = check(point_config(exp_cfg, point["key"], point["value"]), "experiment",
+        exp_cfg = check(point_config(exp_cfg, point["key"], point["value"],
+                                     point.get("limits", ())), "experiment",
                         f"{experiment_cfg_path} with {point['key']} = {point['value']:g} "
                         f"(sweep point {point['point']})")
     desc = describe(robot_cfg, exp_cfg)

@@ -3,14 +3,17 @@
 ``configs/config.yaml``::
 
     sweeps:
-      jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30]}
+      jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30],
+                      limits: [joint_position, joint_velocity]}
 
 makes one *sweep point* per value. A point is named ``{experiment}@{leaf}={value:g}``, e.g.
 ``jump_vertical@height=0.2`` (``leaf``: the last part of ``key``), and is an ordinary target of
 the workflow: ``data/problems/{robot}/jump_vertical@height=0.2.json``,
 ``data/solutions/{robot}/jump_vertical@height=0.2/{solver}.npz/.json``. Its problem is the
 experiment's config with ``key`` set to the value (validated like any experiment config); the
-description carries ``sweep`` = ``{point, experiment, key, value}``.
+description carries ``sweep`` = ``{point, experiment, key, value, limits}``. ``limits``: limits
+that the points add as rows with zero penalty weight (hard in mode constrained, see
+:func:`point_config`).
 """
 from __future__ import annotations
 
@@ -42,9 +45,19 @@ def get_key(cfg: dict, key: str):
     return node
 
 
-def point_config(exp_cfg: dict, key: str, value: float) -> dict:
-    """A copy of the experiment config with the dotted ``key`` set to ``value``."""
+def point_config(exp_cfg: dict, key: str, value: float, limits=()) -> dict:
+    """A copy of the experiment config with the dotted ``key`` set to ``value``.
+
+    ``limits`` (the sweep's ``limits``, e.g. ``[joint_position, joint_velocity]``) are added to
+    ``applied_limits`` with ``weights.joint_limit_penalty`` 0 unless the experiment sets it: mode
+    penalty then solves the experiment's own formulation (a zero weight adds nothing; the
+    thesis's jumps apply only the torque box), and mode constrained makes those limits hard
+    rows, so that the same problem answers both questions of the limit study."""
     cfg = copy.deepcopy(exp_cfg)
+    if limits:
+        applied = list(cfg.get("applied_limits", []))
+        cfg["applied_limits"] = applied + [k for k in limits if k not in applied]
+        cfg.setdefault("weights", {}).setdefault("joint_limit_penalty", 0.0)
     parts = key.split(".")
     node = cfg
     for part in parts[:-1]:
@@ -56,13 +69,14 @@ def point_config(exp_cfg: dict, key: str, value: float) -> dict:
 
 
 def sweep_points(sweeps: dict) -> list:
-    """Every point of the ``sweeps`` block, in config order: ``[{point, experiment, key,
-    value}]``."""
+    """Every point of the ``sweeps`` block, in config order: ``[{point, experiment, key, value,
+    limits}]``."""
     out = []
     for experiment, spec in (sweeps or {}).items():
         for value in spec["values"]:
             out.append({"point": point_id(experiment, spec["key"], value),
-                        "experiment": experiment, "key": spec["key"], "value": float(value)})
+                        "experiment": experiment, "key": spec["key"], "value": float(value),
+                        "limits": list(spec.get("limits", []))})
     return out
 
 
