@@ -77,22 +77,22 @@ def limit_rows(plans: list, reserve_ms: float = 50.0, at_limit_fraction: float =
         cells = [limit_cell(result[k]) + mark for k in limits.KINDS]
         rows.append([latex.escape(robot), point_label(sweep)] + cells
                     + [latex.status(meta) + mark])
+        kinds = ", ".join(f"{k} {result[k]['status']} ({', '.join(result[k]['names']) or '-'})"
+                          for k in limits.KINDS)
+        runs = {j: round(ms, 3) for j, ms in result["torque"]["longest_at_limit_ms"].items()}
         log.info("%s %s: %s; longest runs at the torque limit (ms): %s%s", robot,
-                     sweep.get("point"), ", ".join(f"{k} {result[k]['status']} "
-                                                   f"({result[k]['joints']}: "
-                                                   f"{', '.join(result[k]['names'])})"
-                                                   for k in limits.KINDS),
-                     result["torque"]["longest_at_limit_ms"], "" if counted else " (not counted)")
+                 sweep.get("point"), kinds, runs, "" if counted else " (not counted)")
     return rows
 
 
-def limits_table(rows: list, reserve_ms: float = 50.0) -> str:
-    """The LaTeX table of ``rows``."""
+def limits_table(rows: list, reserve_ms: float = 50.0, at_limit_fraction: float = 0.99) -> str:
+    """The LaTeX table of ``rows`` (the caption states the reserve rule's parameters)."""
     body = latex.tabular("llccc" + "l", HEADER, rows)
     caption = ("System limits of the jump sweep (mode penalty: only the torque box is applied, "
                "the joint position and velocity limits are read off the plan). $\\checkmark$: "
                "the limit is respected at every knot; ($\\checkmark$): respected, but the torque "
-               "of a joint stays within 1\\,\\% of its limit for more than "
+               f"of a joint stays within {100 * (1 - at_limit_fraction):g}\\,\\% of its limit "
+               "for more than "
                f"{reserve_ms:g}\\,ms in one go (reserve concerns); otherwise the number of "
                "joints that exceed the limit. " + DAGGER + ": the plan did not converge or does "
                "not meet its task and does not count.")
@@ -120,9 +120,10 @@ def load_plans(json_paths, npz_paths=()) -> list:
 def main(smk) -> None:
     with logged(log_of(smk)):
         reserve_ms = float(smk.params.reserve_ms)
+        fraction = float(smk.params.at_limit_fraction)
         plans = load_plans(smk.input.solutions, smk.input.arrays)
-        rows = limit_rows(plans, reserve_ms, float(smk.params.at_limit_fraction))
-        latex.write(smk.output.tex, limits_table(rows, reserve_ms))
+        rows = limit_rows(plans, reserve_ms, fraction)
+        latex.write(smk.output.tex, limits_table(rows, reserve_ms, fraction))
         sidecar.write_csv(smk.output.csv, HEADER, rows)
 
 
