@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from wbto.analysis.io import load_solution
+from wbto.analysis import limits
 from wbto.analysis.limits import classify, longest_runs_ms
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -176,6 +177,48 @@ def test_table_cells_of_three_points(table, tmp_path):
     tex = table.limits_table(rows)
     assert "\\label{tab:jump:limits}" in tex and tex.count("\\\\") == len(rows) + 1
     # the sweep block parsed from the folder name when the JSON has none
-    parsed = table.sweep_of({}, tmp_path / "jump_forward@length=0.3" / "penalty.json")
+    parsed = limits.sweep_of({}, tmp_path / "jump_forward@length=0.3" / "penalty.json")
     assert parsed == {"point": "jump_forward@length=0.3", "experiment": "jump_forward",
                       "key": "jump.length", "value": 0.3}
+
+
+@pytest.fixture(scope="module")
+def hard_table():
+    spec = importlib.util.spec_from_file_location(
+        "wbto_table_limits_hard", ROOT / "workflow/scripts/tables/limits_hard_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_hard_limit_table_feasible_or_verdict(hard_table):
+    """A constrained plan counts as feasible only if it converged, met its task, applied the
+    joint limits and violates nothing beyond the tolerance; else the minimum-violation verdict
+    and the smallest violation are reported; the grid's largest feasible value closes it."""
+    def meta(status="converged", task=True, worst=1e-9, verdict=None, minimum=None):
+        m = {"status": status, "task_achieved": task, "iterations": 10,
+             "max_violation": {"joint_position": 0.0, "joint_velocity": worst, "torque": 0.0,
+                               "friction": 0.0, "cop": 0.0}}
+        if verdict:
+            m["feasibility"] = {"verdict": verdict,
+                                "minimum_violation": {"max_violation": minimum}}
+        return m
+
+    def sweep(value):
+        return {"point": f"jump_vertical@height={value:g}", "experiment": "jump_vertical",
+                "key": "jump.height", "value": value}
+    plans = [("rh5", sweep(0.3), meta("diverged", False, 0.4, "infeasible", 0.12), None),
+             ("rh5", sweep(0.05), meta(), None),
+             ("rh5", sweep(0.2), meta(worst=2e-6), None)]
+    rows, largest = hard_table.hard_rows(plans, 1e-6)
+    assert [r[4] for r in rows][0] == "feasible"
+    assert rows[1][4] == "none found"            # converged but 2e-6 > 1e-6
+    assert rows[2][4].startswith("none found: infeasible, smallest violation 0.12")
+    assert "joint\\_velocity" in rows[2][3]
+    assert largest == {("rh5", "jump_vertical"): 0.05}
+    tail = hard_table.largest_rows(largest, plans)
+    assert tail[0][-1] == "0.05\\,m (grid)"
+    # a plan without the joint-limit rows cannot count as within every limit
+    no_limits = meta()
+    del no_limits["max_violation"]["joint_position"]
+    assert not hard_table.point_result(no_limits, 1e-6)["feasible"]

@@ -33,5 +33,7 @@ thesis:
     - "*/walk_*/*"
     - "*/jump_obstacles/*"
     - "chapter5/jump_obstacles_table.tex"
+    - "chapter5/limits_table.tex"        # the CI profile has no `sweeps`
+    - "chapter5/limits_hard_table.tex"
   allowed_missing_without_rh5:
     - "*/rh5/*"

@@ -287,3 +287,29 @@ rule table_limits:
         "logs/benchmarks/tables/chapter5/limits_table.tsv"
     script:
         "../scripts/tables/limits_table.py"
+
+
+rule table_limits_hard:
+    """Chapter 5: is a jump possible that respects every limit? Mode constrained (joint
+    position, velocity, torque, friction, CoP hard) per robot and sweep point: feasible, or the
+    status and the minimum-violation verdict; the largest feasible value of the grid."""
+    input:
+        solutions=lambda w: sweep_solutions("constrained"),
+        code=[
+            "workflow/scripts/tables/limits_hard_table.py",
+            *CODE_ANALYSIS,
+        ],
+    output:
+        tex="thesis/generated/chapter5/limits_hard_table.tex",
+        csv="thesis/generated/chapter5/limits_hard_table.csv",
+    params:
+        # every applied constraint kind violated by at most this (SI units; CoP rows in N m)
+        tolerance=1.0e-6,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter5/limits_hard_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter5/limits_hard_table.tsv"
+    script:
+        "../scripts/tables/limits_hard_table.py"

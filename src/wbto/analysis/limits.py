@@ -24,7 +24,12 @@ contiguous run (marked ``"source": "json"``; it can flag a reserve the npz would
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+
+from . import latex
+from .io import load_json, load_npz
 
 KINDS = ("joint_position", "joint_velocity", "torque")
 
@@ -158,3 +163,51 @@ def _classify_json(meta: dict, reserve_ms: float) -> dict:
 def counts(plan: dict) -> bool:
     """Whether a plan counts in the system-limit table: converged and its task achieved."""
     return plan.get("status") == "converged" and plan.get("task_achieved") is not False
+
+
+# ------------------------------------------------------------ sweep plans (tables)
+
+#: symbol of a swept config leaf in the row label
+SYMBOLS = {"height": "h", "length": "l"}
+
+
+def sweep_of(meta: dict, path=None) -> dict:
+    """The ``sweep`` block of a solution JSON ({point, experiment, key, value}); without one,
+    parsed from the folder name ``{experiment}@{leaf}={value}`` of ``path`` (key ``jump.{leaf}``
+    assumed)."""
+    if meta.get("sweep"):
+        return dict(meta["sweep"])
+    point = Path(path).parent.name if path is not None else ""
+    if "@" not in point or "=" not in point:
+        raise ValueError(f"{path}: no 'sweep' block and not a sweep point folder ({point!r})")
+    experiment, rest = point.split("@", 1)
+    leaf, value = rest.split("=", 1)
+    return {"point": point, "experiment": experiment, "key": f"jump.{leaf}",
+            "value": float(value)}
+
+
+def point_label(sweep: dict) -> str:
+    """'vertical, $h = 0.20$\\,m' of a sweep block (experiment without the 'jump_' prefix, the
+    symbol of the swept leaf, the value in m)."""
+    motion = str(sweep["experiment"])
+    motion = motion[len("jump_"):] if motion.startswith("jump_") else motion
+    leaf = str(sweep["key"]).rsplit(".", 1)[-1]
+    symbol = SYMBOLS.get(leaf, "\\text{" + latex.escape(leaf) + "}")
+    return f"{latex.escape(motion)}, ${symbol} = {float(sweep['value']):.2f}$\\,m"
+
+
+def load_plans(json_paths, npz_paths=()) -> list:
+    """(robot, sweep block, meta, arrays) of solution JSON paths; the npz of the same stem in
+    ``npz_paths`` (or next to the JSON) when present, else None (classified from the JSON)."""
+    npz = {Path(p).with_suffix(""): p for p in npz_paths}
+    plans = []
+    for path in json_paths:
+        p = Path(path)
+        meta = load_json(p)
+        arrays_path = npz.get(p.with_suffix(""))
+        if arrays_path is None and p.with_suffix(".npz").exists():
+            arrays_path = p.with_suffix(".npz")
+        arrays = load_npz(arrays_path) if arrays_path is not None else None
+        robot = (meta.get("robot") or {}).get("name") or p.parent.parent.name
+        plans.append((robot, sweep_of(meta, p), meta, arrays))
+    return plans

@@ -12,41 +12,14 @@ not count: its cells carry a dagger. Rows: robot (input order), then experiment 
 then the swept value. No run times (byte-identical rebuilds).
 """
 import logging
-from pathlib import Path
 
 from wbto.analysis import latex, limits, sidecar
-from wbto.analysis.io import load_json, load_npz, log_of, logged
+from wbto.analysis.io import log_of, logged
+from wbto.analysis.limits import load_plans, point_label
 
 HEADER = ["robot", "motion", "joint position", "joint velocity", "torque", "plan"]
-#: symbol of a swept config leaf in the row label
-SYMBOLS = {"height": "h", "length": "l"}
 DAGGER = "$^\\dagger$"
 log = logging.getLogger("wbto.tables.limits")
-
-
-def sweep_of(meta: dict, path=None) -> dict:
-    """The ``sweep`` block of a solution JSON ({point, experiment, key, value}); without one,
-    parsed from the folder name ``{experiment}@{leaf}={value}`` of ``path`` (key ``jump.{leaf}``
-    assumed)."""
-    if meta.get("sweep"):
-        return dict(meta["sweep"])
-    point = Path(path).parent.name if path is not None else ""
-    if "@" not in point or "=" not in point:
-        raise ValueError(f"{path}: no 'sweep' block and not a sweep point folder ({point!r})")
-    experiment, rest = point.split("@", 1)
-    leaf, value = rest.split("=", 1)
-    return {"point": point, "experiment": experiment, "key": f"jump.{leaf}",
-            "value": float(value)}
-
-
-def point_label(sweep: dict) -> str:
-    """'vertical, $h = 0.20$\\,m' of a sweep block (experiment without the 'jump_' prefix, the
-    symbol of the swept leaf, the value in m)."""
-    motion = str(sweep["experiment"])
-    motion = motion[len("jump_"):] if motion.startswith("jump_") else motion
-    leaf = str(sweep["key"]).rsplit(".", 1)[-1]
-    symbol = SYMBOLS.get(leaf, "\\text{" + latex.escape(leaf) + "}")
-    return f"{latex.escape(motion)}, ${symbol} = {float(sweep['value']):.2f}$\\,m"
 
 
 def limit_cell(result: dict) -> str:
@@ -98,23 +71,6 @@ def limits_table(rows: list, reserve_ms: float = 50.0, at_limit_fraction: float 
                "not meet its task and does not count.")
     return "\n".join(["\\begin{table}[htbp]", "\\centering", "\\small", body,
                       f"\\caption{{{caption}}}", "\\label{tab:jump:limits}", "\\end{table}"])
-
-
-def load_plans(json_paths, npz_paths=()) -> list:
-    """(robot, sweep block, meta, arrays) of solution JSON paths; the npz of the same stem in
-    ``npz_paths`` (or next to the JSON) when present, else None (classified from the JSON)."""
-    npz = {Path(p).with_suffix(""): p for p in npz_paths}
-    plans = []
-    for path in json_paths:
-        p = Path(path)
-        meta = load_json(p)
-        arrays_path = npz.get(p.with_suffix(""))
-        if arrays_path is None and p.with_suffix(".npz").exists():
-            arrays_path = p.with_suffix(".npz")
-        arrays = load_npz(arrays_path) if arrays_path is not None else None
-        robot = (meta.get("robot") or {}).get("name") or p.parent.parent.name
-        plans.append((robot, sweep_of(meta, p), meta, arrays))
-    return plans
 
 
 def main(smk) -> None:
