@@ -63,6 +63,7 @@ CHAPTER = {exp: f"chapter{cfg['chapter']}" for exp, cfg in CFG["experiments"].it
 
 
 SWEEP_POINTS = CFG["sweeps"]  # [{point, experiment, key, value}] (wbto.pipeline.sweep)
+SWEEP_SOLVERS = list(config.get("sweep_solvers", ["penalty"]))
 EXPERIMENT_ID = "|".join(EXPERIMENTS)
 
 

@@ -13,6 +13,12 @@ validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo
 # the thesis's formulation (torque box only) and the table reads which limits its plan breaks;
 # mode constrained makes them hard (is a jump possible within every limit?). Add a value for a
 # finer grid.
+# Modes the sweep points are solved in. Mode constrained (every limit hard, the hard-limit table)
+# is not in the default build yet: from the penalty warm start, whose joint velocities exceed the
+# limits by up to 4 rad/s, each point ran more than 10 min in its augmented-Lagrangian phase
+# (measured on RH5 forward jumps, l = 0.1 and 0.4 m). Add `constrained` to build it
+# (docs/sweeps.md); continuation from the neighbouring point is the planned remedy.
+sweep_solvers: [penalty]
 sweeps:
   jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30],            # (m)
                   limits: [joint_position, joint_velocity]}

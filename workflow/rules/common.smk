@@ -129,10 +129,10 @@ def chapter_targets(chapter):
         targets += expand("thesis/generated/chapter5/{experiment}_table.tex", experiment=jumps)
         targets.append("thesis/generated/chapter5/macros.tex")
     if chapter == 5 and ROBOTS and SWEEP_POINTS:  # the system-limit study (config `sweeps`)
-        targets += [
-            "thesis/generated/chapter5/limits_table.tex",
-            "thesis/generated/chapter5/limits_hard_table.tex",
-        ]
+        if "penalty" in SWEEP_SOLVERS:
+            targets.append("thesis/generated/chapter5/limits_table.tex")
+        if "constrained" in SWEEP_SOLVERS:
+            targets.append("thesis/generated/chapter5/limits_hard_table.tex")
     if chapter == 6 and ROBOTS and CONTROLLERS:
         targets += expand(
             "figures/chapter6/{robot}/{experiment}/{name}.pdf",
