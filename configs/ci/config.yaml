@@ -12,6 +12,8 @@ experiments: [jump_vertical, jump_forward]
 solvers: [penalty, constrained]
 controllers: [pd, feedback]
 validation_solver: penalty
+sweeps: null                 # no system-limit sweep (null: a mapping here would be merged into
+                             # config.yaml's, not replace it)
 figures:
   tracking_joints: 4
   dpi: 150
