@@ -222,3 +222,34 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
     no_limits = meta()
     del no_limits["max_violation"]["joint_position"]
     assert not hard_table.point_result(no_limits, 1e-6)["feasible"]
+
+
+@pytest.fixture(scope="module")
+def sweep_figure():
+    spec = importlib.util.spec_from_file_location(
+        "wbto_fig_limit_sweep", ROOT / "workflow/scripts/figures/limit_sweep.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_sweep_figure_series_pick_the_most_loaded_joints(sweep_figure):
+    """Peak |qd| / v_limit over all knots and peak |tau| / tau_limit over running knots; the
+    most loaded joints over the points of one experiment, in the order of the swept value."""
+    def point(value, peak_v, peak_tau, status="converged"):
+        meta, arrays = plan()
+        meta["status"] = status
+        nq = 7 + NU
+        arrays["xs"][3, nq + 6 + 1] = peak_v          # joint 1's velocity
+        arrays["us"][2, 2] = peak_tau                 # joint 2's torque (a running knot)
+        sweep = {"point": f"jump_vertical@height={value:g}", "experiment": "jump_vertical",
+                 "key": "jump.height", "value": value}
+        return ("talos", sweep, meta, arrays)
+    plans = [point(0.2, 2 * VLIM[1], 0.5 * TAU[2], "max_iterations"), point(0.05, 0.5 * VLIM[1],
+                                                                            0.25 * TAU[2])]
+    series = sweep_figure.sweep_series(plans, top=1)["jump_vertical"]
+    assert series["values"] == [0.05, 0.2] and series["counts"] == [True, False]
+    (name_v, fr_v), = series["top"]["velocity"].items()
+    (name_t, fr_t), = series["top"]["torque"].items()
+    assert np.allclose(fr_v, [0.5, 2.0]) and np.allclose(fr_t, [0.25, 0.5])
+    assert name_v != name_t

@@ -42,6 +42,17 @@ def sweep_solutions(solver, ext="json"):
     )
 
 
+def robot_sweep_solutions(robot, solver, ext="json"):
+    """Solutions of one robot's sweep points in mode ``solver``."""
+    return expand(
+        "data/solutions/{robot}/{point}/{solver}.{ext}",
+        robot=robot,
+        point=[p["point"] for p in SWEEP_POINTS],
+        solver=solver,
+        ext=ext,
+    )
+
+
 def cfg_path(kind, name):
     """Path of a robot/experiment/solver/controller config."""
     return f"{CONFIGS}/{kind}/{name}.yaml"
@@ -131,6 +142,9 @@ def chapter_targets(chapter):
     if chapter == 5 and ROBOTS and SWEEP_POINTS:  # the system-limit study (config `sweeps`)
         if "penalty" in SWEEP_SOLVERS:
             targets.append("thesis/generated/chapter5/limits_table.tex")
+            targets += expand(
+                "figures/chapter5/{robot}/limit_sweep/limit_sweep.pdf", robot=ROBOTS
+            )
         if "constrained" in SWEEP_SOLVERS:
             targets.append("thesis/generated/chapter5/limits_hard_table.tex")
     if chapter == 6 and ROBOTS and CONTROLLERS:

@@ -306,3 +306,26 @@ rule fig_cop_compare:
         "logs/benchmarks/figures/chapter4/{robot}/cop_compare{suffix}.tsv"
     script:
         "../scripts/figures/cop_compare.py"
+
+
+rule fig_limit_sweep:
+    """Chapter 5: peak joint velocity and torque over the sweep (fractions of the limits) of
+    the most loaded joints, per robot (penalty plans of the sweep points)."""
+    input:
+        solutions=lambda w: robot_sweep_solutions(w.robot, "penalty"),
+        arrays=lambda w: robot_sweep_solutions(w.robot, "penalty", "npz"),
+        code=["workflow/scripts/figures/limit_sweep.py", *CODE_ANALYSIS],
+    output:
+        pdf="figures/chapter5/{robot}/limit_sweep/limit_sweep.pdf",
+        json="figures/chapter5/{robot}/limit_sweep/limit_sweep.json",
+    params:
+        top=3,  # joints per experiment and kind
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/chapter5/{robot}/limit_sweep.log",
+    benchmark:
+        "logs/benchmarks/figures/chapter5/{robot}/limit_sweep.tsv"
+    script:
+        "../scripts/figures/limit_sweep.py"
