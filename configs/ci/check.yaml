@@ -35,5 +35,6 @@ thesis:
     - "chapter5/jump_obstacles_table.tex"
     - "chapter5/limits_table.tex"        # the CI profile has no `sweeps`
     - "chapter5/limits_hard_table.tex"
+    - "*/limit_sweep/*"
   allowed_missing_without_rh5:
     - "*/rh5/*"
