@@ -1,4 +1,5 @@
 """Shared fixtures: robots and problem descriptions from the project's own configs."""
+import importlib.util
 from pathlib import Path
 
 import pytest
@@ -7,6 +8,15 @@ import yaml
 from wbto.robots import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_script(path: str, name: str):
+    """The workflow script at ``path`` (relative to the project root) imported as module
+    ``name`` (its ``if "snakemake" in globals()`` entry point does not run)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def config(kind: str, name: str) -> dict:

@@ -2,7 +2,6 @@
 
 Fast: no solving, no Snakemake; sidecars, CSVs and PNGs are made in tmp_path.
 """
-import importlib.util
 import json
 import shutil
 from pathlib import Path
@@ -14,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+from conftest import load_script  # noqa: E402
 from wbto.analysis import sidecar  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -21,10 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def check():
-    spec = importlib.util.spec_from_file_location("wbto_ci_check", ROOT / "workflow/ci/check.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("workflow/ci/check.py", "wbto_ci_check")
 
 
 def _sidecar(path, peak=123.456789):

@@ -2,12 +2,12 @@
 (workflow/scripts/tables/limits_table.py) on hand-made solutions (no solver run): the 50 ms
 reserve rule on contiguous runs, impulse knots, exceeded velocity / position limits, the
 agreement with a real saved solution's ``limit_excess``, and the table cells."""
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import load_script
 from wbto.analysis.io import load_solution
 from wbto.analysis import limits
 from wbto.analysis.limits import classify, longest_runs_ms
@@ -141,11 +141,7 @@ def test_agrees_with_saved_limit_excess(robot):
 
 @pytest.fixture(scope="module")
 def table():
-    spec = importlib.util.spec_from_file_location(
-        "wbto_table_limits", ROOT / "workflow/scripts/tables/limits_table.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("workflow/scripts/tables/limits_table.py", "wbto_table_limits")
 
 
 def test_table_cells_of_three_points(table, tmp_path):
@@ -184,11 +180,7 @@ def test_table_cells_of_three_points(table, tmp_path):
 
 @pytest.fixture(scope="module")
 def hard_table():
-    spec = importlib.util.spec_from_file_location(
-        "wbto_table_limits_hard", ROOT / "workflow/scripts/tables/limits_hard_table.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("workflow/scripts/tables/limits_hard_table.py", "wbto_table_limits_hard")
 
 
 def test_hard_limit_table_feasible_or_verdict(hard_table):
@@ -226,11 +218,7 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
 
 @pytest.fixture(scope="module")
 def sweep_figure():
-    spec = importlib.util.spec_from_file_location(
-        "wbto_fig_limit_sweep", ROOT / "workflow/scripts/figures/limit_sweep.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("workflow/scripts/figures/limit_sweep.py", "wbto_fig_limit_sweep")
 
 
 def test_sweep_figure_series_pick_the_most_loaded_joints(sweep_figure):

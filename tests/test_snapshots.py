@@ -1,12 +1,12 @@
 """Motion snapshots: offscreen rendering of a plan (wbto.simulation.render) and the figure
 script's composition, including its path without GL (workflow/scripts/figures/snapshots.py)."""
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import conftest
 from wbto.analysis import plotting, sidecar
 from wbto.simulation import render
 
@@ -15,11 +15,7 @@ WIDTH, HEIGHT = 64, 48
 
 
 def load_script():
-    spec = importlib.util.spec_from_file_location(
-        "wbto_fig_snapshots", ROOT / "workflow/scripts/figures/snapshots.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return conftest.load_script("workflow/scripts/figures/snapshots.py", "wbto_fig_snapshots")
 
 
 def tiny_plan(robot, knots: int = 3, impulse=None) -> dict:

@@ -1,7 +1,6 @@
 """Chapter 4 walk figures (workflow/scripts/figures/{task_space,joint_kinematics,cop_compare}.py)
 on a tiny synthetic walk: each runs, marks a plan that did not converge and writes a sidecar with
 the expected keys."""
-import importlib.util
 import json
 from pathlib import Path
 from types import SimpleNamespace
@@ -9,6 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+import conftest
 from wbto.analysis import plotting, sidecar
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -18,11 +18,7 @@ SOLE = {"length": 0.2, "width": 0.1}
 
 
 def load_script(name):
-    spec = importlib.util.spec_from_file_location(
-        f"wbto_fig_{name}", ROOT / f"workflow/scripts/figures/{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return conftest.load_script(f"workflow/scripts/figures/{name}.py", f"wbto_fig_{name}")
 
 
 def tiny_walk() -> tuple:

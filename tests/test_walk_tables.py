@@ -2,7 +2,6 @@
 chapter4_macros}.py) on small synthetic solution dicts: the cells, the merged rows, the honest
 status of a plan that did not converge, and a macros file that defines every macro once with a
 valid name (and every macro that the walking chapter prints)."""
-import importlib.util
 import re
 from pathlib import Path
 
@@ -10,16 +9,14 @@ import numpy as np
 import pytest
 import yaml
 
+import conftest
+
 ROOT = Path(__file__).resolve().parents[1]
 WALKS = ["walk_static", "walk_dynamic", "walk_dynamic_cop50"]
 
 
 def load_script(name):
-    spec = importlib.util.spec_from_file_location(f"wbto_table_{name}",
-                                                  ROOT / f"workflow/scripts/tables/{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return conftest.load_script(f"workflow/scripts/tables/{name}.py", f"wbto_table_{name}")
 
 
 @pytest.fixture(scope="module")

@@ -211,3 +211,15 @@ def load_plans(json_paths, npz_paths=()) -> list:
         robot = (meta.get("robot") or {}).get("name") or p.parent.parent.name
         plans.append((robot, sweep_of(meta, p), meta, arrays))
     return plans
+
+
+def order_plans(plans: list) -> list:
+    """``plans`` (as :func:`load_plans`) ordered by robot and experiment (in the order of their
+    first appearance) and then by the swept value."""
+    robots, experiments = [], []
+    for robot, sweep, _, _ in plans:
+        robots += [robot] if robot not in robots else []
+        experiments += [sweep["experiment"]] if sweep["experiment"] not in experiments else []
+    return sorted(plans, key=lambda p: (robots.index(p[0]), experiments.index(p[1]["experiment"]),
+                                        float(p[1]["value"])))
+

@@ -12,6 +12,7 @@ import csv
 import io
 import json
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -85,6 +86,13 @@ def plan_warning(meta: dict, label: str = "") -> str:
         errors = meta.get("task_errors")
         parts.append("TASK NOT ACHIEVED" + (f" ({_errors_text(errors)})" if errors else ""))
     return f"\n[{label + ': ' if label else ''}{'; '.join(parts)}]"
+
+
+def plan_warning_wrapped(meta: dict, width: int) -> str:
+    """:func:`plan_warning` (without label) wrapped to lines of at most ``width`` characters,
+    for a figure title; '' for a plan that counts."""
+    text = plan_warning(meta).strip()
+    return "\n" + "\n".join(textwrap.wrap(text, width)) if text else ""
 
 
 def _errors_text(errors) -> str:

@@ -34,9 +34,9 @@ import numpy as np
 import pinocchio as pin
 
 from ..robots import Robot
-from .terms import (control_term, free_velocity_indices, piecewise_linear, placement_term,
-                    quasi_static_torques, se3_dict, stability_terms, joint_limit_terms, state_term,
-                    state_weights, task_terms, term)
+from .terms import (control_term, dynamics_settings, joint_limit_terms, piecewise_linear,
+                    placement_term, quasi_static_torques, se3_dict, stability_terms, state_term,
+                    state_weights, task_terms, terminal_knot)
 
 GRAVITY = 9.81
 
@@ -123,23 +123,14 @@ def build_jump(robot: Robot, exp: dict) -> dict:
                        "knots": len(knots) - first, "contacts": contacts,
                        "impulse": bool(phase.get("impulse", False)),
                        "tasks": list(phase.get("tasks", []))})
-    rest_rows = free_velocity_indices(robot)
-    terminal = {"kind": "terminal", "terms": [
-        state_term("terminal_posture", x_target, state_weights(robot, exp["terminal_weights"]),
-                    weights["terminal"]),
-        term("terminal_rest", {"type": "velocity", "indices": rest_rows}, [1.0] * len(rest_rows),
-              weights["terminal_velocity"], role="penalty", kind="rest", equality=True)]}
+    terminal = terminal_knot(robot, exp, x_target)
     flight = [p for p in phases if not p["contacts"]]
     return {"x0": x0.tolist(), "dt": dt, "phases": phases, "knots": knots, "terminal": terminal,
             # quasi-static torques in support; zero in flight, where free fall needs no
             # internal torque to keep the posture
             "initial_guess": {"us": [(u_static if k["contacts"] else 0.0 * u_static).tolist()
                                      for k in knots if k["kind"] == "contact"]},
-            "torque_bounds": {"lower": (-robot.torque_limits).tolist(),
-                              "upper": robot.torque_limits.tolist()},
-            "baumgarte": {"alpha": float(exp["baumgarte"]["alpha"]),
-                          "beta": float(exp["baumgarte"]["beta"])},
-            "restitution": float(exp.get("restitution", 0.0)),
+            **dynamics_settings(robot, exp),
             "task": {"kind": "jump", "length": length, "height": height,
                      "flight_time": float(sum(p["knots"] for p in flight) * dt),
                      "landing": {f: se3_dict(M) for f, M in land.items()},

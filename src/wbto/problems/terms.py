@@ -182,3 +182,26 @@ def task_terms(robot: Robot, tasks, contacts, targets: dict, weights: dict, nu: 
                                              "matrix": A.tolist()},
                         [1.0] * A.shape[0], weights["rest_wrench"]) for f in contacts]
     return terms
+
+
+def terminal_knot(robot: Robot, exp: dict, x_target) -> dict:
+    """The terminal entry of a description: state cost towards ``x_target`` (``terminal``
+    weight, ``terminal_weights``) and the rest of the base and of every joint off the support
+    legs (role ``penalty``: an equality in mode constrained)."""
+    weights = exp["weights"]
+    rest_rows = free_velocity_indices(robot)
+    return {"kind": "terminal", "terms": [
+        state_term("terminal_posture", x_target, state_weights(robot, exp["terminal_weights"]),
+                   weights["terminal"]),
+        term("terminal_rest", {"type": "velocity", "indices": rest_rows}, [1.0] * len(rest_rows),
+             weights["terminal_velocity"], role="penalty", kind="rest", equality=True)]}
+
+
+def dynamics_settings(robot: Robot, exp: dict) -> dict:
+    """The description keys every builder shares: torque bounds, Baumgarte gains, restitution."""
+    return {"torque_bounds": {"lower": (-robot.torque_limits).tolist(),
+                              "upper": robot.torque_limits.tolist()},
+            "baumgarte": {"alpha": float(exp["baumgarte"]["alpha"]),
+                          "beta": float(exp["baumgarte"]["beta"])},
+            "restitution": float(exp.get("restitution", 0.0))}
+

@@ -36,9 +36,9 @@ import numpy as np
 import pinocchio as pin
 
 from ..robots import Robot
-from .terms import (control_term, free_velocity_indices, joint_limit_terms, placement_term,
+from .terms import (control_term, dynamics_settings, joint_limit_terms, placement_term,
                     quasi_static_torques, se3_dict, stability_terms, state_term, state_weights,
-                    task_terms, term)
+                    task_terms, term, terminal_knot)
 
 #: timings of ``walk.timing`` (s), in the order of the phases they time
 TIMINGS = ("initial", "single_support", "double_support", "final", "standing")
@@ -337,22 +337,13 @@ def build_walk(robot: Robot, exp: dict) -> dict:
                            "swing": ph.swing})
     final = stance_frame(current)
     x_target = placed_state(robot, final)
-    rest_rows = free_velocity_indices(robot)
-    terminal = {"kind": "terminal", "terms": [
-        state_term("terminal_posture", x_target, state_weights(robot, exp["terminal_weights"]),
-                   weights["terminal"]),
-        term("terminal_rest", {"type": "velocity", "indices": rest_rows}, [1.0] * len(rest_rows),
-             weights["terminal_velocity"], role="penalty", kind="rest", equality=True)]}
+    terminal = terminal_knot(robot, exp, x_target)
     start = stance_frame(placements[0])
     travel = final.translation - start.translation
     return {"x0": robot.x_nominal.tolist(), "dt": dt, "phases": out_phases, "knots": knots,
             "terminal": terminal,
             "initial_guess": {"us": [u.tolist() for u in guess]},
-            "torque_bounds": {"lower": (-robot.torque_limits).tolist(),
-                              "upper": robot.torque_limits.tolist()},
-            "baumgarte": {"alpha": float(exp["baumgarte"]["alpha"]),
-                          "beta": float(exp["baumgarte"]["beta"])},
-            "restitution": float(exp.get("restitution", 0.0)),
+            **dynamics_settings(robot, exp),
             "task": {"kind": "walk", "step_height": height, "swing_profile": profile,
                      "com_reference": walk.get("com_reference", "none"),
                      "footsteps": footsteps,

@@ -12,7 +12,6 @@ much, and the ZMP's largest signed distance from the support polygon (convex hul
 contact; > 0 outside) and from the hull of the CoP regions. Reads the solution npz/json (and the
 robot config for the sole rotations) only.
 """
-import textwrap
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -144,8 +143,7 @@ def zmp_text(distance: dict) -> str:
 
 def warning(meta: dict, width: int = 55) -> str:
     """The title line(s) of a plan that did not converge / achieve its task, wrapped."""
-    text = sidecar.plan_warning(meta).strip()
-    return "\n" + "\n".join(textwrap.wrap(text, width)) if text else ""
+    return sidecar.plan_warning_wrapped(meta, width)
 
 
 def cop_compare_figure(runs: list) -> tuple:

@@ -11,7 +11,6 @@ samples beyond the limits and the smallest distance to the position / velocity l
 beyond). Reads the solution npz/json only.
 """
 import re
-import textwrap
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -136,8 +135,7 @@ def joint_kinematics_figure(arrays: dict, meta: dict, pattern: str = DEFAULT_JOI
 
 def warning(meta: dict, width: int = 110) -> str:
     """The title line(s) of a plan that did not converge / achieve its task, wrapped."""
-    text = sidecar.plan_warning(meta).strip()
-    return "\n" + "\n".join(textwrap.wrap(text, width)) if text else ""
+    return sidecar.plan_warning_wrapped(meta, width)
 
 
 def main(smk) -> None:

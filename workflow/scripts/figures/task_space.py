@@ -9,7 +9,6 @@ the extrema of every plotted series, the phase durations, the touchdown times, t
 and the soles' largest speed while in contact (0 for a sole that does not slip). Reads the
 solution npz/json only.
 """
-import textwrap
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -120,8 +119,7 @@ def task_space_figure(arrays: dict, meta: dict) -> tuple:
 
 def warning(meta: dict, width: int = 120) -> str:
     """The title line(s) of a plan that did not converge / achieve its task, wrapped."""
-    text = sidecar.plan_warning(meta).strip()
-    return "\n" + "\n".join(textwrap.wrap(text, width)) if text else ""
+    return sidecar.plan_warning_wrapped(meta, width)
 
 
 def main(smk) -> None:

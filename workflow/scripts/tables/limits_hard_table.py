@@ -11,7 +11,7 @@ closes the table (bisection between grid points is not done here). No run times.
 """
 import logging
 
-from wbto.analysis import latex, sidecar
+from wbto.analysis import latex, limits, sidecar
 from wbto.analysis.io import log_of, logged
 from wbto.analysis.limits import load_plans, point_label
 
@@ -37,12 +37,7 @@ def point_result(meta: dict, tolerance: float) -> dict:
 
 def hard_rows(plans: list, tolerance: float) -> tuple:
     """(rows, largest feasible value per (robot, experiment)) of ``plans`` (as load_plans)."""
-    robots, experiments = [], []
-    for robot, sweep, _, _ in plans:
-        robots += [robot] if robot not in robots else []
-        experiments += [sweep["experiment"]] if sweep["experiment"] not in experiments else []
-    order = sorted(plans, key=lambda p: (robots.index(p[0]), experiments.index(p[1]["experiment"]),
-                                         float(p[1]["value"])))
+    order = limits.order_plans(plans)
     rows, largest = [], {}
     for robot, sweep, meta, _ in order:
         r = point_result(meta, tolerance)

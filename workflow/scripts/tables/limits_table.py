@@ -35,12 +35,7 @@ def limit_cell(result: dict) -> str:
 def limit_rows(plans: list, reserve_ms: float = 50.0, at_limit_fraction: float = 0.99) -> list:
     """Rows (cells as in HEADER) of ``plans``: a list of (robot, sweep block, meta, arrays or
     None), ordered by robot and experiment (first appearance) and then by the swept value."""
-    robots, experiments = [], []
-    for robot, sweep, _, _ in plans:
-        robots += [robot] if robot not in robots else []
-        experiments += [sweep["experiment"]] if sweep["experiment"] not in experiments else []
-    order = sorted(plans, key=lambda p: (robots.index(p[0]), experiments.index(p[1]["experiment"]),
-                                         float(p[1]["value"])))
+    order = limits.order_plans(plans)
     rows = []
     for robot, sweep, meta, arrays in order:
         result = limits.classify(meta, arrays, reserve_ms=reserve_ms,
