@@ -438,6 +438,8 @@ CASES = [
      "phases[3].contacts", ["among its contacts [left]"]),
     ("ballistic_in_contact", JV, phases(JV, [dict(G, duration="ballistic"), F, T, R, S]),
      "phases[0].duration", ["'ballistic'", "only a flight phase"]),
+    ("motion_without_builder", JV, edit(JV, lambda d: (d.__setitem__("motion", "squat"))),
+     "motion", ["'squat'", "no problem builder", "jump"]),
     ("walk_without_walk_block", JV, edit(JV, lambda d: (d.__setitem__("motion", "walk"))),
      "walk", ["missing"]),
     ("walk_with_phases", JV, edit(JV, lambda d: (d.__setitem__("motion", "walk"),
