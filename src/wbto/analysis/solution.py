@@ -186,7 +186,9 @@ def jump_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
     apex = max(float(np.max(np.asarray(arrays[f"foot_{f}"])[:, 2])) for f in feet)
     landing = max((ft["placement_error_m"] for td in touchdown for ft in td["feet"].values()),
                   default=None)
-    return {"planned": {"length_m": task["length"], "height_m": task["height"],
+    extra = {"jumps": per_jump(desc, arrays, feet)} if desc.get("segments") else {}
+    return {**extra,
+            "planned": {"length_m": task["length"], "height_m": task["height"],
                         "flight_time_s": task["flight_time"]},
             "flight_time_s": float(dts[airborne].sum()),
             "apex_height_m": apex,
@@ -197,6 +199,33 @@ def jump_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
             "velocity_limit_exceeded": over,
             "largest_velocity_excess": (max(over.items(), key=lambda kv: kv[1]) if over
                                         else None)}
+
+
+def per_jump(desc: dict, arrays: dict, feet) -> list:
+    """Per jump of a sequence (``segments``): the apex of the soles during its flight (m), the
+    horizontal displacement of the soles (m, mean over the feet) from the jump's first knot to
+    its touchdown knot and its flight time (s)."""
+    out = []
+    dts = np.diff(np.asarray(arrays["t"], float))
+    for seg in desc["segments"]:
+        first, last = int(seg["first_knot"]), int(seg["first_knot"]) + int(seg["knots"])
+        phases = [p for p in desc["phases"] if first <= p["first_knot"] < last]
+        flight = [k for p in phases if not p["contacts"]
+                  for k in range(p["first_knot"], p["first_knot"] + p["knots"])]
+        impacts = [p["first_knot"] for p in phases if p["impulse"]]
+        entry = {"segment": seg["name"], "apex_height_m": None, "landing_displacement_m": None,
+                 "flight_time_s": float(dts[flight].sum()) if flight else 0.0}
+        if flight:
+            entry["apex_height_m"] = max(float(np.max(np.asarray(arrays[f"foot_{f}"])
+                                                      [flight[0]:flight[-1] + 2, 2]))
+                                         for f in feet)
+        if impacts:
+            k = impacts[0]
+            entry["landing_displacement_m"] = float(np.mean(
+                [np.asarray(arrays[f"foot_{f}"])[k, 0] - np.asarray(arrays[f"foot_{f}"])[first, 0]
+                 for f in feet]))
+        out.append(entry)
+    return out
 
 
 def walk_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
@@ -310,19 +339,24 @@ def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tupl
     task = desc.get("task") or {}
     if task.get("kind") == "jump":
         jump = meta.get("jump") or {}
-        height = float(task["height"])
+        height, length = float(task["height"]), float(task["length"])
         apex = jump.get("apex_height_m")
+        if jump.get("jumps"):  # a sequence: the jump farthest from the request counts
+            apexes = [j["apex_height_m"] for j in jump["jumps"]]
+            apex = None if None in apexes else max(apexes, key=lambda a: abs(a - height))
         errors["apex_height_m"] = _entry(apex, height, APEX_RELATIVE_TOLERANCE * height,
                                          _within(apex, height, APEX_RELATIVE_TOLERANCE * height),
                                          "m")
         touchdown = meta.get("touchdown") or []
         disp = None
-        if touchdown and arrays is not None:
+        if jump.get("jumps"):
+            disps = [j["landing_displacement_m"] for j in jump["jumps"]]
+            disp = None if None in disps else max(disps, key=lambda d: abs(d - length))
+        elif touchdown and arrays is not None:
             k = touchdown[0]["knot"]
             feet = list(touchdown[0]["feet"])
             disp = float(np.mean([np.asarray(arrays[f"foot_{f}"])[k, 0]
                                   - np.asarray(arrays[f"foot_{f}"])[0, 0] for f in feet]))
-        length = float(task["length"])
         errors["landing_displacement_m"] = _entry(disp, length, LANDING_TOLERANCE_M,
                                                   _within(disp, length, LANDING_TOLERANCE_M),
                                                   "m")

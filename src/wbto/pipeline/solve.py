@@ -24,6 +24,7 @@ from ..simulation.physics_check import newton_euler_residual
 from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
 from ..solvers.qp_backend import BUILD as QP_BUILD
 from .io import atomic_write, portable_path, write_json, write_npz, write_timing
+from .sequence import solve_sequence
 
 MODES = ("penalty", "constrained")
 PENALTY_CONFIG = Path(__file__).resolve().parents[3] / "configs" / "solvers" / "penalty.yaml"
@@ -222,6 +223,10 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         meta["walk"] = walk_report(robot, desc, arrays, meta["touchdown"])
     if desc.get("sweep"):  # a sweep point (wbto.pipeline.sweep)
         meta["sweep"] = desc["sweep"]
+    if getattr(result, "segments", None):  # a sequence (wbto.pipeline.sequence)
+        meta["sequence"] = result.segments
+    if desc.get("scene"):  # obstacles: the simulator and the checks put them in the scene
+        meta["scene"] = desc["scene"]
     physics = newton_euler_residual(robot, arrays)
     physics.pop("per_knot_relative", None)
     meta["physics_check"] = physics
@@ -258,6 +263,10 @@ def fallback_results(desc, solver_cfg, problem, result, error) -> tuple:
             "analysis_error": f"{type(error).__name__}: {error}"}
     if desc.get("sweep"):
         meta["sweep"] = desc["sweep"]
+    if getattr(result, "segments", None):
+        meta["sequence"] = result.segments
+    if desc.get("scene"):
+        meta["scene"] = desc["scene"]
     if getattr(result, "warm_start", None):
         meta["warm_start"] = result.warm_start
     if getattr(result, "feasibility", None):
@@ -382,7 +391,11 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     if solver_cfg["name"] == "constrained" and warm_start_solution and \
             solver_cfg.get("warm_start", "penalty") == "penalty":
         warm = load_warm_start(*warm_start_solution, desc)
-    robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg, warm)
+    if desc.get("segments"):  # a sequence of problems (jump_obstacles), solved in order
+        robot, problem, result = solve_sequence(desc, solve_description, solver_cfg,
+                                                penalty_cfg, warm)
+    else:
+        robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg, warm)
     try:
         with np.errstate(all="ignore"):
             arrays, meta = results(desc, solver_cfg, robot, problem, result)

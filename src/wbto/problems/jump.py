@@ -37,6 +37,7 @@ from ..robots import Robot
 from .terms import (control_term, dynamics_settings, joint_limit_terms, piecewise_linear,
                     placement_term, quasi_static_torques, se3_dict, stability_terms, state_term,
                     state_weights, task_terms, terminal_knot)
+from .walk import swing_reference
 
 GRAVITY = 9.81
 
@@ -57,81 +58,174 @@ def phase_knots(phase: dict, dt: float, height: float) -> int:
     return n
 
 
+def swing_placement(start: pin.SE3, land: pin.SE3, height: float, s: float,
+                    profile: str) -> pin.SE3:
+    """Reference of a swing sole at fraction ``s`` of the flight: ``linear`` (the thesis's
+    piecewise-linear path through the apex half-way, ``height`` above the ground) or ``smooth``
+    (:func:`wbto.problems.walk.swing_reference`: the same height, horizontal progress with zero
+    speed at take-off and touchdown, so that the sole rises before it moves forward)."""
+    if profile == "smooth":
+        return swing_reference(start, land, height, s, "smooth")
+    apex = 0.5 * (start.translation + land.translation)
+    apex[2] += height
+    return pin.SE3(start.rotation, piecewise_linear(start.translation, apex, land.translation, s))
+
+
+def obstacle_boxes(exp: dict, start: dict, count: int, length: float) -> list:
+    """One box of ``obstacles.size`` per jump, centred half-way between the take-off and the
+    landing soles (their midpoint), standing on the ground: ``[{name, center, size}]`` (m)."""
+    size = [float(v) for v in exp["obstacles"]["size"]]
+    mid = np.mean([M.translation for M in start.values()], axis=0)
+    return [{"name": f"box{j + 1}",
+             "center": [float(mid[0] + (j + 0.5) * length), float(mid[1]), 0.5 * size[2]],
+             "size": size} for j in range(count)]
+
+
+def sole_box_distance(M: pin.SE3, length: float, width: float, box: dict) -> float:
+    """Signed distance (m) between the sole rectangle ``length`` x ``width`` at placement ``M``
+    (its axis-aligned bounding box: conservative for a turned sole) and an axis-aligned box
+    ``{center, size}`` on the ground; negative when the rectangle is inside the box (the depth
+    below its top)."""
+    corners = np.array([[sx * 0.5 * length, sy * 0.5 * width, 0.0]
+                        for sx in (-1, 1) for sy in (-1, 1)]) @ M.rotation.T + M.translation
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    c, h = np.array(box["center"], float), 0.5 * np.array(box["size"], float)
+    gap = np.maximum(np.maximum(c - h - hi, lo - (c + h)), 0.0)
+    if np.all(gap[:2] == 0.0) and lo[2] < c[2] + h[2]:
+        return float(lo[2] - (c[2] + h[2]))
+    return float(np.linalg.norm(gap))
+
+
+def check_clearance(robot: Robot, exp: dict, references: list, boxes: list) -> dict:
+    """Smallest distance (m) of the swing-sole references (``[(jump, foot, SE3)]``) to the boxes;
+    raises ``ValueError`` naming ``obstacles.clearance`` when it is below that value."""
+    need = float(exp["obstacles"]["clearance"])
+    worst = (np.inf, None, None)
+    for j, foot, M in references:
+        spec = robot.feet[foot]
+        for box in boxes:
+            d = sole_box_distance(M, spec.length, spec.width, box)
+            if d < worst[0]:
+                worst = (d, j, box["name"])
+    if worst[0] < need:
+        raise ValueError(
+            f"obstacles.clearance: the swing-sole reference of jump {worst[1] + 1} comes "
+            f"{worst[0]:.3f} m from {worst[2]} (negative: through it), less than the required "
+            f"{need:g} m; raise jump.height, lower obstacles.size[2] or use "
+            f"jump.swing_profile: smooth (now {exp['jump'].get('swing_profile', 'linear')})")
+    return {"min_distance_m": float(worst[0]), "jump": int(worst[1] + 1), "box": worst[2],
+            "required_m": need}
+
+
 def build_jump(robot: Robot, exp: dict) -> dict:
-    """Description (phases, knots, terms) of a jump experiment on ``robot``."""
+    """Description (phases, knots, terms) of a jump experiment on ``robot``.
+
+    With ``jump.count`` > 1 the jumps follow each other, jump ``j`` from the landing placement of
+    jump ``j - 1``; the description then lists them as ``segments`` (first knot, knots, the
+    nominal start state ``x0`` and the terminal entry of each), which the solve stage solves in
+    order, each from the previous final state (:mod:`wbto.pipeline.sequence`); phase names get
+    the prefix ``jump{j}_``. With ``obstacles`` a box stands half-way in each jump (``scene``)
+    and the swing-sole references must clear it (:func:`check_clearance`)."""
     model, dt = robot.model, float(exp["dt"])
     weights = exp["weights"]
     length, height = float(exp["jump"]["length"]), float(exp["jump"]["height"])
-    x0 = robot.x_nominal
+    count = int(exp["jump"].get("count", 1))
+    profile = exp["jump"].get("swing_profile", "linear")
+    x_nominal = robot.x_nominal
     data = model.createData()
     pin.framesForwardKinematics(model, data, robot.q_nominal)
-    start = {f: pin.SE3(data.oMf[robot.feet[f].frame_id]) for f in robot.feet}
-    shift = np.array([length, 0.0, 0.0])
-    land = {f: pin.SE3(M.rotation, M.translation + shift) for f, M in start.items()}
+    origin = {f: pin.SE3(data.oMf[robot.feet[f].frame_id]) for f in robot.feet}
+    com0 = pin.centerOfMass(model, data, robot.q_nominal)
     u_static = quasi_static_torques(robot, robot.q_nominal, list(robot.feet))
     w_posture = state_weights(robot, exp["posture_weights"])
-    x_target = x0.copy()
-    x_target[0] += length
-    targets = {"x": x_target, "land": land,
-               "com": pin.centerOfMass(model, data, robot.q_nominal) + shift}
     feet_names = sorted(robot.feet)
 
-    phases, knots = [], []
-    landed = False
-    for phase in exp["phases"]:
-        contacts = sorted(phase["contacts"])
-        first = len(knots)
-        if phase.get("impulse", False):
-            terms = [state_term("posture", x0,
-                                 state_weights(robot, exp["touchdown_weights"]),
-                                 weights["touchdown_posture"])]
-            # thesis: translation only (1e8); mode constrained: the whole placement, r = 0
-            terms += [placement_term(f"touchdown_{f}", f, robot.feet[f].frame, land[f],
-                                      weights["touchdown_placement"],
-                                      weights=(1.0, 1.0, 1.0, 0.0, 0.0, 0.0), role="penalty",
-                                      kind="touchdown", equality=True) for f in contacts]
-            terms += stability_terms(robot, exp, contacts, weights, impulse=True)
-            knots.append({"kind": "impulse", "phase": phase["name"], "dt": 0.0,
-                          "contacts": contacts, "placements": {f: se3_dict(land[f])
-                                                               for f in contacts},
-                          "terms": terms})
-            landed = True
-        else:
-            n = phase_knots(phase, dt, height)
-            swing = [f for f in feet_names if f not in contacts]
-            ref = land if landed else start
-            tasks = phase.get("tasks", [])
-            for i in range(n):
-                terms = [state_term("posture", x0, w_posture, weights["posture"]),
-                         control_term(u_static, weights["torque"])]
-                s = i / n  # the landing placement is reached at the touchdown knot (s = 1)
-                for f in swing:
-                    apex = 0.5 * (start[f].translation + land[f].translation)
-                    apex[2] += height
-                    p = piecewise_linear(start[f].translation, apex, land[f].translation, s)
-                    terms.append(placement_term(f"foot_{f}", f, robot.feet[f].frame,
-                                                 pin.SE3(start[f].rotation, p),
-                                                 weights["foot_tracking"]))
-                terms += task_terms(robot, tasks, contacts, targets, weights, robot.nu)
-                terms += stability_terms(robot, exp, contacts, weights)
-                terms += joint_limit_terms(robot, exp, weights)
-                knots.append({"kind": "contact", "phase": phase["name"], "dt": dt,
-                              "contacts": contacts,
-                              "placements": {f: se3_dict(ref[f]) for f in contacts},
+    def moved(placements, distance):
+        return {f: pin.SE3(M.rotation, M.translation + np.array([distance, 0.0, 0.0]))
+                for f, M in placements.items()}
+
+    def shifted_state(distance):
+        x = x_nominal.copy()
+        x[0] += distance
+        return x
+
+    phases, knots, segments, references = [], [], [], []
+    for j in range(count):
+        start, land = moved(origin, j * length), moved(origin, (j + 1) * length)
+        x0, x_target = shifted_state(j * length), shifted_state((j + 1) * length)
+        targets = {"x": x_target, "land": land,
+                   "com": com0 + np.array([(j + 1) * length, 0.0, 0.0])}
+        prefix = f"jump{j + 1}_" if count > 1 else ""
+        seg_first = len(knots)
+        landed = False
+        for phase in exp["phases"]:
+            contacts = sorted(phase["contacts"])
+            first = len(knots)
+            if phase.get("impulse", False):
+                terms = [state_term("posture", x0,
+                                    state_weights(robot, exp["touchdown_weights"]),
+                                    weights["touchdown_posture"])]
+                # thesis: translation only (1e8); mode constrained: the whole placement, r = 0
+                terms += [placement_term(f"touchdown_{f}", f, robot.feet[f].frame, land[f],
+                                          weights["touchdown_placement"],
+                                          weights=(1.0, 1.0, 1.0, 0.0, 0.0, 0.0),
+                                          role="penalty", kind="touchdown", equality=True)
+                          for f in contacts]
+                terms += stability_terms(robot, exp, contacts, weights, impulse=True)
+                knots.append({"kind": "impulse", "phase": prefix + phase["name"], "dt": 0.0,
+                              "contacts": contacts, "placements": {f: se3_dict(land[f])
+                                                                   for f in contacts},
                               "terms": terms})
-        phases.append({"name": phase["name"], "first_knot": first,
-                       "knots": len(knots) - first, "contacts": contacts,
-                       "impulse": bool(phase.get("impulse", False)),
-                       "tasks": list(phase.get("tasks", []))})
-    terminal = terminal_knot(robot, exp, x_target)
+                landed = True
+            else:
+                n = phase_knots(phase, dt, height)
+                swing = [f for f in feet_names if f not in contacts]
+                ref = land if landed else start
+                tasks = phase.get("tasks", [])
+                for i in range(n):
+                    terms = [state_term("posture", x0, w_posture, weights["posture"]),
+                             control_term(u_static, weights["torque"])]
+                    s = i / n  # the landing placement is reached at the touchdown knot (s = 1)
+                    for f in swing:
+                        M = swing_placement(start[f], land[f], height, s, profile)
+                        references.append((j, f, M))
+                        terms.append(placement_term(f"foot_{f}", f, robot.feet[f].frame, M,
+                                                     weights["foot_tracking"]))
+                    terms += task_terms(robot, tasks, contacts, targets, weights, robot.nu)
+                    terms += stability_terms(robot, exp, contacts, weights)
+                    terms += joint_limit_terms(robot, exp, weights)
+                    knots.append({"kind": "contact", "phase": prefix + phase["name"], "dt": dt,
+                                  "contacts": contacts,
+                                  "placements": {f: se3_dict(ref[f]) for f in contacts},
+                                  "terms": terms})
+            phases.append({"name": prefix + phase["name"], "first_knot": first,
+                           "knots": len(knots) - first, "contacts": contacts,
+                           "impulse": bool(phase.get("impulse", False)),
+                           "tasks": list(phase.get("tasks", []))})
+        segments.append({"name": f"jump{j + 1}", "first_knot": seg_first,
+                         "knots": len(knots) - seg_first, "x0": x0.tolist(),
+                         "terminal": terminal_knot(robot, exp, x_target)})
+    land = moved(origin, count * length)
     flight = [p for p in phases if not p["contacts"]]
-    return {"x0": x0.tolist(), "dt": dt, "phases": phases, "knots": knots, "terminal": terminal,
-            # quasi-static torques in support; zero in flight, where free fall needs no
-            # internal torque to keep the posture
-            "initial_guess": {"us": [(u_static if k["contacts"] else 0.0 * u_static).tolist()
-                                     for k in knots if k["kind"] == "contact"]},
-            **dynamics_settings(robot, exp),
-            "task": {"kind": "jump", "length": length, "height": height,
-                     "flight_time": float(sum(p["knots"] for p in flight) * dt),
-                     "landing": {f: se3_dict(M) for f, M in land.items()},
-                     "com_target": targets["com"].tolist()}}
+    out = {"x0": x_nominal.tolist(), "dt": dt, "phases": phases, "knots": knots,
+           "terminal": segments[-1]["terminal"],
+           # quasi-static torques in support; zero in flight, where free fall needs no
+           # internal torque to keep the posture
+           "initial_guess": {"us": [(u_static if k["contacts"] else 0.0 * u_static).tolist()
+                                    for k in knots if k["kind"] == "contact"]},
+           **dynamics_settings(robot, exp),
+           "task": {"kind": "jump", "length": length, "height": height,
+                    "flight_time": float(sum(p["knots"] for p in flight) * dt),
+                    "landing": {f: se3_dict(M) for f, M in land.items()},
+                    "com_target": (com0 + np.array([count * length, 0.0, 0.0])).tolist()}}
+    if count > 1:
+        out["segments"] = segments
+        out["task"]["count"] = count
+        out["task"]["landings"] = [{f: se3_dict(M) for f, M in
+                                    moved(origin, (j + 1) * length).items()}
+                                   for j in range(count)]
+    if exp.get("obstacles"):
+        boxes = obstacle_boxes(exp, origin, count, length)
+        out["scene"] = {"boxes": boxes}
+        out["task"]["reference_clearance"] = check_clearance(robot, exp, references, boxes)
+    return out

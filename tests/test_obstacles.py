@@ -1,0 +1,153 @@
+"""jump_obstacles: the builder (a sequence of jumps, boxes half-way, references that clear
+them) and the solve of a sequence, each problem from the previous final state."""
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from conftest import ROOT, config
+from wbto.pipeline import generate, solve
+from wbto.pipeline.sequence import SequenceResult, segment_description
+from wbto.problems import build_problem
+from wbto.problems.jump import build_jump, sole_box_distance
+from wbto.robots import load_robot
+
+
+@pytest.fixture(scope="module")
+def obstacles(talos):
+    return build_jump(talos, config("experiments", "jump_obstacles"))
+
+
+def test_three_jumps_as_segments(obstacles):
+    """Three segments of 45 ground + 45 flight (h = 0.25 m) + touchdown + 25 recovery + 30
+    standing knots, phases prefixed per jump, each segment with its own terminal entry whose
+    target is 0.60 m farther."""
+    segs = obstacles["segments"]
+    assert [s["name"] for s in segs] == ["jump1", "jump2", "jump3"]
+    assert [s["first_knot"] for s in segs] == [0, 146, 292]
+    assert all(s["knots"] == 146 for s in segs) and len(obstacles["knots"]) == 438
+    flights = [p for p in obstacles["phases"] if not p["contacts"]]
+    assert [p["name"] for p in flights] == ["jump1_flight", "jump2_flight", "jump3_flight"]
+    assert all(p["knots"] == round(2 * np.sqrt(2 * 0.25 / 9.81) / 0.01) == 45 for p in flights)
+    x0 = [np.array(s["x0"]) for s in segs]
+    assert np.allclose(np.diff([x[0] for x in x0]), 0.60)
+    targets = [s["terminal"]["terms"][0]["residual"]["reference"][0] for s in segs]
+    assert np.allclose(np.array(targets) - np.array([x[0] for x in x0]), 0.60)
+    assert obstacles["terminal"] == segs[-1]["terminal"]
+
+
+def test_boxes_half_way_and_cleared(talos, obstacles):
+    """One 0.20 x 1.0 x 0.10 m box per jump, centred half-way between take-off and landing,
+    standing on the ground; every swing-sole reference stays at least `clearance` from it."""
+    data = talos.model.createData()
+    pin.framesForwardKinematics(talos.model, data, talos.q_nominal)
+    mid = np.mean([data.oMf[f.frame_id].translation for f in talos.feet.values()], axis=0)
+    boxes = obstacles["scene"]["boxes"]
+    assert [b["name"] for b in boxes] == ["box1", "box2", "box3"]
+    for j, box in enumerate(boxes):
+        assert box["size"] == [0.20, 1.00, 0.10]
+        assert box["center"] == pytest.approx([mid[0] + 0.6 * j + 0.3, mid[1], 0.05])
+    distances = []
+    for knot in obstacles["knots"]:
+        for term in knot["terms"]:
+            if term["name"].startswith("foot_"):
+                r = term["residual"]
+                M = pin.SE3(np.array(r["rotation"]), np.array(r["translation"]))
+                foot = talos.feet[r["foot"]]
+                distances.append(min(sole_box_distance(M, foot.length, foot.width, b)
+                                     for b in boxes))
+    assert len(distances) == 3 * 45 * 2
+    assert min(distances) == pytest.approx(obstacles["task"]["reference_clearance"]
+                                           ["min_distance_m"])
+    assert min(distances) >= 0.02
+
+
+def test_linear_reference_through_the_box_is_rejected(talos):
+    """The thesis's piecewise-linear path brings the toe into the box's near edge: the builder
+    names the key and the distance."""
+    exp = config("experiments", "jump_obstacles")
+    exp["jump"]["swing_profile"] = "linear"
+    with pytest.raises(ValueError, match=r"obstacles\.clearance: .* -0\.0\d+ m from box1"):
+        build_jump(talos, exp)
+
+
+def test_sole_box_distance():
+    box = {"center": [0.0, 0.0, 0.05], "size": [0.2, 1.0, 0.1]}
+    flat = lambda x, z: pin.SE3(np.eye(3), np.array([x, 0.0, z]))
+    assert sole_box_distance(flat(0.0, 0.13), 0.2, 0.1, box) == pytest.approx(0.03)
+    assert sole_box_distance(flat(0.0, 0.07), 0.2, 0.1, box) == pytest.approx(-0.03)
+    assert sole_box_distance(flat(0.25, 0.0), 0.2, 0.1, box) == pytest.approx(0.05)
+    assert sole_box_distance(flat(0.23, 0.13), 0.2, 0.1, box) == pytest.approx(np.hypot(0.03,
+                                                                                       0.03))
+
+
+def test_single_jumps_have_no_segments(talos):
+    desc = build_jump(talos, config("experiments", "jump_forward"))
+    assert "segments" not in desc and "scene" not in desc
+
+
+def test_segment_description_slices(obstacles):
+    seg = obstacles["segments"][1]
+    x0 = np.arange(len(obstacles["x0"]), dtype=float)
+    sub = segment_description(obstacles, seg, x0)
+    assert sub["knots"] == obstacles["knots"][146:292]
+    assert sub["x0"] == list(x0) and sub["terminal"] == seg["terminal"]
+    assert [p["first_knot"] for p in sub["phases"]] == [0, 45, 90, 91, 116]
+    assert [p["name"] for p in sub["phases"]][0] == "jump2_ground"
+    n_contact = sum(k["kind"] == "contact" for k in sub["knots"])
+    assert len(sub["initial_guess"]["us"]) == n_contact == 145
+    assert "segments" not in sub
+
+
+def test_sequence_result_joins_the_plans():
+    def result(x0, n, status="converged"):
+        xs = [np.full(2, x0 + i) for i in range(n + 1)]
+        return SimpleNamespace(status=status, xs=xs, us=[np.zeros(1)] * n,
+                               K=[np.zeros((1, 2))] * n, k=[np.zeros(1)] * n, iterations=3,
+                               cost=1.5, stop=1e-9, max_gap=0.0, message="ok",
+                               timings={"total": 1.0}, history=[{"iter": 0}], diagnostics={})
+    joined = SequenceResult(["a", "b"], [result(0, 3), result(3, 2, "max_iterations")])
+    assert len(joined.xs) == 6 and len(joined.us) == 5
+    assert [float(x[0]) for x in joined.xs] == [0, 1, 2, 3, 4, 5]
+    assert joined.status == "max_iterations" and joined.iterations == 6
+    assert joined.cost == 3.0 and joined.timings == {"total": 2.0}
+    assert [h["segment"] for h in joined.history] == ["a", "b"]
+
+
+def test_short_sequence_end_to_end(tmp_path):
+    """Two short forward jumps of 5 cm solved in sequence: the second problem starts from the
+    first one's final state (a continuous plan), both converge, each jump lands its length and
+    the joined plan passes the physics check."""
+    exp = config("experiments", "jump_obstacles")
+    ground, flight, touchdown, recovery, standing = exp["phases"]
+    exp["jump"].update(length=0.05, height=0.03, count=2)
+    exp.pop("obstacles")
+    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown,
+                     dict(recovery, duration=0.05), dict(standing, duration=0.05)]
+    (tmp_path / "exp.yaml").write_text(yaml.safe_dump(exp))
+    solver = dict(config("solvers", "penalty"), verbose=False, max_iterations=150)
+    (tmp_path / "penalty.yaml").write_text(yaml.safe_dump(solver))
+    cfg = ROOT / "configs"
+    generate.run(cfg / "config.yaml", cfg / "robots/talos.yaml", tmp_path / "exp.yaml",
+                 tmp_path / "p.json")
+    meta = solve.run(tmp_path / "p.json", tmp_path / "penalty.yaml", tmp_path / "s.npz",
+                     tmp_path / "s.json")
+    desc = json.loads((tmp_path / "p.json").read_text())
+    arrays = dict(np.load(tmp_path / "s.npz"))
+    assert [s["status"] for s in meta["sequence"]] == ["converged", "converged"]
+    n1 = desc["segments"][0]["knots"]
+    assert arrays["xs"].shape[0] == len(desc["knots"]) + 1
+    # the second problem started from the first one's last state: the rollout of the joined
+    # controls from x0 through both jumps reproduces the joined states
+    robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
+    problem = build_problem(desc, robot)
+    us = [u if s.nu else np.zeros(0) for u, s in zip(arrays["us"], problem.stages)]
+    assert np.max(np.abs(np.array(problem.rollout(us)) - arrays["xs"])) < 1e-8
+    assert arrays["us"].shape[0] == len(desc["knots"]) and n1 == len(desc["knots"]) // 2
+    jumps = meta["jump"]["jumps"]
+    assert [j["landing_displacement_m"] for j in jumps] == pytest.approx([0.05, 0.05], abs=0.01)
+    assert meta["physics_check"]["passed"]
+    assert meta["task_achieved"], {k: v for k, v in meta["task_errors"].items() if not v["ok"]}
