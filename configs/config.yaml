@@ -3,7 +3,8 @@
 # description is not on this machine (RH5 without WBTO_RH5_DIR or ../shared/robots/rh5) are skipped.
 # Override on the command line, e.g. `snakemake --config robots='[talos]'`.
 robots: [talos, rh5]
-experiments: [walk_static, walk_dynamic, walk_dynamic_cop50, jump_vertical, jump_forward]
+experiments: [walk_static, walk_dynamic, walk_dynamic_cop50, jump_vertical, jump_forward,
+              jump_obstacles]
 solvers: [penalty, constrained]
 controllers: [pd, feedback]
 validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo
@@ -24,6 +25,8 @@ sweeps:
                   limits: [joint_position, joint_velocity]}
   jump_forward: {key: jump.length, values: [0.10, 0.20, 0.30, 0.40, 0.50],             # (m)
                  limits: [joint_position, joint_velocity]}                  # at h = 0.10 m
+  jump_obstacles: {key: jump.length, values: [0.60],                 # 3 jumps, h = 0.25 m
+                   limits: [joint_position, joint_velocity]}
 figures:
   tracking_joints: 4             # number of key joints in mujoco_tracking.pdf
   dpi: 150

@@ -112,7 +112,7 @@ def test_shipped_sweeps_validate():
     points = validate_all(ROOT / "configs/config.yaml")["sweeps"]
     names = [p["point"] for p in points]
     assert "jump_vertical@height=0.3" in names and "jump_forward@length=0.5" in names
-    assert len(names) == 10
+    assert len(names) == 11 and "jump_obstacles@length=0.6" in names
 
 
 def test_each_point_is_its_own_target():
