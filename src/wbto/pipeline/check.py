@@ -5,14 +5,20 @@ writes ``data/checks/{robot}/{experiment}/{solver}.json`` (the keys of
 :func:`wbto.simulation.physics_check.newton_euler_residual` without the per-knot list, plus
 ``per_knot_relative``, identification and provenance keys). The check itself never raises on a
 failing plan: :func:`failure_message` tells the caller (the workflow script exits with it).
+
+With obstacles (``scene.boxes`` in the solution JSON) the check JSON also has ``obstacles``,
+the clearance of :func:`wbto.simulation.clearance.obstacle_clearance` (feet and shanks vs each
+box at every knot). A plan that passes through a box is flagged there (``passed: false``) and
+in the printed line, but that is not a failure of the check (:func:`failure_message`).
 """
 from __future__ import annotations
 
 import sys
 
-
 from ..analysis.io import load_npz
 from ..provenance import provenance
+from ..simulation.clearance import obstacle_clearance
+from ..simulation.mjcf import scene_boxes
 from ..simulation.physics_check import DEFAULT_TOLERANCE, newton_euler_residual
 from .io import write_json
 from .simulate import plan_inputs
@@ -41,7 +47,8 @@ def run(solution_npz, solution_json, robot_cfg_path, out_json, sim_cfg_path=None
         tolerance: float = DEFAULT_TOLERANCE) -> dict:
     """Check one solution; writes ``out_json`` (also when the check fails) and returns it."""
     meta, robot_cfg, robot, sim_cfg, _ = plan_inputs(solution_json, robot_cfg_path, sim_cfg_path)
-    check = newton_euler_residual(robot, load_arrays(solution_npz), sim_cfg, tolerance=tolerance)
+    arrays = load_arrays(solution_npz)
+    check = newton_euler_residual(robot, arrays, sim_cfg, tolerance=tolerance)
     result = {
         "robot": {"name": robot.name, "reduction": robot.reduction},
         "experiment": meta.get("experiment"),
@@ -50,6 +57,10 @@ def run(solution_npz, solution_json, robot_cfg_path, out_json, sim_cfg_path=None
         "plan_config_sha256": meta.get("config_sha256"),
         **check,
     }
+    boxes = scene_boxes(meta)
+    if boxes:
+        result["obstacles"] = obstacle_clearance(robot, arrays["xs"], boxes, sim_cfg,
+                                                 arrays.get("t"))
     result.update(provenance(robot_cfg, sim_cfg, {"tolerance": float(tolerance)}))
     write_json(out_json, result)
     print(f"[check_physics] {robot.name}/{result['experiment']}/{result['solver']}: base "
@@ -58,4 +69,21 @@ def run(solution_npz, solution_json, robot_cfg_path, out_json, sim_cfg_path=None
           f" N s ({check['impulse_base_relative']:.1e} m g dt), joints "
           f"{check['joint_residual_max_Nm']:.2e} N m: "
           f"{'passed' if check['passed'] else 'FAILED'}", file=sys.stderr, flush=True)
+    if boxes:
+        print(obstacle_line(result), file=sys.stderr, flush=True)
     return result
+
+
+def obstacle_line(result: dict) -> str:
+    """One line on the obstacle clearance of a check result (flagged, never a failure)."""
+    obs = result["obstacles"]
+    worst = min(((d["min_distance_m"], name, group, d["knot"])
+                 for name, groups in obs["boxes"].items() for group, d in groups.items()
+                 if d["min_distance_m"] is not None), default=None)
+    where = "" if worst is None else f" ({worst[1]}, {worst[2]}, knot {worst[3]})"
+    verdict = ("clear" if obs["passed"] else
+               f"FLAGGED: passes through a box at {obs['penetrating_knots']} knots "
+               f"(not a check failure)")
+    distance = "n/a" if obs["min_distance_m"] is None else f"{obs['min_distance_m']:.3f} m"
+    return (f"[check_physics] {result['robot']['name']}/{result['experiment']}/"
+            f"{result['solver']}: obstacle clearance {distance}{where}: {verdict}")

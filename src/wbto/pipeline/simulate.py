@@ -12,6 +12,7 @@ from wbto.config import load_config
 from wbto.provenance import provenance
 from wbto.robots import load_robot
 from wbto.robots.loader import PROJECT_ROOT
+from wbto.simulation.mjcf import scene_boxes
 from wbto.simulation.run import simulate_plan
 
 from .io import atomic_write, portable_path, write_timing
@@ -51,7 +52,8 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_np
     wall-clock time and real-time factor to ``timing_json``, when given).
 
     Returns the JSON summary. ``sim_cfg_path`` defaults to the ``simulation.yaml`` next to the
-    robot config's folder.
+    robot config's folder. The obstacle boxes of the solution JSON (``scene.boxes``) stand in
+    the MuJoCo scene; the summary then reports their contacts (``obstacle_contacts``).
     """
     meta, robot_cfg, robot, sim_cfg, sim_path = plan_inputs(solution_json, robot_cfg_path,
                                                             sim_cfg_path)
@@ -61,7 +63,8 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_np
     if status != "converged":
         print(f"[simulate] plan status is '{status}', simulating anyway", file=sys.stderr)
 
-    arrays, summary = simulate_plan(robot, plan, controller_cfg, sim_cfg)
+    arrays, summary = simulate_plan(robot, plan, controller_cfg, sim_cfg,
+                                    boxes=scene_boxes(meta))
 
     result = dict(summary)
     timing = {"real_time_factor": result.pop("real_time_factor", None),

@@ -11,7 +11,15 @@ absolute). Then, on the :class:`mujoco.MjSpec`:
   armature is set from ``robot.model.armature``;
 * all URDF geoms become visual only (no collisions); each foot gets a thin sole box (length x
   width of the sole rectangle, bottom face on the sole frame plane) and a ground plane is added:
-  the only contacts are sole-vs-floor;
+  without obstacles the only contacts are sole-vs-floor;
+* obstacles (``boxes``: the ``scene.boxes`` of a problem description, axis-aligned world boxes
+  ``{"name", "center" (3,) m, "size" (3,) full edge lengths m}``) become static world box geoms
+  ``obstacle_<name>``. They collide with the soles and with the URDF ``<collision>`` geoms of
+  each leg's shank (the bodies from the knee joint's child body down to, not including, the
+  foot) and foot (the subtree of the last joint above the sole: the foot link, the sole link
+  and its fixed children), which are then collision geoms too (bit 2) but still collide
+  neither with the floor nor with each other (:func:`leg_geoms` finds them by the kinematic
+  tree, see there). Without boxes nothing of this is added or changed;
 * one ``general`` actuator on each actuated joint, in the order of ``robot.actuated_joints``:
   unit gain, affine bias (zero until a controller sets its PD gains, see
   :meth:`wbto.simulation.controllers.Controller.configure`), unlimited ctrl and
@@ -21,7 +29,7 @@ from __future__ import annotations
 
 import re
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
@@ -33,8 +41,12 @@ SUPPORTED_MESH_EXTENSIONS = (".stl", ".obj", ".msh")
 FREE_JOINT_NAME = "root_freejoint"
 FLOOR_NAME = "floor"
 
-# geom collision bits: soles collide with the floor only
+OBSTACLE_PREFIX = "obstacle_"
+
+# geom collision bits: soles collide with the floor (and obstacles); leg geoms with obstacles only
 _SOLE_CONTYPE, _FLOOR_CONAFFINITY = 1, 1
+_LEG_CONTYPE = 2
+_OBSTACLE_CONAFFINITY = _SOLE_CONTYPE | _LEG_CONTYPE
 
 
 @dataclass
@@ -47,6 +59,9 @@ class MujocoRobot:
     sole_geoms: dict  # "left"/"right" -> geom id
     floor_geom: int
     dropped_meshes: tuple  # mesh files that were not loaded (unsupported or degenerate)
+    box_geoms: dict = field(default_factory=dict)  # obstacle name -> geom id (boxes only)
+    #: "left"/"right" -> {"foot": geom ids, "shank": geom ids} (boxes only; see leg_geoms)
+    leg_geoms: dict = field(default_factory=dict)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -163,11 +178,111 @@ def _sole_placement(robot, body_names: set, frame_name: str) -> tuple:
     return body, data.oMf[cur].actInv(data.oMf[fid])
 
 
-def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
+def scene_boxes(description: dict | None) -> list:
+    """The obstacle boxes (``scene.boxes``) of a problem description or solution JSON, checked:
+    ``[{"name": str, "center": [x, y, z] m, "size": [lx, ly, lz] m}]`` (world frame, axis
+    aligned, full edge lengths > 0, unique names); ``[]`` when it has none."""
+    boxes = ((description or {}).get("scene") or {}).get("boxes") or []
+    out, names = [], set()
+    for i, box in enumerate(boxes):
+        name = str(box.get("name") or f"box{i + 1}")
+        center = np.asarray(box.get("center"), float).reshape(-1)
+        size = np.asarray(box.get("size"), float).reshape(-1)
+        if name in names or center.shape != (3,) or size.shape != (3,) \
+                or not np.all(np.isfinite(center)) or not np.all(size > 0):
+            raise ValueError(f"scene.boxes[{i}] ('{name}'): needs a unique name, a finite "
+                             f"center (3,) and a positive size (3,)")
+        names.add(name)
+        out.append({"name": name, "center": center.tolist(), "size": size.tolist()})
+    return out
+
+
+def _subtree(body) -> list:
+    out = [body]
+    for child in body.bodies:
+        out += _subtree(child)
+    return out
+
+
+def _knee(robot, chain: list):
+    """The knee body of a leg: of the jointed bodies ``chain`` (hip first, ankle last), the one
+    whose joint origin at the nominal posture is farthest from both the first and the last
+    joint origin (hip and ankle joints share, nearly, one point each)."""
+    model = robot.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, robot.q_nominal)
+    points = [data.oMi[model.getJointId(body.joints[0].name)].translation for body in chain]
+    reach = [min(np.linalg.norm(p - points[0]), np.linalg.norm(p - points[-1])) for p in points]
+    return chain[int(np.argmax(reach))]
+
+
+def leg_geoms(robot, spec: mujoco.MjSpec, collision: dict, sole_geoms: dict) -> dict:
+    """{side: {"foot": [geoms], "shank": [geoms]}} of the legs of ``spec`` (MjsGeom objects).
+
+    The chain of a leg is the path of bodies from the free-floating root down to the body of
+    its sole geom (``sole_geoms[side]``); its jointed bodies run from the hip to the ankle. The
+    foot is the subtree of the last jointed body (foot link, sole link, their fixed children);
+    the shank is the subtree of the knee body (:func:`_knee`) without the foot. Each group
+    holds the URDF ``<collision>`` geoms of its bodies (``collision``: body name -> indices of
+    its collision geoms among its geoms); the foot also holds the sole box.
+    """
+    out = {}
+    for side, sole in sole_geoms.items():
+        chain, body = [], sole.parent
+        while body.parent.name != spec.worldbody.name:
+            chain.append(body)
+            body = body.parent
+        jointed = [b for b in reversed(chain) if len(b.joints) == 1]
+        if len(jointed) < 3:
+            raise ValueError(f"{side} leg: {len(jointed)} joints from the root to the sole, "
+                             f"no knee to find (obstacles need shank geoms)")
+        foot = _subtree(jointed[-1])
+        foot_names = {b.name for b in foot}
+        shank = [b for b in _subtree(_knee(robot, jointed)) if b.name not in foot_names]
+
+        def geoms(bodies):
+            return [list(b.geoms)[i] for b in bodies for i in collision.get(b.name, ())]
+        out[side] = {"foot": geoms(foot) + [sole], "shank": geoms(shank)}
+    return out
+
+
+def _add_obstacles(spec: mujoco.MjSpec, robot, boxes: list, collision: dict, sole_geoms: dict,
+                   params: dict) -> tuple:
+    """Box geoms of ``boxes`` in the world body and collision bits on the leg geoms;
+    ({name: box geom}, leg geoms of :func:`leg_geoms`). ``params``: geom contact attributes."""
+    legs = leg_geoms(robot, spec, collision, sole_geoms)
+    bare = [f"{side} {group}" for side, groups in legs.items()
+            for group, geoms in groups.items() if len(geoms) <= (group == "foot")]
+    if bare:  # no geoms, or the sole box only
+        print(f"[wbto.simulation] {robot.name}: no collision geometry on the {', '.join(bare)} "
+              f"(meshes off?): obstacles do not touch it", file=sys.stderr)
+    for side, groups in legs.items():
+        for geom in groups["foot"] + groups["shank"]:
+            if geom is not sole_geoms[side]:  # the sole box keeps its own bits
+                geom.contype, geom.conaffinity = _LEG_CONTYPE, 0
+                for key, value in params.items():
+                    setattr(geom, key, value)
+    out = {}
+    for box in scene_boxes({"scene": {"boxes": list(boxes)}}):
+        geom = spec.worldbody.add_geom(name=OBSTACLE_PREFIX + box["name"],
+                                       type=mujoco.mjtGeom.mjGEOM_BOX, pos=box["center"],
+                                       size=[0.5 * x for x in box["size"]])
+        geom.contype, geom.conaffinity = 0, _OBSTACLE_CONAFFINITY
+        for key, value in params.items():
+            setattr(geom, key, value)
+        geom.rgba = [0.55, 0.42, 0.3, 1.0]
+        out[box["name"]] = geom
+    return out, legs
+
+
+def build_model(robot, sim_cfg: dict | None = None, boxes=()) -> MujocoRobot:
     """Compile the MuJoCo model of ``robot`` (a :class:`wbto.robots.Robot`).
 
     ``sim_cfg`` is the ``configs/simulation.yaml`` mapping (keys used: ``dt``, ``integrator``,
     ``meshes``, ``joint_limits``, ``contact``); missing keys take MuJoCo-neutral defaults.
+    ``boxes``: obstacle boxes (see :func:`scene_boxes`); without any the model is the same as
+    before obstacles existed. With ``meshes`` off no URDF geom is loaded: only the soles touch
+    the boxes (one line on stderr says so).
     """
     cfg = dict(sim_cfg or {})
     contact = dict(cfg.get("contact", {}))
@@ -211,7 +326,9 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
             joint.range = [float(model.lowerPositionLimit[jmodel.idx_q]),
                            float(model.upperPositionLimit[jmodel.idx_q])]
 
-    # geoms: URDF geoms are visual only
+    # geoms: URDF geoms are visual only (the importer put <collision> geoms in group 0)
+    collision = {b.name: [i for i, g in enumerate(b.geoms) if g.group == 0]
+                 for b in spec.bodies}
     for geom in spec.geoms:
         geom.contype = 0
         geom.conaffinity = 0
@@ -225,7 +342,7 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
     solimp = [float(x) for x in contact.get("solimp", [0.9, 0.95, 0.001, 0.5, 2.0])]
     thickness = float(contact.get("sole_thickness", 0.01))
     body_names = {b.name for b in spec.bodies}
-    sole_names = {}
+    sole_names, sole_specs = {}, {}
     for side, foot in robot.feet.items():
         body_name, placement = _sole_placement(robot, body_names, foot.frame)
         centre = placement.translation + placement.rotation @ np.array([0.0, 0.0, thickness / 2])
@@ -242,6 +359,7 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
         geom.group = 2
         geom.rgba = [0.8, 0.3, 0.2, 0.6]
         sole_names[side] = f"sole_{side}"
+        sole_specs[side] = geom
     floor = spec.worldbody.add_geom(name=FLOOR_NAME, type=mujoco.mjtGeom.mjGEOM_PLANE,
                                     size=[0.0, 0.0, 0.05])
     floor.contype, floor.conaffinity = 0, _FLOOR_CONAFFINITY
@@ -249,6 +367,11 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
     floor.friction = friction
     floor.solref, floor.solimp = solref, solimp
     floor.rgba = [0.6, 0.6, 0.65, 1.0]
+    box_specs, leg_specs = {}, {}
+    if boxes:
+        params = {"condim": int(contact.get("condim", 3)), "friction": friction,
+                  "solref": solref, "solimp": solimp}
+        box_specs, leg_specs = _add_obstacles(spec, robot, boxes, collision, sole_specs, params)
 
     # one actuator per actuated joint, in the order of robot.actuated_joints: a `general`
     # actuator with unit gain and an affine bias, force = ctrl + biasprm[1] q + biasprm[2] qdot,
@@ -283,18 +406,22 @@ def build_model(robot, sim_cfg: dict | None = None) -> MujocoRobot:
         sole_geoms={side: mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_GEOM, name)
                     for side, name in sole_names.items()},
         floor_geom=mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_NAME),
-        dropped_meshes=dropped)
+        dropped_meshes=dropped,
+        box_geoms={name: geom.id for name, geom in box_specs.items()},
+        leg_geoms={side: {group: tuple(g.id for g in geoms) for group, geoms in groups.items()}
+                   for side, groups in leg_specs.items()})
 
 
 def sole_contact_forces(mj: MujocoRobot, data: mujoco.MjData) -> dict:
-    """World-frame contact force (3,) exerted by the floor on each sole ("left"/"right")."""
+    """World-frame contact force (3,) exerted by the floor on each sole ("left"/"right");
+    contacts with obstacles are not counted (see :func:`obstacle_contacts`)."""
     out = {side: np.zeros(3) for side in mj.sole_geoms}
     by_geom = {gid: side for side, gid in mj.sole_geoms.items()}
     wrench = np.zeros(6)
     for i in range(data.ncon):
         con = data.contact[i]
         side = by_geom.get(con.geom1, by_geom.get(con.geom2))
-        if side is None:
+        if side is None or mj.floor_geom not in (con.geom1, con.geom2):
             continue
         mujoco.mj_contactForce(mj.model, data, i, wrench)
         frame = np.asarray(con.frame).reshape(3, 3)  # rows: normal, tangent1, tangent2 (world)
@@ -302,4 +429,18 @@ def sole_contact_forces(mj: MujocoRobot, data: mujoco.MjData) -> dict:
         # a positive normal force pushes geom2 away from geom1
         force = frame.T @ wrench[:3]
         out[side] += force if con.geom2 == mj.sole_geoms[side] else -force
+    return out
+
+
+def obstacle_contacts(mj: MujocoRobot, data: mujoco.MjData) -> list:
+    """[(obstacle name, other geom id, penetration m >= 0)] of the contacts in ``data`` that
+    involve an obstacle box (``con.dist`` < 0 is a penetration; margins are zero)."""
+    by_geom = {gid: name for name, gid in mj.box_geoms.items()}
+    out = []
+    for i in range(data.ncon if by_geom else 0):
+        con = data.contact[i]
+        name = by_geom.get(con.geom1, by_geom.get(con.geom2))
+        if name is not None:
+            other = con.geom2 if con.geom1 in by_geom else con.geom1
+            out.append((name, int(other), max(0.0, -float(con.dist))))
     return out

@@ -5,7 +5,8 @@ A plan's knots are shown as rendered frames of the MuJoCo model of :func:`.mjcf.
 ``mj_forward``. Only visual elements are added to a copy of that model's spec: a checker floor
 texture, a light grey sky, a directional light with shadows and an offscreen buffer of the image
 size; the sole boxes (geom group 2) and the URDF collision shapes of links that have a visual
-shape are hidden.
+shape are hidden. Obstacle boxes of the plan's scene (``boxes``, see :func:`.mjcf.scene_boxes`)
+are drawn (and framed by the camera) like the robot.
 
 Frames (:func:`frame_knots`): ``n`` knots evenly spaced over the motion (first and last
 included); each touchdown knot (``knot_kind == "impulse"``) replaces the nearest of them, so the
@@ -16,6 +17,7 @@ the right, z up, 8 deg downward), at the smallest distance at which the robot of
 (the corners of its geoms' bounding boxes) lies inside the image with a 4 % margin, centred.
 The frames thus share one framing: the forward displacement and the jump height are seen
 against the floor. The image width follows the robot's extent across the view (height given).
+Obstacle boxes count as robot geoms here: the camera frames them too.
 
 GL: the context is created here, explicitly, from the backend that ``MUJOCO_GL`` names, EGL
 when the user did not set it (:func:`gl_backend`). ``MUJOCO_GL=egl`` is deliberately *not*
@@ -110,10 +112,11 @@ def _gl_context_class(backend: str):
 # model
 
 def snapshot_model(robot, sim_cfg: dict | None = None, width: int = 1024,
-                   height: int = 1024) -> mujoco.MjModel:
-    """The MuJoCo model of :func:`build_model` (meshes on) with the visual additions above."""
+                   height: int = 1024, boxes=()) -> mujoco.MjModel:
+    """The MuJoCo model of :func:`build_model` (meshes on, obstacle ``boxes``) with the
+    visual additions above."""
     cfg = dict(sim_cfg or {}, meshes=True)
-    spec = build_model(robot, cfg).spec.copy()
+    spec = build_model(robot, cfg, boxes=boxes).spec.copy()
     spec.visual.global_.offwidth = max(int(width), 1)
     spec.visual.global_.offheight = max(int(height), 1)
     spec.visual.headlight.ambient = [0.45, 0.45, 0.45]
@@ -295,12 +298,12 @@ class SnapshotRenderer:
 
     ``with SnapshotRenderer(robot, sim_cfg) as r: img = r.render(q, r.fit_camera(qs, 480))``;
     :meth:`open` (or the first :meth:`render`) raises :class:`RenderUnavailable` when no GL
-    context can be created; everything else works without GL."""
+    context can be created; everything else works without GL. ``boxes``: obstacles drawn."""
 
     def __init__(self, robot, sim_cfg: dict | None = None, max_width: int = 1024,
-                 max_height: int = 1024):
+                 max_height: int = 1024, boxes=()):
         self.max_width, self.max_height = int(max_width), int(max_height)
-        self.model = snapshot_model(robot, sim_cfg, self.max_width, self.max_height)
+        self.model = snapshot_model(robot, sim_cfg, self.max_width, self.max_height, boxes)
         self.data = mujoco.MjData(self.model)
         self.state_map = StateMap(robot, self.model)
         self.geoms = _robot_geoms(self.model)
@@ -399,14 +402,15 @@ def plan_frames(arrays: dict, n: int) -> tuple:
 
 
 def render_plan(robot, arrays: dict, n: int = 6, height: int = 480, width: int | None = None,
-                sim_cfg: dict | None = None, render: bool = True) -> Snapshots:
+                sim_cfg: dict | None = None, render: bool = True, boxes=()) -> Snapshots:
     """Frames of a saved plan (``t``, ``xs``, ``knot_kind``) with the fixed side camera
-    (``width=None``: from the robot's extent, see :func:`fit_camera`).
+    (``width=None``: from the robot's extent, see :func:`fit_camera`) and the obstacle
+    ``boxes`` of its scene (drawn, framed by the camera).
 
     With ``render=False`` only the frames and the camera are computed (no GL). Raises
     :class:`RenderUnavailable` when rendering was asked for and no GL context can be made."""
     max_width = int(width) if width else 2 * int(round(height * 1.6 / 2))
-    renderer = SnapshotRenderer(robot, sim_cfg, max_width, int(height))
+    renderer = SnapshotRenderer(robot, sim_cfg, max_width, int(height), boxes)
     knots, times, xs = plan_frames(arrays, n)
     qs = xs[:, :robot.model.nq]
     shots = Snapshots(knots=knots, times=times, base=qs[:, :3].copy(),

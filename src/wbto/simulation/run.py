@@ -10,7 +10,7 @@ import numpy as np
 from .controllers import controller_kind, make_controller
 from .interpolation import interpolate_plan
 from .mapping import StateMap
-from .mjcf import build_model, sole_contact_forces
+from .mjcf import build_model, obstacle_contacts, sole_contact_forces
 
 
 def _tilt(q: np.ndarray) -> float:
@@ -41,7 +41,25 @@ def torque_sign_flips(tau: np.ndarray, mask: np.ndarray, limits: np.ndarray,
     return (flips.sum(axis=0) / n if n else np.zeros(tau.shape[1])), n
 
 
-def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tuple:
+def _obstacle_summary(mj, hits: list, t: np.ndarray, in_plan: np.ndarray) -> dict:
+    """``obstacle_contacts`` of the summary from ``hits`` ((M,) lists of
+    :func:`obstacle_contacts`, one per step; ``t`` (M,) s, ``in_plan`` (M,) bool)."""
+    steps = np.array([bool(h) for h in hits], dtype=bool)
+    first = int(np.argmax(steps)) if steps.any() else None
+    bodies = {mujoco.mj_id2name(mj.model, mujoco.mjtObj.mjOBJ_BODY,
+                                int(mj.model.geom_bodyid[c[1]])) for h in hits for c in h}
+    return {
+        "count_steps": int(steps.sum()),
+        "in_plan_steps": int((steps & in_plan).sum()),
+        "first_time_s": None if first is None else float(t[first]),
+        "max_penetration_m": float(max((c[2] for h in hits for c in h), default=0.0)),
+        "boxes": {name: int(sum(any(c[0] == name for c in h) for h in hits))
+                  for name in mj.box_geoms},
+        "robot_bodies": sorted(bodies),
+    }
+
+
+def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=()) -> tuple:
     """Track ``plan`` in MuJoCo, then hold its last reference for ``hold_s``; (arrays, summary).
 
     ``plan`` holds the solution arrays (``t``, ``xs``, ``us``, optional ``K``, ``knot_kind``) of
@@ -54,9 +72,15 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
     ``fall.min_base_height_fraction`` x the nominal base height or tilted more than
     ``fall.max_tilt_deg``; ``upright`` is decided at the end of the hold: True only if it never
     fell during plan + hold.
+
+    ``boxes``: obstacles of the scene (``scene.boxes``, see :func:`.mjcf.scene_boxes`), in the
+    model with collisions on; the summary then has ``obstacle_contacts``: ``count_steps`` (steps
+    with a robot-box contact, plan + hold), ``in_plan_steps``, ``first_time_s`` (None: none),
+    ``max_penetration_m``, steps per box (``boxes``) and the robot bodies that touched one.
+    Without boxes the summary has no such key.
     """
     dt = float(sim_cfg.get("dt", 0.001))
-    mj = build_model(robot, sim_cfg)
+    mj = build_model(robot, sim_cfg, boxes=boxes)
     model = mj.model
     if abs(model.opt.timestep - dt) > 1e-15:
         raise ValueError("model timestep differs from sim_cfg.dt")
@@ -84,6 +108,7 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
     base_sim = np.zeros((m, 3))
     tilt = np.zeros(m)
     forces = {side: np.zeros((m, 3)) for side in mj.sole_geoms}
+    hits = []
     fallen_at = None
     next_report = progress
     wall0 = time.perf_counter()
@@ -98,6 +123,8 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
         # contacts of the state of step k (mj_step ran mj_forward on it)
         for side, f in sole_contact_forces(mj, data).items():
             forces[side][k] = f
+        if mj.box_geoms:
+            hits.append(obstacle_contacts(mj, data))
         if fallen_at is None and (q[2] < min_height or tilt[k] > max_tilt):
             fallen_at = float(reference.t[k])
         sim_t = (k + 1) * dt
@@ -165,4 +192,6 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict) -> tup
             "per_joint": dict(zip(robot.actuated_joints, flip_fraction.tolist()))},
         "dropped_meshes": list(mj.dropped_meshes),
     }
+    if mj.box_geoms:
+        summary["obstacle_contacts"] = _obstacle_summary(mj, hits, reference.t, in_plan)
     return arrays, summary

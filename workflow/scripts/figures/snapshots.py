@@ -4,6 +4,8 @@
 rendered offscreen by MuJoCo (EGL) with one fixed side camera that frames the robot in every
 frame (wbto.simulation.render), side by side with their time. The sidecar holds the knot, time,
 phase and base (x, y, z) of each frame, the camera and whether the frames were rendered.
+Obstacle boxes of the solution JSON (``scene.boxes``) are drawn and framed by the camera (and
+listed in the sidecar, ``boxes``).
 Without a GL context the figure says so in one line of text, the sidecar has
 ``"rendered": false`` and the reason goes to the log and the terminal: the pipeline goes on.
 Reads the solution npz/json and the robot and simulation configs only.
@@ -16,6 +18,7 @@ import matplotlib.pyplot as plt
 from wbto.analysis import plotting, sidecar
 from wbto.analysis.io import load_npz, log_of, logged
 from wbto.simulation import render
+from wbto.simulation.mjcf import scene_boxes
 
 
 def frame_phase(arrays: dict, knot: int) -> str:
@@ -64,14 +67,17 @@ def snapshot_figure(robot, arrays: dict, meta: dict, sim_cfg: dict, frames: int 
     """(figure, sidecar numbers) of a plan; ``render_plan`` is :func:`render.render_plan`
     (replaceable in tests). A :class:`render.RenderUnavailable` gives the text-only figure."""
     reason = None
+    boxes = scene_boxes(meta)
+    scene = {"boxes": boxes} if boxes else {}  # no obstacles: the call of before
     try:
-        shots = render_plan(robot, arrays, frames, height, width, sim_cfg)
+        shots = render_plan(robot, arrays, frames, height, width, sim_cfg, **scene)
     except render.RenderUnavailable as exc:
         reason = str(exc)
         print(f"wbto: {reason}", file=sys.stderr, flush=True)
         if sys.stderr is not sys.__stderr__:  # the log: say it on the terminal too
             print(f"wbto: {reason}", file=sys.__stderr__, flush=True)
-        shots = render_plan(robot, arrays, frames, height, width, sim_cfg, render=False)
+        shots = render_plan(robot, arrays, frames, height, width, sim_cfg, render=False,
+                            **scene)
     else:
         print(f"[snapshots] {len(shots.knots)} frames of {shots.camera.width}x"
               f"{shots.camera.height} px, {shots.seconds_per_frame:.2f} s per frame",
@@ -88,6 +94,8 @@ def snapshot_figure(robot, arrays: dict, meta: dict, sim_cfg: dict, frames: int 
         "frames": [{"knot": int(k), "t_s": float(t), "phase": p,
                     "base_xyz_m": [float(x) for x in b]}
                    for k, t, p, b in zip(shots.knots, shots.times, phases, shots.base)]}
+    if boxes:
+        numbers["boxes"] = boxes
     return fig, numbers
 
 
