@@ -20,6 +20,7 @@ from ..problems import build_problem, initial_guess
 from ..provenance import provenance
 from ..robots import load_robot
 from ..solvers import BoxFDDP, SolverSettings
+from ..simulation.clearance import obstacle_clearance
 from ..simulation.physics_check import newton_euler_residual
 from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
 from ..solvers.qp_backend import BUILD as QP_BUILD
@@ -144,8 +145,13 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         w = warm_start["meta"]
         xs0 = list(warm_start["xs"])
         us0 = [u if st.nu else np.zeros(0) for u, st in zip(warm_start["us"], problem.stages)]
-        info = {"solver": "penalty", "status": w["status"], "iterations": w["iterations"],
+        # from: "penalty" (this problem's saved penalty solution) or the sweep point whose
+        # constrained plan was resampled onto these knots (wbto.pipeline.continuation)
+        info = {"from": warm_start.get("from", "penalty"), "solver": w.get("solver", "penalty"),
+                "status": w["status"], "iterations": w["iterations"],
                 "from_file": True}  # its run time is in its own timing file
+        if "skipped" in warm_start:  # continuation: the nearer points that were passed over
+            info["skipped"] = warm_start["skipped"]
     else:
         penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
         warm = BoxFDDP(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
@@ -227,6 +233,10 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         meta["sequence"] = result.segments
     if desc.get("scene"):  # obstacles: the simulator and the checks put them in the scene
         meta["scene"] = desc["scene"]
+        if desc["scene"].get("boxes"):  # feet and shanks against the boxes, from the plan
+            meta["obstacle_clearance"] = obstacle_clearance(robot, arrays["xs"],
+                                                            desc["scene"]["boxes"],
+                                                            t=arrays["t"])
     physics = newton_euler_residual(robot, arrays)
     physics.pop("per_knot_relative", None)
     meta["physics_check"] = physics
@@ -374,13 +384,48 @@ def split_timings(meta: dict) -> tuple:
     return meta, timings
 
 
+def choose_warm_start(desc: dict, warm_start_solution=None, neighbours=None) -> dict | None:
+    """The warm start of a mode-constrained solve: for a sweep point with ``neighbours`` =
+    ``[(npz, json, problem json)]`` (the constrained solutions of the smaller points of its
+    sweep, nearest first), the nearest one within limits resampled onto this problem's knots
+    (:mod:`wbto.pipeline.continuation`; ``from`` = its point name); else the saved penalty
+    solution ``warm_start_solution`` = (npz, json) of the same problem (``from`` = penalty;
+    hash-checked by :func:`load_warm_start`); else None (a new penalty solve). ``skipped``:
+    the neighbours passed over (not within limits)."""
+    from . import continuation
+
+    skipped = []
+    if neighbours and desc.get("sweep") and not desc.get("segments"):
+        chosen, skipped = continuation.select_warm_start(
+            continuation.load_neighbours(neighbours), desc)
+        if chosen is not None:
+            model = load_robot(desc["robot"]["config"], desc["robot"]["reduction"]).model
+            warm = continuation.continuation_warm_start(chosen, desc, model)
+            warm["skipped"] = skipped
+            print(f"[solve] warm start: the constrained plan of {chosen['point']} resampled "
+                  f"onto {len(desc['knots'])} knots", file=sys.stderr, flush=True)
+            return warm
+    if not warm_start_solution:
+        return None
+    warm = load_warm_start(*warm_start_solution, desc)
+    warm["from"] = "penalty"
+    if neighbours:
+        warm["skipped"] = skipped
+        print(f"[solve] warm start: this problem's penalty plan (no smaller point within limits"
+              f"{': ' + ', '.join(s['point'] for s in skipped) if skipped else ''})",
+              file=sys.stderr, flush=True)
+    return warm
+
+
 def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=None,
-        warm_start_solution=None, timing_json=None) -> dict:
+        warm_start_solution=None, timing_json=None, warm_start_neighbours=None) -> dict:
     """Solve a problem description; mode ``constrained`` starts from the saved penalty
     solution ``warm_start_solution`` = (npz, json) of the same problem, or else from a new
     penalty solve with the settings ``warm_start_cfg_path`` (default
-    ``configs/solvers/penalty.yaml``). Run times go to ``timing_json`` (when given), not into
-    the solution JSON. Returns the metadata with the run times."""
+    ``configs/solvers/penalty.yaml``); a sweep point with ``warm_start_neighbours`` (the
+    constrained solutions of the smaller points, :func:`choose_warm_start`) from the nearest
+    one within limits. Run times go to ``timing_json`` (when given), not into the solution
+    JSON. Returns the metadata with the run times."""
     desc = load_json(problem_json)
     solver_cfg = load_config(solver_cfg_path, "solver")
     penalty_cfg = load_config(warm_start_cfg_path or PENALTY_CONFIG, "solver")
@@ -388,9 +433,9 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
           f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
     start = time.perf_counter()
     warm = None
-    if solver_cfg["name"] == "constrained" and warm_start_solution and \
+    if solver_cfg["name"] == "constrained" and \
             solver_cfg.get("warm_start", "penalty") == "penalty":
-        warm = load_warm_start(*warm_start_solution, desc)
+        warm = choose_warm_start(desc, warm_start_solution, warm_start_neighbours)
     if desc.get("segments"):  # a sequence of problems (jump_obstacles), solved in order
         robot, problem, result = solve_sequence(desc, solve_description, solver_cfg,
                                                 penalty_cfg, warm)
