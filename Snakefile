@@ -64,6 +64,9 @@ CHAPTER = {exp: f"chapter{cfg['chapter']}" for exp, cfg in CFG["experiments"].it
 
 SWEEP_POINTS = CFG["sweeps"]  # [{point, experiment, key, value}] (wbto.pipeline.sweep)
 SWEEP_SOLVERS = list(config.get("sweep_solvers", ["penalty"]))
+SWEEP_BOUNDARY = dict(config.get("sweep_boundary") or {})  # bisection (workflow/rules/sweeps.smk)
+SWEEP_BOUNDARY_EXPERIMENTS = list(SWEEP_BOUNDARY.get("experiments", [
+    e for e, spec in (config.get("sweeps") or {}).items() if len(spec["values"]) >= 2]))
 EXPERIMENT_ID = "|".join(EXPERIMENTS)
 
 
@@ -84,6 +87,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/checks.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/tables.smk"
+include: "workflow/rules/sweeps.smk"
 include: "workflow/rules/thesis.smk"
 
 

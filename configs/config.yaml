@@ -20,6 +20,11 @@ validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo
 # (measured on RH5 forward jumps, l = 0.1 and 0.4 m). Add `constrained` to build it
 # (docs/sweeps.md); continuation from the neighbouring point is the planned remedy.
 sweep_solvers: [penalty]
+# The feasibility boundary (mode constrained, workflow/rules/sweeps.smk): between the largest
+# feasible and the smallest infeasible grid value, bisect until the interval is at most
+# `tolerance` wide (m); at most `max_solves` midpoints per robot and sweep. `experiments`
+# (optional): the sweeps to bisect (default: every sweep with at least two values).
+sweep_boundary: {tolerance: 0.01, max_solves: 10}
 sweeps:
   jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30],            # (m)
                   limits: [joint_position, joint_velocity]}

@@ -208,5 +208,8 @@ def test_choose_warm_start_neighbour_then_penalty(tmp_path, descs, talos):
 
 def test_kinds_match_the_hard_table():
     """The kinds a plan must meet are those of the hard-limit table."""
-    assert set(continuation.KINDS) == {"joint_position", "joint_velocity", "torque",
+    from wbto.analysis.limits import HARD_KINDS
+
+    assert continuation.within_limits is within_limits
+    assert set(HARD_KINDS) == {"joint_position", "joint_velocity", "torque",
                                        "friction", "cop"}

@@ -53,6 +53,48 @@ def robot_sweep_solutions(robot, solver, ext="json"):
     )
 
 
+def sweep_spec(experiment):
+    """The sweep of ``experiment`` in config.yaml `sweeps`: {experiment, key, values, limits}."""
+    spec = (config.get("sweeps") or {})[experiment]
+    return {"experiment": experiment, "key": spec["key"],
+            "values": [float(v) for v in spec["values"]],
+            "limits": list(spec.get("limits", []))}
+
+
+def sweep_chain(robot, experiment, solver, ext="json"):
+    """Solutions of one robot's points of one sweep in mode ``solver``, by increasing value."""
+    points = sorted((p for p in SWEEP_POINTS if p["experiment"] == experiment),
+                    key=lambda p: p["value"])
+    return [f"data/solutions/{robot}/{p['point']}/{solver}.{ext}" for p in points]
+
+
+def sweep_chain_problems(robot, experiment):
+    """Problem descriptions of one robot's points of one sweep, by increasing value."""
+    points = sorted((p for p in SWEEP_POINTS if p["experiment"] == experiment),
+                    key=lambda p: p["value"])
+    return [f"data/problems/{robot}/{p['point']}.json" for p in points]
+
+
+def sweep_neighbours(wildcards, what):
+    """Continuation (wbto.pipeline.continuation): a mode-constrained solve of a sweep point
+    takes the constrained solutions (``what`` = npz / json) or problems (``problem``) of the
+    smaller points of its sweep, nearest first; it starts from the nearest one within limits,
+    else from its own penalty solution. So each sweep is a chain. Nothing for mode penalty or
+    a plain experiment."""
+    if wildcards.solver != "constrained" or "@" not in wildcards.experiment:
+        return []
+    me = next((p for p in SWEEP_POINTS if p["point"] == wildcards.experiment), None)
+    if me is None:
+        return []
+    smaller = sorted((p for p in SWEEP_POINTS if p["experiment"] == me["experiment"]
+                      and p["key"] == me["key"] and p["value"] < me["value"]),
+                     key=lambda p: -p["value"])
+    if what == "problem":
+        return [f"data/problems/{wildcards.robot}/{p['point']}.json" for p in smaller]
+    return [f"data/solutions/{wildcards.robot}/{p['point']}/constrained.{what}"
+            for p in smaller]
+
+
 def cfg_path(kind, name):
     """Path of a robot/experiment/solver/controller config."""
     return f"{CONFIGS}/{kind}/{name}.yaml"
@@ -147,6 +189,13 @@ def chapter_targets(chapter):
             )
         if "constrained" in SWEEP_SOLVERS:
             targets.append("thesis/generated/chapter5/limits_hard_table.tex")
+            targets += sweep_solutions("constrained")
+            # the feasibility boundary by bisection (workflow/rules/sweeps.smk)
+            targets += expand(
+                "data/sweeps/{robot}/{experiment}_boundary.json",
+                robot=ROBOTS,
+                experiment=SWEEP_BOUNDARY_EXPERIMENTS,
+            )
     if chapter == 6 and ROBOTS and CONTROLLERS:
         targets += expand(
             "figures/chapter6/{robot}/{experiment}/{name}.pdf",
@@ -159,7 +208,8 @@ def chapter_targets(chapter):
 
 
 def warm_start_of(wildcards, ext):
-    """The penalty solution that starts a solve in mode constrained (none for mode penalty)."""
+    """The penalty solution that starts a solve in mode constrained (none for mode penalty);
+    for a sweep point the fallback when no smaller point is within limits (sweep_neighbours)."""
     if wildcards.solver != "constrained":
         return []
     return f"data/solutions/{wildcards.robot}/{wildcards.experiment}/penalty.{ext}"

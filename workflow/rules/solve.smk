@@ -7,6 +7,11 @@ rule solve:
         # mode constrained: the saved penalty solution of the same problem is its warm start
         warm_npz=lambda w: warm_start_of(w, "npz"),
         warm_json=lambda w: warm_start_of(w, "json"),
+        # a sweep point in mode constrained: the smaller points' constrained solutions and
+        # their problems, nearest first (continuation; common.smk sweep_neighbours)
+        neighbour_npz=lambda w: sweep_neighbours(w, "npz"),
+        neighbour_json=lambda w: sweep_neighbours(w, "json"),
+        neighbour_problem=lambda w: sweep_neighbours(w, "problem"),
         code=CODE_SOLVE,
     output:
         npz="data/solutions/{robot}/{experiment}/{solver}.npz",

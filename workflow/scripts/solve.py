@@ -2,6 +2,12 @@
 from wbto.analysis.io import log_of, logged
 from wbto.pipeline import solve
 
+
+def as_list(files):
+    """A named input as a list (Snakemake gives one file as a string)."""
+    return [files] if isinstance(files, str) else list(files)
+
+
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     solve.run(
         snakemake.input.problem,
@@ -13,4 +19,9 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
             (snakemake.input.warm_npz, snakemake.input.warm_json)
             if snakemake.input.get("warm_npz") else None),
         timing_json=snakemake.params.timing,
+        # continuation along a sweep (mode constrained on a sweep point): nearest first
+        warm_start_neighbours=list(zip(
+            as_list(snakemake.input.get("neighbour_npz", [])),
+            as_list(snakemake.input.get("neighbour_json", [])),
+            as_list(snakemake.input.get("neighbour_problem", [])))) or None,
     )

@@ -223,3 +223,53 @@ def order_plans(plans: list) -> list:
     return sorted(plans, key=lambda p: (robots.index(p[0]), experiments.index(p[1]["experiment"]),
                                         float(p[1]["value"])))
 
+
+# ------------------------------------------------- hard limits (mode constrained, verdicts)
+
+#: a plan is within limits when every applied constraint kind is violated by at most this
+TOLERANCE = 1e-6
+#: the constraint kinds of a constrained jump's ``max_violation`` (cop_distance is derived)
+HARD_KINDS = ("joint_position", "joint_velocity", "torque", "friction", "cop")
+
+
+def within_limits(meta: dict, tolerance: float = TOLERANCE) -> bool:
+    """Whether a saved constrained plan is a plan within every limit: converged, task achieved
+    (not False), every applied constraint kind of ``max_violation`` at most ``tolerance`` and the
+    joint limits among them."""
+    viol = meta.get("max_violation") or {}
+    kinds = [k for k in HARD_KINDS if k in viol]
+    return (meta.get("status") == "converged" and meta.get("task_achieved") is not False
+            and bool(kinds) and all(viol[k] is not None and viol[k] <= tolerance for k in kinds)
+            and all(k in viol for k in ("joint_position", "joint_velocity")))
+
+
+def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
+    """The verdict of one constrained solution JSON with its evidence: ``feasible`` (within
+    every limit, :func:`within_limits`), ``infeasible`` (status ``infeasible`` with the
+    minimum-violation solve's certificate: a stationary point of the violation above
+    ``tolerance``) or ``undecided`` (anything else: the status it ended with). Returns
+    ``{verdict, status, task_achieved, iterations, largest_violation, worst_kind,
+    smallest_violation, violated_kinds, violated_knots, minimum_violation_verdict,
+    warm_start_from}`` (the violation fields None where they do not apply)."""
+    viol = meta.get("max_violation") or {}
+    kinds = [k for k in HARD_KINDS if viol.get(k) is not None]
+    worst_kind = max(kinds, key=lambda k: viol[k], default=None)
+    fz = meta.get("feasibility") or {}
+    mv = fz.get("minimum_violation") or {}
+    out = {"verdict": "undecided", "status": meta.get("status"),
+           "task_achieved": meta.get("task_achieved"), "iterations": meta.get("iterations"),
+           "largest_violation": viol.get(worst_kind) if worst_kind else None,
+           "worst_kind": worst_kind, "smallest_violation": None, "violated_kinds": [],
+           "violated_knots": [], "minimum_violation_verdict": fz.get("verdict"),
+           "warm_start_from": (meta.get("warm_start") or {}).get("from")}
+    if within_limits(meta, tolerance):
+        out["verdict"] = "feasible"
+    elif (meta.get("status") == "infeasible" and fz.get("verdict") == "infeasible"
+          and mv.get("max_violation") is not None and mv["max_violation"] > tolerance):
+        out.update(verdict="infeasible", smallest_violation=float(mv["max_violation"]),
+                   violated_kinds=sorted(k for k, v in (mv.get("per_kind") or {}).items()
+                                         if v > tolerance),
+                   violated_knots=list(mv.get("violated_knots") or []))
+    elif mv.get("max_violation") is not None:  # a minimum-violation solve without a verdict
+        out["smallest_violation"] = float(mv["max_violation"])
+    return out

@@ -741,6 +741,14 @@ def _check_sweeps(project: dict, experiments: dict, cdir: Path, file) -> list:
                 _fail(file, f"sweeps.{name}.values[{i}]", value,
                       f"{spec['key']} = {value:g} makes an invalid experiment: "
                       f"{err.problems[0] if getattr(err, 'problems', None) else err}")
+    sweeps = project.get("sweeps") or {}
+    for i, name in enumerate((project.get("sweep_boundary") or {}).get("experiments") or []):
+        if name not in sweeps:
+            _fail(file, f"sweep_boundary.experiments[{i}]", name, "must be one of sweeps: "
+                  + (", ".join(sweeps) or "none"))
+        if len(sweeps[name]["values"]) < 2:
+            _fail(file, f"sweep_boundary.experiments[{i}]", name, "needs a sweep of at least "
+                  "two values (the bisection starts between grid points)")
     points = sweep_points(project.get("sweeps"))
     names = [p["point"] for p in points]
     for p in points:

@@ -23,12 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.io import load_json, load_npz
-
-#: a plan is within limits when every applied constraint kind is violated by at most this
-TOLERANCE = 1e-6
-#: the kinds a constrained jump's ``max_violation`` reports (cop_distance is derived)
-KINDS = ("joint_position", "joint_velocity", "torque", "friction", "cop")
-
+from ..analysis.limits import TOLERANCE, within_limits
 
 def phases_of(desc: dict) -> list:
     """``[(name, first_knot, knots, impulse)]`` of a description, in order (checked to tile the
@@ -111,17 +106,6 @@ def resample(xs, us, src: dict, dst: dict, model) -> tuple:
             out_u[f_d + i] = (1 - w) * us[f_s + a] + w * us[f_s + b]
     out_x[n_dst] = xs[-1]
     return out_x, out_u
-
-
-def within_limits(meta: dict, tolerance: float = TOLERANCE) -> bool:
-    """Whether a saved constrained plan is a plan within every limit: converged, task achieved
-    (not False), every applied constraint kind of ``max_violation`` at most ``tolerance`` and the
-    joint limits among them."""
-    viol = meta.get("max_violation") or {}
-    kinds = [k for k in KINDS if k in viol]
-    return (meta.get("status") == "converged" and meta.get("task_achieved") is not False
-            and bool(kinds) and all(viol[k] is not None and viol[k] <= tolerance for k in kinds)
-            and all(k in viol for k in ("joint_position", "joint_velocity")))
 
 
 def same_sweep(meta: dict, desc: dict) -> bool:

@@ -1,0 +1,240 @@
+"""The feasibility boundary of a sweep (chapter 5): the largest height / length of a jump that
+stays within every limit, bisected between the grid points.
+
+Per robot and swept experiment, the mode-constrained solutions of the grid points (continuation
+along the sweep, :mod:`wbto.pipeline.continuation`) each get a **verdict**
+(:func:`wbto.analysis.limits.verdict`):
+
+* ``feasible``: converged, task achieved, every applied constraint kind violated by at most
+  ``violation_tolerance`` (1e-6): a plan within every limit;
+* ``infeasible``: the solver's status is ``infeasible``, i.e. the minimum-violation solve
+  (:mod:`wbto.solvers.feasibility`) stopped at a stationary point of the violation that is still
+  positive; the evidence (smallest violation, the kinds above the tolerance, the knots) is kept;
+* ``undecided``: neither (e.g. ``max_iterations``, ``diverged``, a converged plan that misses its
+  task, an inconclusive minimum-violation solve); the status it ended with is kept. Never called
+  feasible or infeasible without that evidence.
+
+:func:`grid_bracket` finds the largest feasible grid value and the smallest infeasible one above
+it (cases ``bracketed``, ``above_grid``: every decided point feasible, the boundary lies above
+the grid; ``below_grid``: none feasible; ``undecided``: no infeasible point above the largest
+feasible one, or no decided point at all). :func:`bisect` halves the bracket until its width is
+at most ``tolerance`` (config.yaml ``sweep_boundary.tolerance``), each midpoint solved by a
+caller-given function from the last feasible plan; an undecided midpoint stops it.
+:func:`boundary` puts it together into the JSON of ``data/sweeps/{robot}/{experiment}_boundary
+.json`` (keys: docs/sweeps.md); it holds no run times (byte-identical rebuilds).
+"""
+from __future__ import annotations
+
+from ..analysis.limits import TOLERANCE, verdict
+
+CASES = ("bracketed", "above_grid", "below_grid", "undecided")
+
+
+def grid_bracket(points: list) -> dict:
+    """The bracket of the boundary on the grid. ``points``: ``[{value, verdict, ...}]`` (any
+    order). Returns ``{case, largest_feasible_grid, smallest_infeasible_grid,
+    undecided_in_bracket, infeasible_below_feasible, text}``: ``smallest_infeasible_grid`` is
+    the smallest infeasible value above the largest feasible one; ``infeasible_below_feasible``
+    lists infeasible values below it (the verdicts are not monotone in the value: reported, the
+    largest feasible value is still the lower end)."""
+    pts = sorted(points, key=lambda p: float(p["value"]))
+    feas = [float(p["value"]) for p in pts if p["verdict"] == "feasible"]
+    infeas = [float(p["value"]) for p in pts if p["verdict"] == "infeasible"]
+    und = [float(p["value"]) for p in pts if p["verdict"] == "undecided"]
+    lo = max(feas) if feas else None
+    above = [v for v in infeas if lo is None or v > lo]
+    hi = min(above) if above else None
+    out = {"largest_feasible_grid": lo, "smallest_infeasible_grid": hi,
+           "undecided_in_bracket": [], "infeasible_below_feasible":
+               [v for v in infeas if lo is not None and v < lo]}
+    if lo is None and hi is None:
+        out.update(case="undecided", text="no grid point is decided (every solve ended "
+                   "without a plan within the limits or an infeasibility certificate)")
+    elif lo is None:
+        out.update(case="below_grid", text=f"no grid point is feasible: the boundary lies below "
+                   f"the smallest decided value {hi:g}"
+                   + (f" (undecided: {', '.join(f'{v:g}' for v in und)})" if und else ""))
+    elif not [v for v in infeas + und if v > lo]:
+        out.update(case="above_grid", text=f"every grid point up to {lo:g} is feasible: the "
+                   "boundary lies above the grid")
+    elif hi is None:
+        out.update(case="undecided", text=f"the points above the largest feasible value {lo:g} "
+                   f"are undecided ({', '.join(f'{v:g}' for v in und if v > lo)}): no bracket")
+    else:
+        out.update(case="bracketed", text=f"feasible at {lo:g}, infeasible at {hi:g}",
+                   undecided_in_bracket=[v for v in und if lo < v < hi])
+    return out
+
+
+def midpoint(lo: float, hi: float) -> float:
+    """The bisection midpoint, rounded to 1e-6 (tidy point names)."""
+    return round(0.5 * (float(lo) + float(hi)), 6)
+
+
+def bisect(lo: float, hi: float, tolerance: float, solve, max_solves: int = 20) -> dict:
+    """Bisect ``[lo, hi]`` (feasible at ``lo``, infeasible at ``hi``) until ``hi - lo <=
+    tolerance``. ``solve(value, warm_from)`` solves the point at ``value`` warm-started from the
+    last feasible value ``warm_from`` and returns a record with ``verdict`` (as
+    :func:`verdict`). A feasible midpoint moves ``lo``, an infeasible one ``hi``; an undecided
+    one stops the bisection (``stopped`` = ``undecided midpoint``). Returns ``{lo, hi, width,
+    solves: [{step, value, warm_from, **record}], stopped}`` with ``stopped`` ``tolerance``,
+    ``undecided midpoint`` or ``max_solves``."""
+    if not tolerance > 0:
+        raise ValueError(f"sweep_boundary.tolerance: {tolerance!r} must be > 0")
+    if not lo < hi:
+        raise ValueError(f"bisection needs lo < hi, got [{lo:g}, {hi:g}]")
+    solves, stopped = [], "tolerance"
+    while hi - lo > tolerance * (1 + 1e-9):
+        if len(solves) >= max_solves:
+            stopped = "max_solves"
+            break
+        mid = midpoint(lo, hi)
+        rec = dict(solve(mid, lo))
+        solves.append({"step": len(solves) + 1, "value": mid, "warm_from": lo, **rec})
+        if rec["verdict"] == "feasible":
+            lo = mid
+        elif rec["verdict"] == "infeasible":
+            hi = mid
+        else:
+            stopped = "undecided midpoint"
+            break
+    return {"lo": lo, "hi": hi, "width": hi - lo, "solves": solves, "stopped": stopped}
+
+
+def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 20) -> dict:
+    """The boundary JSON of one robot and swept experiment. ``grid``: ``[{value, point,
+    **verdict}]`` of the grid points; ``solve``: as in :func:`bisect` (run only when the grid
+    brackets the boundary); ``meta``: ``{robot, experiment, key}`` and anything else to keep
+    (e.g. the violation tolerance). Keys: docs/sweeps.md, "The boundary JSON"."""
+    br = grid_bracket(grid)
+    out = dict(meta)
+    out.update({"tolerance": float(tolerance), "case": br["case"], "case_text": br["text"],
+                "grid": sorted(grid, key=lambda p: float(p["value"])),
+                "bracket_grid": {"feasible": br["largest_feasible_grid"],
+                                 "infeasible": br["smallest_infeasible_grid"]},
+                "undecided_in_bracket": br["undecided_in_bracket"],
+                "infeasible_below_feasible": br["infeasible_below_feasible"]})
+    if br["case"] == "bracketed":
+        res = bisect(br["largest_feasible_grid"], br["smallest_infeasible_grid"], tolerance,
+                     solve, max_solves)
+        out.update(bisection=res["solves"], bisection_stopped=res["stopped"],
+                   largest_feasible=res["lo"], smallest_infeasible=res["hi"],
+                   interval=[res["lo"], res["hi"]], interval_width=res["width"],
+                   resolved=res["stopped"] == "tolerance")
+    else:
+        lo = br["largest_feasible_grid"]
+        hi = br["smallest_infeasible_grid"]
+        out.update(bisection=[], bisection_stopped=f"not run ({br['case']})",
+                   largest_feasible=lo, smallest_infeasible=hi,
+                   interval=[lo, hi] if lo is not None and hi is not None else None,
+                   interval_width=(hi - lo) if lo is not None and hi is not None else None,
+                   resolved=False)
+    return out
+
+
+# ------------------------------------------------------------------ the workflow stage
+
+def grid_entries(solution_jsons, tolerance: float = TOLERANCE) -> list:
+    """``[{value, point, **verdict}]`` of the constrained solution JSONs of the grid points
+    (their ``sweep`` block names the point)."""
+    from ..analysis.io import load_json
+
+    out = []
+    for path in solution_jsons:
+        meta = load_json(path)
+        sweep = meta.get("sweep") or {}
+        if "value" not in sweep:
+            raise ValueError(f"{path}: not the solution of a sweep point (no 'sweep' block)")
+        out.append({"value": float(sweep["value"]), "point": sweep["point"],
+                    **verdict(meta, tolerance)})
+    return out
+
+
+def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, spec: dict,
+        grid_solutions: list, grid_problems: list, out_json, solves_dir, tolerance: float,
+        max_solves: int = 20, timing_json=None, timing_dir=None,
+        violation_tolerance: float = TOLERANCE) -> dict:
+    """The stage ``sweep_boundary``: the boundary JSON of one robot and swept experiment.
+
+    ``spec``: the sweep ``{experiment, key, values, limits}``; ``grid_solutions``: ``[(npz,
+    json)]`` of the grid points' constrained solutions and ``grid_problems`` their problem
+    JSONs (same order). Each bisection midpoint is generated like a grid point
+    (:func:`wbto.pipeline.sweep.point_config`, its description has the ``sweep`` block) into
+    ``solves_dir/{point}/problem.json`` and solved in mode constrained into
+    ``solves_dir/{point}/constrained.npz/.json``, warm-started by continuation from the last
+    feasible plan (grid point or midpoint). Run times: ``timing_json`` (the stage) and
+    ``timing_dir/{point}.json`` (each solve), never in ``out_json``."""
+    import sys
+    import time
+    from pathlib import Path
+
+    from ..analysis.io import load_json
+    from ..config import check, load_config
+    from ..provenance import provenance
+    from . import solve as solve_stage
+    from .generate import describe
+    from .io import portable_path, write_json, write_timing
+    from .sweep import point_config, point_id
+
+    t0 = time.perf_counter()
+    robot_cfg = load_config(robot_cfg_path, "robot")
+    exp_cfg = load_config(experiment_cfg_path, "experiment")
+    experiment, key = spec["experiment"], spec["key"]
+    if len(grid_solutions) != len(grid_problems):
+        raise ValueError(f"{len(grid_solutions)} grid solutions but {len(grid_problems)} "
+                         "problems")
+    grid = grid_entries([js for _, js in grid_solutions], violation_tolerance)
+    name = load_json(grid_solutions[0][1])["robot"]["name"] if grid_solutions else "?"
+    plans = {e["value"]: (npz, js, prob)
+             for e, (npz, js), prob in zip(grid, grid_solutions, grid_problems)}
+    for e in grid:
+        print(f"[boundary] {name}/{e['point']}: {e['verdict']} ({e['status']})",
+              file=sys.stderr, flush=True)
+    solves_dir = Path(solves_dir)
+    timings = []
+
+    def solve_point(value, warm_from):
+        point = point_id(experiment, key, value)
+        sweep = {"point": point, "experiment": experiment, "key": key, "value": float(value),
+                 "limits": list(spec.get("limits", []))}
+        cfg = check(point_config(exp_cfg, key, value, sweep["limits"]), "experiment",
+                    f"{experiment_cfg_path} with {key} = {value:g} (bisection point {point})")
+        desc = describe(robot_cfg, cfg)
+        desc["sweep"] = sweep
+        desc["provenance"] = provenance(robot_cfg, cfg)
+        folder = solves_dir / point
+        folder.mkdir(parents=True, exist_ok=True)
+        write_json(folder / "problem.json", desc)
+        print(f"[boundary] {name}/{point}: solving (warm start: the plan at {warm_from:g})",
+              file=sys.stderr, flush=True)
+        start = time.perf_counter()
+        meta = solve_stage.run(
+            folder / "problem.json", solver_cfg_path, folder / "constrained.npz",
+            folder / "constrained.json", warm_start_cfg_path=penalty_cfg_path,
+            timing_json=(Path(timing_dir) / f"{point}.json") if timing_dir else None,
+            warm_start_neighbours=[plans[warm_from]])
+        rec = {"point": point, **verdict(meta, violation_tolerance)}
+        timings.append({"point": point, "value": float(value),
+                        "wall_s": time.perf_counter() - start,
+                        "solve_time_s": meta.get("solve_time_s")})
+        print(f"[boundary] {name}/{point}: {rec['verdict']} ({rec['status']}, "
+              f"{rec['iterations']} iterations, {timings[-1]['wall_s']:.0f} s)",
+              file=sys.stderr, flush=True)
+        if rec["verdict"] == "feasible":
+            plans[float(value)] = (folder / "constrained.npz", folder / "constrained.json",
+                                   folder / "problem.json")
+        return rec
+
+    solves_dir.mkdir(parents=True, exist_ok=True)
+    out = boundary(grid, tolerance, solve_point,
+                   {"robot": name, "experiment": experiment, "key": key,
+                    "leaf": key.rsplit(".", 1)[-1], "unit": "m",
+                    "violation_tolerance": float(violation_tolerance),
+                    "max_solves": int(max_solves)}, max_solves)
+    print(f"[boundary] {name}/{experiment}: {out['case']}: {out['case_text']}; largest "
+          f"feasible {out['largest_feasible']}, interval {out['interval']}",
+          file=sys.stderr, flush=True)
+    write_json(Path(out_json), out)
+    write_timing(timing_json, {"output": portable_path(out_json), "solves": timings,
+                               "total_s": time.perf_counter() - t0})
+    return out

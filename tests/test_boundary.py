@@ -1,0 +1,137 @@
+"""The feasibility boundary of a sweep (wbto.pipeline.boundary): verdicts with evidence, the
+bracket on the grid, bisection with a fake solve function, the cases without a bracket."""
+import pytest
+
+from wbto.pipeline.boundary import bisect, boundary, grid_bracket, midpoint, verdict
+
+LIMITS = {"joint_position": 0.0, "joint_velocity": 0.0, "torque": 0.0, "friction": 0.0,
+          "cop": 0.0}
+
+
+def solution(status="converged", task=True, vel=0.0, fz=None, frm="penalty"):
+    m = {"status": status, "task_achieved": task, "iterations": 9,
+         "max_violation": dict(LIMITS, joint_velocity=vel), "warm_start": {"from": frm}}
+    if fz is not None:
+        m["feasibility"] = fz
+    return m
+
+
+CERT = {"verdict": "infeasible", "minimum_violation": {
+    "max_violation": 0.8, "per_kind": {"joint_velocity": 0.8, "cop": 1e-9},
+    "violated_knots": [40, 41]}}
+
+
+def test_verdicts_need_evidence():
+    assert verdict(solution())["verdict"] == "feasible"
+    v = verdict(solution(status="infeasible", vel=1.2, fz=CERT))
+    assert v["verdict"] == "infeasible" and v["smallest_violation"] == 0.8
+    assert v["violated_kinds"] == ["joint_velocity"] and v["violated_knots"] == [40, 41]
+    assert v["largest_violation"] == 1.2 and v["worst_kind"] == "joint_velocity"
+    # no certificate, no infeasible: max_iterations with a violation is undecided
+    assert verdict(solution(status="max_iterations", vel=0.3))["verdict"] == "undecided"
+    # the status says infeasible but the minimum-violation solve did not: undecided
+    inconclusive = dict(CERT, verdict="inconclusive")
+    v = verdict(solution(status="infeasible", vel=0.3, fz=inconclusive))
+    assert v["verdict"] == "undecided" and v["smallest_violation"] == 0.8
+    # converged but beyond the tolerance, or the task missed: not feasible
+    assert verdict(solution(vel=2e-6))["verdict"] == "undecided"
+    assert verdict(solution(task=False))["verdict"] == "undecided"
+    assert verdict(solution(frm="jump_vertical@height=0.1"))["warm_start_from"] == \
+        "jump_vertical@height=0.1"
+
+
+def pts(**verdicts):
+    return [{"value": float(k[1:].replace("_", ".")), "verdict": v} for k, v in verdicts.items()]
+
+
+def test_bracket_cases():
+    b = grid_bracket(pts(v0_01="feasible", v0_05="feasible", v0_1="infeasible",
+                         v0_2="infeasible"))
+    assert b["case"] == "bracketed"
+    assert (b["largest_feasible_grid"], b["smallest_infeasible_grid"]) == (0.05, 0.1)
+    b = grid_bracket(pts(v0_01="feasible", v0_05="undecided", v0_1="infeasible"))
+    assert b["case"] == "bracketed" and b["undecided_in_bracket"] == [0.05]
+    b = grid_bracket(pts(v0_01="feasible", v0_05="feasible"))
+    assert b["case"] == "above_grid" and "above the grid" in b["text"]
+    b = grid_bracket(pts(v0_01="infeasible", v0_05="infeasible"))
+    assert b["case"] == "below_grid" and b["largest_feasible_grid"] is None
+    assert "below" in b["text"]
+    b = grid_bracket(pts(v0_01="feasible", v0_05="undecided"))
+    assert b["case"] == "undecided" and b["smallest_infeasible_grid"] is None
+    assert grid_bracket(pts(v0_01="undecided"))["case"] == "undecided"
+    # not monotone: an infeasible point below a feasible one is reported
+    b = grid_bracket(pts(v0_01="infeasible", v0_05="feasible", v0_1="infeasible"))
+    assert b["case"] == "bracketed" and b["infeasible_below_feasible"] == [0.01]
+
+
+def fake(boundary_value, undecided=()):
+    """A solve function: feasible up to ``boundary_value``; records its calls."""
+    calls = []
+
+    def solve(value, warm_from):
+        calls.append((value, warm_from))
+        if any(abs(value - u) < 1e-9 for u in undecided):
+            return {"verdict": "undecided", "status": "max_iterations"}
+        return {"verdict": "feasible" if value <= boundary_value else "infeasible",
+                "status": "converged" if value <= boundary_value else "infeasible"}
+    solve.calls = calls
+    return solve
+
+
+def test_bisection_midpoints_and_tolerance():
+    solve = fake(0.067)
+    res = bisect(0.05, 0.1, 0.01, solve)
+    assert [s["value"] for s in res["solves"]] == [0.075, 0.0625, 0.06875]
+    assert res["stopped"] == "tolerance" and res["width"] <= 0.01
+    assert res["lo"] <= 0.067 < res["hi"] and (res["lo"], res["hi"]) == (0.0625, 0.06875)
+    # each midpoint starts from the last feasible value
+    assert solve.calls == [(0.075, 0.05), (0.0625, 0.05), (0.06875, 0.0625)]
+    assert midpoint(0.1, 0.2) == 0.15
+    # already within the tolerance: nothing to solve
+    assert bisect(0.1, 0.105, 0.01, fake(1))["solves"] == []
+
+
+def test_bisection_stops_on_undecided_midpoint():
+    res = bisect(0.1, 0.2, 0.01, fake(0.3, undecided=(0.175,)))
+    assert res["stopped"] == "undecided midpoint"
+    assert [s["value"] for s in res["solves"]] == [0.15, 0.175]
+    assert (res["lo"], res["hi"]) == (0.15, 0.2)
+
+
+def test_bisection_input_errors():
+    with pytest.raises(ValueError, match="tolerance"):
+        bisect(0.1, 0.2, 0.0, fake(1))
+    with pytest.raises(ValueError, match="lo < hi"):
+        bisect(0.2, 0.1, 0.01, fake(1))
+
+
+def grid(**verdicts):
+    return [dict(p, point=f"jump_vertical@height={p['value']:g}") for p in pts(**verdicts)]
+
+
+META = {"robot": "talos", "experiment": "jump_vertical", "key": "jump.height"}
+
+
+def test_boundary_json_bracketed():
+    out = boundary(grid(v0_05="feasible", v0_1="feasible", v0_2="infeasible",
+                        v0_3="infeasible"), 0.01, fake(0.13), META)
+    assert out["case"] == "bracketed" and out["bracket_grid"] == {"feasible": 0.1,
+                                                                  "infeasible": 0.2}
+    assert [s["value"] for s in out["bisection"]] == [0.15, 0.125, 0.1375, 0.13125]
+    assert out["largest_feasible"] == 0.125 and out["smallest_infeasible"] == 0.13125
+    assert out["interval"] == [0.125, 0.13125] and out["interval_width"] <= 0.01
+    assert out["resolved"] is True and out["robot"] == "talos"
+    assert [p["value"] for p in out["grid"]] == [0.05, 0.1, 0.2, 0.3]
+
+
+def test_boundary_json_without_bracket():
+    solve = fake(1.0)
+    out = boundary(grid(v0_05="feasible", v0_1="feasible"), 0.01, solve, META)
+    assert out["case"] == "above_grid" and out["largest_feasible"] == 0.1
+    assert out["bisection"] == [] and out["interval"] is None and not out["resolved"]
+    out = boundary(grid(v0_05="infeasible", v0_1="infeasible"), 0.01, solve, META)
+    assert out["case"] == "below_grid" and out["largest_feasible"] is None
+    assert out["smallest_infeasible"] == 0.05
+    out = boundary(grid(v0_05="feasible", v0_1="undecided"), 0.01, solve, META)
+    assert out["case"] == "undecided" and out["largest_feasible"] == 0.05
+    assert solve.calls == []  # no bisection without a bracket

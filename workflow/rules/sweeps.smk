@@ -1,0 +1,41 @@
+# Chapter 5 system-limit study: the feasibility boundary of each swept jump (docs/sweeps.md).
+# Between the largest feasible and the smallest infeasible grid value (mode constrained, every
+# limit hard), bisect to config.yaml `sweep_boundary.tolerance`; each midpoint is solved in mode
+# constrained from the last feasible plan (continuation, wbto.pipeline.continuation).
+
+
+rule sweep_boundary:
+    """The largest feasible height / length of one robot's swept jump: the verdicts of the
+    grid's constrained solutions, the bisection solves, the interval (no run times)."""
+    wildcard_constraints:
+        experiment="|".join(SWEEP_BOUNDARY_EXPERIMENTS) or "no_boundary_experiment",
+    input:
+        solutions=lambda w: sweep_chain(w.robot, w.experiment, "constrained", "json"),
+        arrays=lambda w: sweep_chain(w.robot, w.experiment, "constrained", "npz"),
+        problems=lambda w: sweep_chain_problems(w.robot, w.experiment),
+        robot=cfg_path("robots", "{robot}"),
+        experiment=cfg_path("experiments", "{experiment}"),
+        solver=cfg_path("solvers", "constrained"),
+        penalty=cfg_path("solvers", "penalty"),
+        code=[*CODE_SOLVE, "workflow/scripts/boundary.py"],
+    output:
+        json="data/sweeps/{robot}/{experiment}_boundary.json",
+        # the problem and constrained solution of every bisection midpoint
+        solves=directory("data/sweeps/{robot}/{experiment}_boundary"),
+    params:
+        spec=lambda w: sweep_spec(w.experiment),
+        tolerance=SWEEP_BOUNDARY.get("tolerance", 0.01),  # (m) width of the final interval
+        max_solves=SWEEP_BOUNDARY.get("max_solves", 10),  # bisection solves at most
+        violation_tolerance=1.0e-6,  # within every limit: violation <= this (as the hard table)
+        # run times stay out of the boundary JSON (byte-identical rebuilds)
+        timing="logs/timings/sweeps/{robot}/{experiment}_boundary.json",
+        timing_dir="logs/timings/sweeps/{robot}/{experiment}_boundary",
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/sweeps/{robot}/{experiment}_boundary.log",
+    benchmark:
+        "logs/benchmarks/sweeps/{robot}/{experiment}_boundary.tsv"
+    threads: 1
+    script:
+        "../scripts/boundary.py"
