@@ -151,3 +151,17 @@ def test_short_sequence_end_to_end(tmp_path):
     assert [j["landing_displacement_m"] for j in jumps] == pytest.approx([0.05, 0.05], abs=0.01)
     assert meta["physics_check"]["passed"]
     assert meta["task_achieved"], {k: v for k, v in meta["task_errors"].items() if not v["ok"]}
+
+
+def test_a_plan_through_a_box_misses_its_task():
+    """The clearance from the saved plan is a task check: a foot or shank inside a box at any
+    knot makes the plan not count."""
+    from wbto.analysis.solution import task_achievement
+    base = {"status": "converged", "physics_check": {"passed": True}}
+    clear = {"passed": True, "min_distance_m": 0.03}
+    through = {"passed": False, "min_distance_m": -0.004}
+    ok, errors = task_achievement({}, dict(base, obstacle_clearance=clear))
+    assert ok and errors["obstacle_clearance_m"]["measured"] == 0.03
+    ok, errors = task_achievement({}, dict(base, obstacle_clearance=through))
+    assert not ok and not errors["obstacle_clearance_m"]["ok"]
+    assert "obstacle_clearance_m" not in task_achievement({}, base)[1]

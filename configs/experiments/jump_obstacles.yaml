@@ -7,7 +7,7 @@
 # Deviations of wbto (deliberate), besides those of jump_forward.yaml:
 # - the swing soles follow the `smooth` reference (the same height profile as the thesis's
 #   piecewise-linear one, horizontal progress 3 s^2 - 2 s^3): with the thesis's linear path the
-#   toe of a 0.20 m sole passes 1.7 cm through the box's near edge (the builder checks the
+#   toe of a 0.20 m sole passes 1.1 cm into the box's near edge (the builder checks the
 #   references against the boxes, `obstacles.clearance`, and rejects such a config);
 # - the torque box of the other jumps stays applied (the thesis: no limits in this motion):
 #   MuJoCo clips the torques at the limits, so a plan beyond them could not be tracked; the

@@ -126,6 +126,11 @@ rule macros_chapter5:
             experiment=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],
             solver=SOLVERS,
         ),
+        problems=expand(
+            "data/problems/{robot}/{experiment}.json",
+            robot=ROBOTS,
+            experiment=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],
+        ),
         code=["workflow/scripts/tables/chapter5_macros.py", *CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter5/macros.tex",

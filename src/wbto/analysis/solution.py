@@ -329,7 +329,8 @@ def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tupl
     :data:`FINAL_VELOCITY_TOLERANCE`). Walks (``task.kind == "walk"``): the apex of every
     step's swing sole (within :data:`APEX_RELATIVE_TOLERANCE` of ``walk.step_height``), every
     landing sole on the ground (:data:`WALK_TOUCHDOWN_HEIGHT_TOLERANCE_M`) and on its footstep
-    (:data:`WALK_PLACEMENT_TOLERANCE_M`), and the final rest. Each entry of ``task_errors``: ``measured``,
+    (:data:`WALK_PLACEMENT_TOLERANCE_M`), and the final rest. With obstacles
+    (``meta["obstacle_clearance"]``): no foot or shank geometry inside a box. Each entry of ``task_errors``: ``measured``,
     ``requested``, ``tolerance``, ``unit``, ``ok``; a value that is missing or not finite is not
     ``ok``. ``task_achieved`` is true when every entry is ``ok``."""
     errors = {"status": _entry(meta.get("status"), "converged", None,
@@ -385,6 +386,11 @@ def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tupl
         errors["footstep_position_error_m"] = _entry(
             place, 0.0, WALK_PLACEMENT_TOLERANCE_M,
             _within(place, 0.0, WALK_PLACEMENT_TOLERANCE_M), "m")
+    clearance = meta.get("obstacle_clearance")
+    if clearance is not None:  # obstacles: no foot or shank inside a box at any knot
+        d = clearance.get("min_distance_m")
+        errors["obstacle_clearance_m"] = _entry(d, 0.0, None, clearance.get("passed") is True
+                                                and d is not None, "m (>= 0)")
     if task.get("kind") in ("jump", "walk"):
         vmax = (meta.get("final_state") or {}).get("max_abs_velocity")
         errors["final_max_abs_velocity"] = _entry(

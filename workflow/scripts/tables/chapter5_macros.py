@@ -1,9 +1,11 @@
 """LaTeX macros (chapter 5): the jump numbers that the thesis text quotes, from the solution JSONs.
 
 Each value is defined as ``\\csname wbto@{robot}@{experiment}@{solver}@{key}\\endcsname`` and
-printed by ``\\wbto{robot}{experiment}{solver}{key}`` (thesis.tex; '--' when not built). Reads the
-solution and physics-check JSONs only.
+printed by ``\\wbto{robot}{experiment}{solver}{key}`` (thesis.tex; '--' when not built); the
+settings of each problem under the solver ``problem``. Reads the problem, solution and
+physics-check JSONs only.
 """
+import math
 from pathlib import Path
 
 from wbto.analysis import latex, sidecar
@@ -44,6 +46,78 @@ def values(meta: dict, check: dict) -> dict:
     }
 
 
+def power(weight) -> str:
+    """A weight as LaTeX math, e.g. ``10^{6}`` (``a \\cdot 10^{b}`` when not a power of ten)."""
+    exponent = math.floor(math.log10(weight))
+    mantissa = weight / 10 ** exponent
+    return (f"10^{{{exponent}}}" if abs(mantissa - 1.0) < 1e-9
+            else f"{mantissa:g} \\cdot 10^{{{exponent}}}")
+
+
+def problem_values(desc: dict) -> dict:
+    """Settings of a jump problem that the text quotes, from its description: time step, knots of
+    its phases (of the first jump of a sequence), height, length, number of jumps, the weights
+    of the flight and touchdown terms, and the boxes and reference clearance of the obstacles."""
+    exp = desc["experiment_config"]
+    segments = desc.get("segments") or []
+    end = segments[0]["first_knot"] + segments[0]["knots"] if segments else len(desc["knots"])
+    knots = {}
+    for phase in desc["phases"]:
+        if phase["first_knot"] < end and not phase["impulse"]:
+            name = phase["name"].split("_", 1)[1] if segments else phase["name"]
+            knots[name] = phase["knots"]
+    w = exp["weights"]
+    out = {"dt": f"{desc['dt']:g}", "count": str(max(len(segments), 1)),
+           "heightm": f"{exp['jump']['height']:.2f}", "heightcm": f"{100 * exp['jump']['height']:.0f}",
+           "lengthm": f"{exp['jump']['length']:.2f}",
+           "foottracking": power(w["foot_tracking"]),
+           "touchdownplacement": power(w["touchdown_placement"]),
+           "knotsperjump": str(end), "knots": str(len(desc["knots"]))}
+    for name, n in knots.items():
+        out[f"{name}knots"] = str(n)
+        out[f"{name}s"] = f"{n * desc['dt']:.2f}"
+    boxes = (desc.get("scene") or {}).get("boxes") or []
+    if boxes:
+        out["boxes"] = str(len(boxes))
+        out["boxsize"] = " \\times ".join(f"{v:.2f}" for v in boxes[0]["size"])
+        clear = desc["task"]["reference_clearance"]
+        out["referenceclearancecm"] = f"{100 * clear['min_distance_m']:.1f}"
+        out["requiredclearancecm"] = f"{100 * clear['required_m']:.0f}"
+    return out
+
+
+def sequence_values(meta: dict, check: dict) -> dict:
+    """Per plan of a sequence: the jumps that converged, the lowest and highest apex (cm), the
+    largest deviation of a jump's displacement from its length (mm) and, with obstacles, the
+    smallest distance of the feet and shanks to a box (cm) from the physics check."""
+    jump = meta.get("jump") or {}
+    jumps = jump.get("jumps") or []
+    if not jumps:
+        return {}
+    length = float(jump["planned"]["length_m"])
+    apex = [j["apex_height_m"] for j in jumps if j.get("apex_height_m") is not None]
+    disp = [abs(j["landing_displacement_m"] - length) for j in jumps
+            if j.get("landing_displacement_m") is not None]
+    out = {"jumpsconverged": str(sum(s["status"] == "converged"
+                                     for s in meta.get("sequence") or [])),
+           "apexmincm": fixed(100 * min(apex) if apex else None, 1),
+           "apexmaxcm": fixed(100 * max(apex) if apex else None, 1),
+           "displacementerrormm": latex.num(1e3 * max(disp) if disp else None, 2,
+                                            sci_below=1e-2)}
+    obstacles = check.get("obstacles")
+    if obstacles:
+        out["clearancecm"] = fixed(100 * obstacles["min_distance_m"], 1)
+        out["clearancepassed"] = "yes" if obstacles["passed"] else "no"
+    return out
+
+
+def define(lines, cells, robot, experiment, solver, table):
+    for key, value in table.items():
+        cells.append([robot, experiment, solver, key, value])
+        lines.append(f"\\expandafter\\def\\csname wbto@{robot}@{experiment}@{solver}@{key}"
+                     f"\\endcsname{{{value}}}")
+
+
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     checks = {Path(p).parts[-3:]: load_json(p) for p in snakemake.input.checks}
     lines, cells = [], []
@@ -52,10 +126,11 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         robot, experiment, solver = p.parts[-3], p.parts[-2], p.stem
         meta = load_json(p)
         check = checks.get((robot, experiment, f"{solver}.json"), {})
-        for key, value in values(meta, check).items():
-            cells.append([robot, experiment, solver, key, value])
-            lines.append(f"\\expandafter\\def\\csname wbto@{robot}@{experiment}@{solver}@{key}"
-                         f"\\endcsname{{{value}}}")
+        define(lines, cells, robot, experiment, solver,
+               {**values(meta, check), **sequence_values(meta, check)})
+    for path in snakemake.input.problems:
+        p = Path(path)
+        define(lines, cells, p.parent.name, p.stem, "problem", problem_values(load_json(p)))
     latex.write(snakemake.output.tex, "\n".join(lines))
     sidecar.write_csv(snakemake.output.csv, ["robot", "experiment", "solver", "key", "value"],
                       cells)

@@ -19,6 +19,32 @@ def phase_text(phase, dt):
             f"{phase['knots'] * dt:.2f}\\,s ({feet}{'; ' + latex.escape(tasks) if tasks else ''})")
 
 
+def first_segment_phases(desc):
+    """The phases of a description, or of its first segment when it is a sequence (the others
+    repeat them), with the ``jump1_`` prefix removed."""
+    segments = desc.get("segments") or []
+    if not segments:
+        return desc["phases"]
+    end = segments[0]["first_knot"] + segments[0]["knots"]
+    prefix = f"{segments[0]['name']}_"
+    return [dict(ph, name=ph["name"][len(prefix):] if ph["name"].startswith(prefix)
+                 else ph["name"]) for ph in desc["phases"] if ph["first_knot"] < end]
+
+
+def per_jump_rows(robot, solver, meta):
+    """One row per jump of a sequence: its solve (status, iterations), apex, displacement."""
+    jumps = (meta.get("jump") or {}).get("jumps") or []
+    solves = {s["name"]: s for s in meta.get("sequence") or []}
+    rows = []
+    for j in jumps:
+        seg = solves.get(j["segment"], {})
+        rows.append([latex.escape(robot), latex.escape(solver), latex.escape(j["segment"]),
+                     latex.escape(seg.get("status", "--")), str(seg.get("iterations", "--")),
+                     latex.num(j.get("apex_height_m")), latex.num(j.get("landing_displacement_m")),
+                     latex.num(j.get("flight_time_s"))])
+    return rows
+
+
 def torque_limit_text(limit: dict) -> str:
     """'n joints, longest: name t ms' of the per-joint time within 1 % of the torque limit."""
     if not limit:
@@ -57,6 +83,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         solutions[(p.parent.parent.name, p.stem)] = load_json(p)
 
     first = problems[robots[0]] if robots else {"phases": [], "dt": exp["dt"]}
+    segments = first.get("segments") or []
     total = sum(ph["knots"] for ph in first["phases"] if not ph.get("impulse")) * exp["dt"]
     jump = exp.get("jump", {})
     knots = {r: len(problems[r].get("knots", [])) for r in robots}
@@ -71,7 +98,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         ["knots (robot: N)", ", ".join(f"{r}: {knots[r]}" for r in robots) or "--"],
         ["model reduction", latex.escape(exp["reduction"]) + (
             " (" + ", ".join(f"{r}: {nu[r]} joints" for r in robots) + ")" if robots else "")],
-        ["phases", "; ".join(phase_text(ph, exp["dt"]) for ph in first["phases"])],
+        ["phases" + (" (per jump)" if segments else ""),
+         "; ".join(phase_text(ph, exp["dt"]) for ph in first_segment_phases(first))],
         ["Baumgarte gains $(\\alpha, \\beta)$",
          f"({exp['baumgarte']['alpha']:g}, {exp['baumgarte']['beta']:g})"],
         ["restitution", f"{exp.get('restitution', 0.0):g}"],
@@ -80,6 +108,16 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         ["CoP region", f"{exp.get('cop_fraction', 1.0):.0%} of the sole".replace("%", "\\%")],
         ["min.\\ normal force", f"{exp.get('min_normal_force', 0.0):g}\\,N"],
     ]
+    if segments:
+        rows.insert(2, ["jumps", f"{len(segments)} in sequence, each solved from the previous "
+                                 "final state"])
+    if first.get("scene", {}).get("boxes"):
+        boxes = first["scene"]["boxes"]
+        size = " $\\times$ ".join(f"{v:.2f}" for v in boxes[0]["size"])
+        clear = (first.get("task") or {}).get("reference_clearance") or {}
+        rows.insert(3, ["obstacles", f"{len(boxes)} boxes of {size}\\,m, half-way in each "
+                        "jump; swing-sole references at least "
+                        f"{100 * clear.get('min_distance_m', float('nan')):.1f}\\,cm from them"])
     characteristics = latex.tabular("ll", ["quantity", "value"],
                                     [[a, b] for a, b in rows]).replace(
         "\\begin{tabular}{ll}", "\\begin{tabular}{lp{0.62\\linewidth}}")
@@ -124,10 +162,25 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
         "(forces, not impulses; in body weights), time per joint within 1\\,\\% of its torque "
         "limit, joints whose velocity limit is exceeded (largest excess), largest velocity at "
         "the last knot.}", f"\\label{{tab:{exp['id']}:measured}}", "\\end{table}"])
+    jump_rows = [row for r in robots for s in solvers
+                 for row in per_jump_rows(r, s, solutions[(r, s)])]
+    jump_header = ["robot", "solver", "jump", "status", "iter.", "feet apex (m)",
+                   "displacement (m)", "flight (s)"]
+    if jump_rows:
+        text += "\n" + "\n".join([
+            "", "\\begin{table}[htbp]", "\\centering", "\\small",
+            latex.tabular("lllllrrr", jump_header, jump_rows),
+            f"\\caption{{Each jump of \\texttt{{{name}}}, solved in sequence from the final "
+            "state of the one before: the solver's status and iterations, the apex of the soles "
+            "and the horizontal displacement of the soles from the jump's first knot to its "
+            "touchdown, from the saved plan.}", f"\\label{{tab:{exp['id']}:jumps}}",
+            "\\end{table}"])
     latex.write(snakemake.output.tex, text)
     # the cells of the three tables, each part headed by its header row
     sidecar.write_csv(snakemake.output.csv, ["table", "cells"],
                       [["characteristics", "quantity", "value"]]
                       + [["characteristics", a, b] for a, b in rows]
                       + [["solve"] + header] + [["solve"] + r for r in stats]
-                      + [["measured"] + data_header] + [["measured"] + r for r in data_rows])
+                      + [["measured"] + data_header] + [["measured"] + r for r in data_rows]
+                      + ([["jumps"] + jump_header] + [["jumps"] + r for r in jump_rows]
+                         if jump_rows else []))
