@@ -29,6 +29,8 @@ def test_verdicts_need_evidence():
     assert v["largest_violation"] == 1.2 and v["worst_kind"] == "joint_velocity"
     # no certificate, no infeasible: max_iterations with a violation is undecided
     assert verdict(solution(status="max_iterations", vel=0.3))["verdict"] == "undecided"
+    # the certificate is the evidence (the solver then ends infeasible)
+    assert verdict(solution(status="diverged", vel=1.2, fz=CERT))["verdict"] == "infeasible"
     # the status says infeasible but the minimum-violation solve did not: undecided
     inconclusive = dict(CERT, verdict="inconclusive")
     v = verdict(solution(status="infeasible", vel=0.3, fz=inconclusive))

@@ -202,14 +202,37 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
     plans = [("rh5", sweep(0.3), meta("diverged", False, 0.4, "infeasible", 0.12), None),
              ("rh5", sweep(0.05), meta(), None),
              ("rh5", sweep(0.2), meta(worst=2e-6), None)]
+    plans.append(("rh5", sweep(0.25), meta("max_iterations", True, 0.3, "inconclusive", 0.2),
+                  None))
     rows, largest = hard_table.hard_rows(plans, 1e-6)
     assert [r[4] for r in rows][0] == "feasible"
-    assert rows[1][4] == "none found"            # converged but 2e-6 > 1e-6
-    assert rows[2][4].startswith("none found: infeasible, smallest violation 0.12")
-    assert "joint\\_velocity" in rows[2][3]
+    assert rows[1][4] == "undecided (converged)"            # converged but 2e-6 > 1e-6
+    # no certificate: undecided with the status and the minimum-violation solve's outcome
+    assert rows[2][4] == "undecided (max\\_iterations; minimum-violation solve inconclusive, 0.2)"
+    assert rows[3][4].startswith("infeasible: smallest violation 0.12")
+    assert "joint\\_velocity" in rows[3][3]
     assert largest == {("rh5", "jump_vertical"): 0.05}
     tail = hard_table.largest_rows(largest, plans)
     assert tail[0][-1] == "0.05\\,m (grid)"
+    # with the boundary JSON: the bisected value and its bracket, the bisection rows
+    b = {"robot": "rh5", "experiment": "jump_vertical", "key": "jump.height",
+         "case": "bracketed", "case_text": "feasible at 0.05, infeasible at 0.2",
+         "bracket_grid": {"feasible": 0.05, "infeasible": 0.2}, "largest_feasible": 0.06875,
+         "smallest_infeasible": 0.0734375, "interval_width": 0.0046875, "resolved": True,
+         "bisection_stopped": "tolerance",
+         "bisection": [{"value": 0.125, "status": "infeasible", "verdict": "infeasible",
+                        "smallest_violation": 0.5, "violated_kinds": ["joint_velocity"],
+                        "largest_violation": 0.9, "worst_kind": "joint_velocity"}]}
+    tail = hard_table.largest_rows(largest, plans, [b])
+    assert tail[0][-1].startswith("0.069\\,m (bisected to 0.005\\,m")
+    assert "feasible 0.069, infeasible 0.073; grid 0.05--0.20" in tail[0][-1]
+    brow, = hard_table.boundary_rows([b])
+    assert brow[1] == "vertical, $h = 0.12$\\,m (bisection)"
+    assert brow[4] == "infeasible: smallest violation 0.5 (joint\\_velocity)"
+    for case, cell in (("above_grid", "above the grid"), ("below_grid", "below the grid")):
+        c = dict(b, case=case, largest_feasible=0.3 if case == "above_grid" else None,
+                 smallest_infeasible=0.01)
+        assert cell in hard_table.largest_cell(None, c)
     # a plan without the joint-limit rows cannot count as within every limit
     no_limits = meta()
     del no_limits["max_violation"]["joint_position"]

@@ -245,8 +245,8 @@ def within_limits(meta: dict, tolerance: float = TOLERANCE) -> bool:
 
 def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
     """The verdict of one constrained solution JSON with its evidence: ``feasible`` (within
-    every limit, :func:`within_limits`), ``infeasible`` (status ``infeasible`` with the
-    minimum-violation solve's certificate: a stationary point of the violation above
+    every limit, :func:`within_limits`), ``infeasible`` (the minimum-violation solve's
+    certificate, with which the solver ends ``infeasible``: a stationary point of the violation above
     ``tolerance``) or ``undecided`` (anything else: the status it ended with). Returns
     ``{verdict, status, task_achieved, iterations, largest_violation, worst_kind,
     smallest_violation, violated_kinds, violated_knots, minimum_violation_verdict,
@@ -264,8 +264,8 @@ def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
            "warm_start_from": (meta.get("warm_start") or {}).get("from")}
     if within_limits(meta, tolerance):
         out["verdict"] = "feasible"
-    elif (meta.get("status") == "infeasible" and fz.get("verdict") == "infeasible"
-          and mv.get("max_violation") is not None and mv["max_violation"] > tolerance):
+    elif (fz.get("verdict") == "infeasible" and mv.get("max_violation") is not None
+          and mv["max_violation"] > tolerance):  # the certificate (the solver: infeasible)
         out.update(verdict="infeasible", smallest_violation=float(mv["max_violation"]),
                    violated_kinds=sorted(k for k, v in (mv.get("per_kind") or {}).items()
                                          if v > tolerance),

@@ -2,14 +2,18 @@
 
 Reads the mode-constrained solutions of the sweep points (``data/solutions/{robot}/{point}/
 constrained.json``), in which the joint position and velocity limits (the sweep's ``limits``),
-the torque box, friction and CoP are hard constraints. A point is *feasible* when its plan
-converged, meets its task and every applied constraint kind is violated by at most
-``tolerance`` (SI units; the CoP rows in N m); otherwise the table gives the status and, when
-the minimum-violation solve ran (wbto.solvers.feasibility), its verdict and the smallest
-violation it reached. Per robot and swept experiment, the largest feasible value of the grid
-closes the table (bisection between grid points is not done here). No run times.
+the torque box, friction and CoP are hard constraints, and the feasibility boundaries
+(``data/sweeps/{robot}/{experiment}_boundary.json``, wbto.pipeline.boundary) when given. Per
+point the verdict (wbto.analysis.limits.verdict): *feasible* (converged, task met, every applied
+constraint kind violated by at most ``tolerance``; SI units, CoP rows in N m), *infeasible*
+(the minimum-violation solve's certificate: the smallest violation it reached and the kinds),
+or *undecided* with the status the solve ended with. The bisection midpoints of a boundary are
+rows too. Per robot and swept experiment, the largest feasible value closes the table: bisected
+with its bracket when the boundary is known, else the largest feasible grid value. No run times.
 """
+import json
 import logging
+from pathlib import Path
 
 from wbto.analysis import latex, limits, sidecar
 from wbto.analysis.io import log_of, logged
@@ -17,22 +21,33 @@ from wbto.analysis.limits import load_plans, point_label
 
 HEADER = ["robot", "motion", "plan", "largest violation", "verdict"]
 #: the constraint kinds of a constrained jump, as in the solution's ``max_violation``
-KINDS = ("joint_position", "joint_velocity", "torque", "friction", "cop")
+KINDS = limits.HARD_KINDS
 log = logging.getLogger("wbto.tables.limits_hard")
 
 
 def point_result(meta: dict, tolerance: float) -> dict:
-    """``{feasible, status, worst_kind, worst, verdict, minimum}`` of one constrained plan."""
-    viol = meta.get("max_violation") or {}
-    worst_kind = max((k for k in KINDS if k in viol), key=lambda k: viol[k], default=None)
-    worst = viol.get(worst_kind) if worst_kind else None
-    feasible = (meta.get("status") == "converged" and meta.get("task_achieved") is not False
-                and worst is not None and worst <= tolerance
-                and all(k in viol for k in ("joint_position", "joint_velocity")))
-    fz = meta.get("feasibility") or {}
-    minimum = (fz.get("minimum_violation") or {}).get("max_violation")
-    return {"feasible": bool(feasible), "status": meta.get("status"), "worst_kind": worst_kind,
-            "worst": worst, "verdict": fz.get("verdict"), "minimum": minimum}
+    """``{feasible, status, worst_kind, worst, verdict, minimum}`` of one constrained plan
+    (``verdict``: feasible / infeasible / undecided, wbto.analysis.limits.verdict)."""
+    v = limits.verdict(meta, tolerance)
+    return {"feasible": v["verdict"] == "feasible", "status": v["status"],
+            "worst_kind": v["worst_kind"], "worst": v["largest_violation"],
+            "verdict": v["verdict"], "minimum": v["smallest_violation"],
+            "kinds": v["violated_kinds"], "mv_verdict": v["minimum_violation_verdict"]}
+
+
+def verdict_cell(r: dict) -> str:
+    if r["verdict"] == "feasible":
+        return "feasible"
+    if r["verdict"] == "infeasible":
+        kinds = ", ".join(latex.escape(k) for k in r["kinds"])
+        return (f"infeasible: smallest violation {latex.num(r['minimum'])}"
+                + (f" ({kinds})" if kinds else ""))
+    text = f"undecided ({latex.escape(str(r['status']))}"
+    if r["mv_verdict"]:
+        text += f"; minimum-violation solve {latex.escape(r['mv_verdict'])}"
+        if r["minimum"] is not None:
+            text += f", {latex.num(r['minimum'])}"
+    return text + ")"
 
 
 def hard_rows(plans: list, tolerance: float) -> tuple:
@@ -44,22 +59,57 @@ def hard_rows(plans: list, tolerance: float) -> tuple:
         worst = ("--" if r["worst"] is None else
                  f"{latex.num(r['worst'])} ({latex.escape(r['worst_kind'])})")
         if r["feasible"]:
-            verdict = "feasible"
             key = (robot, sweep["experiment"])
             largest[key] = max(largest.get(key, float("-inf")), float(sweep["value"]))
-        elif r["verdict"]:
-            verdict = (f"none found: {latex.escape(r['verdict'])}, smallest violation "
-                       f"{latex.num(r['minimum'])}" if r["minimum"] is not None
-                       else f"none found: {latex.escape(r['verdict'])}")
-        else:
-            verdict = "none found"
-        rows.append([latex.escape(robot), point_label(sweep), latex.status(meta), worst, verdict])
+        label = point_label(sweep) + (" (bisection)" if sweep.get("bisection") else "")
+        rows.append([latex.escape(robot), label, latex.status(meta), worst, verdict_cell(r)])
         log.info("%s %s: %s", robot, sweep.get("point"), r)
     return rows, largest
 
 
-def largest_rows(largest: dict, plans: list) -> list:
-    """Rows 'largest feasible value' per robot and experiment of the grid (-- when none)."""
+def boundary_rows(boundaries: list) -> list:
+    """Rows of the bisection solves of the boundary JSONs, in the form of the grid rows."""
+    rows = []
+    for b in boundaries:
+        leaf = b["key"].rsplit(".", 1)[-1]
+        for s in b.get("bisection") or []:
+            sweep = {"experiment": b["experiment"], "key": b["key"], "value": s["value"]}
+            r = {"verdict": s["verdict"], "status": s["status"], "minimum":
+                 s["smallest_violation"], "kinds": s["violated_kinds"],
+                 "mv_verdict": s.get("minimum_violation_verdict")}
+            worst = ("--" if s.get("largest_violation") is None else
+                     f"{latex.num(s['largest_violation'])} ({latex.escape(s['worst_kind'])})")
+            rows.append([latex.escape(b["robot"]), point_label(sweep) + " (bisection)",
+                         latex.escape(str(s["status"])), worst, verdict_cell(r)])
+        log.info("%s %s boundary (%s): %s", b["robot"], b["experiment"], leaf, b["case_text"])
+    return rows
+
+
+def largest_cell(value, b: dict | None) -> str:
+    """The 'largest feasible value' cell: from the boundary JSON ``b`` when given."""
+    if b is None:
+        return "--" if value is None else f"{value:.2f}\\,m (grid)"
+    lo, hi = b.get("largest_feasible"), b.get("smallest_infeasible")
+    case = b["case"]
+    if case == "bracketed":
+        g = b["bracket_grid"]
+        text = (f"{lo:.3f}\\,m (bisected to {latex.num(b['interval_width'])}\\,m: "
+                f"feasible {lo:.3f}, infeasible {hi:.3f}; grid {g['feasible']:.2f}--"
+                f"{g['infeasible']:.2f})")
+        if not b.get("resolved"):
+            text += f", stopped: {latex.escape(b['bisection_stopped'])}"
+        return text
+    if case == "above_grid":
+        return f"$\\ge$ {lo:.2f}\\,m (every grid point feasible: above the grid)"
+    if case == "below_grid":
+        return f"$<$ {hi:.2f}\\,m (no grid point feasible: below the grid)"
+    return ("--" if lo is None else f"{lo:.2f}\\,m (grid)") + " (undecided above)"
+
+
+def largest_rows(largest: dict, plans: list, boundaries: list = ()) -> list:
+    """Rows 'largest feasible value' per robot and experiment (-- when none): bisected with
+    its bracket from the boundary JSON when there is one, else the grid's."""
+    by_key = {(b["robot"], b["experiment"]): b for b in boundaries}
     out, seen = [], []
     for robot, sweep, _, _ in plans:
         key = (robot, sweep["experiment"])
@@ -67,9 +117,8 @@ def largest_rows(largest: dict, plans: list) -> list:
             continue
         seen.append(key)
         leaf = str(sweep["key"]).rsplit(".", 1)[-1]
-        value = largest.get(key)
         out.append([latex.escape(robot), latex.escape(f"{sweep['experiment']}: largest {leaf}"),
-                    "", "", "--" if value is None else f"{value:.2f}\\,m (grid)"])
+                    "", "", largest_cell(largest.get(key), by_key.get(key))])
     return out
 
 
@@ -79,19 +128,34 @@ def hard_table(rows: list, tolerance: float) -> str:
                "limits, friction and CoP as hard constraints), per sweep point: the plan's "
                "status, its largest violation (SI units; CoP in N\\,m) and whether it is "
                f"feasible (converged, task met, every violation $\\le$ {latex.num(tolerance)}"
-               "); otherwise the minimum-violation verdict and the smallest violation found. "
-               "Last rows: the largest feasible value of the grid.")
+               "); infeasible: certified by the minimum-violation solve (smallest violation "
+               "reached, kinds); undecided: neither, with the status the solve ended with. "
+               "Last rows: the largest feasible value, bisected between the grid points where "
+               "the grid brackets it.")
     return "\n".join(["\\begin{table}[htbp]", "\\centering", "\\small", body,
                       f"\\caption{{{caption}}}", "\\label{tab:jump:limits-hard}",
                       "\\end{table}"])
+
+
+def load_boundaries(smk) -> list:
+    """The boundary JSONs: input ``boundaries`` when the rule names it, else those of
+    ``data/sweeps/{robot}/`` next to the solutions' robots that exist."""
+    files = smk.input.get("boundaries", None)
+    if files is None:
+        robots = sorted({Path(p).parent.parent.name for p in smk.input.solutions})
+        files = [p for r in robots for p in sorted(Path("data/sweeps", r).glob("*_boundary.json"))]
+    files = [files] if isinstance(files, str) else list(files)
+    return [json.loads(Path(p).read_text()) for p in files]
 
 
 def main(smk) -> None:
     with logged(log_of(smk)):
         tolerance = float(smk.params.tolerance)
         plans = load_plans(smk.input.solutions, [])
+        boundaries = load_boundaries(smk)
         rows, largest = hard_rows(plans, tolerance)
-        rows += largest_rows(largest, plans)
+        rows += boundary_rows(boundaries)
+        rows += largest_rows(largest, plans, boundaries)
         latex.write(smk.output.tex, hard_table(rows, tolerance))
         sidecar.write_csv(smk.output.csv, HEADER, rows)
 
