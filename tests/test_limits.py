@@ -264,3 +264,19 @@ def test_sweep_figure_series_pick_the_most_loaded_joints(sweep_figure):
     (name_t, fr_t), = series["top"]["torque"].items()
     assert np.allclose(fr_v, [0.5, 2.0]) and np.allclose(fr_t, [0.25, 0.5])
     assert name_v != name_t
+
+
+def test_sweep_figure_marks_the_largest_feasible_value(sweep_figure):
+    """The boundary JSON's largest feasible value: a solid line when bisected, dotted when it
+    is a bound of the grid; nothing when no value is feasible."""
+    marks = sweep_figure.boundary_marks([
+        {"experiment": "jump_vertical", "case": "bracketed", "largest_feasible": 0.0625,
+         "smallest_infeasible": 0.06875},
+        {"experiment": "jump_forward", "case": "above_grid", "largest_feasible": 0.5,
+         "smallest_infeasible": None},
+        {"experiment": "jump_obstacles", "case": "below_grid", "largest_feasible": None,
+         "smallest_infeasible": 0.6}])
+    assert marks["jump_vertical"]["value"] == 0.0625 and marks["jump_vertical"]["style"] == "-"
+    assert "0.069" in marks["jump_vertical"]["label"]
+    assert marks["jump_forward"]["style"] == ":" and "whole grid" in marks["jump_forward"]["label"]
+    assert "jump_obstacles" not in marks

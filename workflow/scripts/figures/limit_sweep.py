@@ -4,9 +4,15 @@ over the swept jump height and length (penalty plans of the sweep points of one 
 One column per swept experiment (vertical: foot height h; forward: length l), rows: peak |qd| /
 velocity limit and peak |tau| / torque limit (running knots) of the ``top`` most loaded joints
 of that experiment (largest fraction over its points), with the limit (1) drawn. A point whose
-plan did not converge or missed its task does not count: hollow marker. Reads the solution
-npz/json of each point only.
+plan did not converge or missed its task does not count: hollow marker. Where the feasibility
+boundary of a swept experiment is known (``data/sweeps/{robot}/{experiment}_boundary.json``,
+mode constrained, wbto.pipeline.boundary), its largest feasible value is drawn as a vertical
+line (dotted: above / below the grid, where it is only a bound) and noted in the legend. Reads
+the solution npz/json of each point and those boundary JSONs.
 """
+import json
+from pathlib import Path
+
 import numpy as np
 
 from wbto.analysis import plotting, sidecar
@@ -49,12 +55,45 @@ def sweep_series(plans: list, top: int) -> dict:
     return out
 
 
+def boundary_marks(boundaries: list) -> dict:
+    """Per experiment: ``{value, label, style}`` of its largest feasible value (None when no
+    value is feasible: nothing to mark)."""
+    out = {}
+    for b in boundaries:
+        lo, case = b.get("largest_feasible"), b.get("case")
+        if lo is None:
+            continue
+        if case == "bracketed":
+            label = (f"largest feasible {lo:.3f} m (bisected, infeasible "
+                     f"{b['smallest_infeasible']:.3f})")
+            style = "-"
+        elif case == "above_grid":
+            label, style = f"feasible up to {lo:.2f} m (whole grid)", ":"
+        else:
+            label, style = f"largest feasible {lo:.2f} m (grid; {case})", ":"
+        out[b["experiment"]] = {"value": float(lo), "label": label, "style": style,
+                                "case": case}
+    return out
+
+
+def load_boundaries(smk, robot: str) -> list:
+    """Input ``boundaries`` when the rule names it, else ``data/sweeps/{robot}/*_boundary.json``
+    if present."""
+    files = smk.input.get("boundaries", None)
+    if files is None:
+        files = sorted(Path("data/sweeps", robot).glob("*_boundary.json")) if robot else []
+    files = [files] if isinstance(files, str) else list(files)
+    return [json.loads(Path(p).read_text()) for p in files]
+
+
 def main(smk) -> None:
     from wbto.analysis.io import log_of, logged
 
     with logged(log_of(smk)):
         plans = load_plans(smk.input.solutions, smk.input.arrays)
         series = sweep_series(plans, int(smk.params.top))
+        robot = plans[0][0] if plans else ""
+        marks = boundary_marks(load_boundaries(smk, robot))
         plotting.use_style()
         import matplotlib.pyplot as plt
 
@@ -72,19 +111,23 @@ def main(smk) -> None:
                     ax.plot(x[ok], fr[ok], "o-", color=f"C{i}", label=name)  # counted plans
                     ax.plot(x[~ok], fr[~ok], "o", mfc="none", color=f"C{i}")
                 ax.axhline(1.0, color="k", ls="--", lw=0.8)
+                if exp in marks:  # the largest feasible value (mode constrained)
+                    m = marks[exp]
+                    ax.axvline(m["value"], color="0.3", ls=m["style"], lw=1.0,
+                               label=m["label"] if r == 0 else None)
                 ax.set_ylabel(labels[kind])
                 ax.set_xlabel(f"{symbols.get(e['leaf'], e['leaf'])} (m)")
                 ax.legend(fontsize=6, loc="upper left")
                 if r == 0:
                     ax.set_title(exp)
-        robot = plans[0][0] if plans else ""
         fig.suptitle(f"{robot}: required joint velocity and torque over the sweep (penalty); "
                      "dashed: limit; hollow: plan does not count")
         plotting.save(fig, smk.output.pdf, dpi=smk.params.dpi)
         sidecar.write(smk.output.json, {
             "figure": "limit_sweep", "robot": robot,
             "experiments": {exp: {"leaf": e["leaf"], "values": e["values"],
-                                  "counts": e["counts"], "top": e["top"]}
+                                  "counts": e["counts"], "top": e["top"],
+                                  "largest_feasible": marks.get(exp)}
                             for exp, e in series.items()}})
 
 
