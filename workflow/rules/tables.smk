@@ -111,6 +111,13 @@ rule table_validation:
         "../scripts/tables/validation_table.py"
 
 
+# the thesis's limit rule: a torque within LIMIT_AT_FRACTION of its limit for longer than
+# LIMIT_RESERVE_MS (ms, contiguous) is "satisfied with reserve concerns" (table_limits; the
+# chapter-5 text quotes both through macros_chapter5)
+LIMIT_RESERVE_MS = 50.0
+LIMIT_AT_FRACTION = 0.99
+
+
 rule macros_chapter5:
     """Chapter 5: the jump numbers the thesis text quotes, as LaTeX macros (from the data)."""
     input:
@@ -139,6 +146,8 @@ rule macros_chapter5:
         robots=ROBOTS,
         experiments=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],
         solvers=SOLVERS,
+        reserve_ms=LIMIT_RESERVE_MS,
+        at_limit_fraction=LIMIT_AT_FRACTION,
     conda:
         "../envs/wbto.yaml"
     log:
@@ -280,10 +289,8 @@ rule table_limits:
         tex="thesis/generated/chapter5/limits_table.tex",
         csv="thesis/generated/chapter5/limits_table.csv",
     params:
-        # the thesis's rule: a torque within at_limit_fraction of its limit for longer than
-        # reserve_ms (ms, contiguous) is "satisfied with reserve concerns"
-        reserve_ms=50.0,
-        at_limit_fraction=0.99,
+        reserve_ms=LIMIT_RESERVE_MS,
+        at_limit_fraction=LIMIT_AT_FRACTION,
     conda:
         "../envs/wbto.yaml"
     log:

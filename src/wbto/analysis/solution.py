@@ -161,6 +161,10 @@ def final_state_report(robot, xs, wrenches: dict) -> dict:
             "feet": feet, "cop_in_inner_half": inner}
 
 
+AT_TORQUE_LIMIT = 0.99
+"""A torque counts as at its limit from this fraction of the limit on (jump reports)."""
+
+
 def jump_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
     """Jump characteristics from the saved plan: flight time (s), apex height of the soles above
     the ground (m), landing error (m, largest horizontal placement error at a touchdown), peak
@@ -177,7 +181,7 @@ def jump_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
     weight = robot.mass * 9.81
     peak = float(np.max(np.where(running, fz, 0.0)))
     us = np.asarray(arrays["us"])
-    near = (np.abs(us) >= 0.99 * robot.torque_limits[None, :]) & running[:, None]
+    near = (np.abs(us) >= AT_TORQUE_LIMIT * robot.torque_limits[None, :]) & running[:, None]
     at_limit = {j: float(1e3 * dts[near[:, i]].sum()) for i, j in enumerate(robot.actuated_joints)
                 if near[:, i].any()}
     v = np.asarray(arrays["xs"])[:, robot.model.nq + 6:]

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from wbto.analysis import latex, sidecar
 from wbto.analysis.io import load_json, log_of, logged
+from wbto.analysis.solution import AT_TORQUE_LIMIT
 
 
 def fixed(value, digits):
@@ -118,19 +119,32 @@ def define(lines, cells, robot, experiment, solver, table):
                      f"\\endcsname{{{value}}}")
 
 
-with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
-    checks = {Path(p).parts[-3:]: load_json(p) for p in snakemake.input.checks}
+def rule_values(params) -> dict:
+    """Settings that the text quotes: of the limit rule (params of ``table_limits``) and of the
+    jump reports (:data:`wbto.analysis.solution.AT_TORQUE_LIMIT`)."""
+    return {"reservems": f"{float(params.reserve_ms):.0f}",
+            "atlimitpercent": f"{100 * (1 - float(params.at_limit_fraction)):.0f}",
+            "reportatlimitpercent": f"{100 * (1 - AT_TORQUE_LIMIT):.0f}"}
+
+
+def main(smk) -> None:
+    checks = {Path(p).parts[-3:]: load_json(p) for p in smk.input.checks}
     lines, cells = [], []
-    for path in snakemake.input.solutions:
+    for path in smk.input.solutions:
         p = Path(path)
         robot, experiment, solver = p.parts[-3], p.parts[-2], p.stem
         meta = load_json(p)
         check = checks.get((robot, experiment, f"{solver}.json"), {})
         define(lines, cells, robot, experiment, solver,
                {**values(meta, check), **sequence_values(meta, check)})
-    for path in snakemake.input.problems:
+    for path in smk.input.problems:
         p = Path(path)
         define(lines, cells, p.parent.name, p.stem, "problem", problem_values(load_json(p)))
-    latex.write(snakemake.output.tex, "\n".join(lines))
-    sidecar.write_csv(snakemake.output.csv, ["robot", "experiment", "solver", "key", "value"],
-                      cells)
+    define(lines, cells, "all", "limits", "rule", rule_values(smk.params))
+    latex.write(smk.output.tex, "\n".join(lines))
+    sidecar.write_csv(smk.output.csv, ["robot", "experiment", "solver", "key", "value"], cells)
+
+
+if "snakemake" in globals():
+    with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
+        main(snakemake)  # noqa: F821

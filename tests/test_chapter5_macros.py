@@ -1,0 +1,44 @@
+"""Chapter 5 macros (workflow/scripts/tables/chapter5_macros.py): the settings quoted by the text
+come from the problem description, the sequence numbers from the solution and check JSONs."""
+import pytest
+
+import conftest
+from conftest import config
+from wbto.problems.jump import build_jump
+
+
+@pytest.fixture(scope="module")
+def macros():
+    return conftest.load_script("workflow/scripts/tables/chapter5_macros.py", "wbto_ch5_macros")
+
+
+def test_problem_settings_of_a_single_jump(macros, talos):
+    desc = dict(build_jump(talos, config("experiments", "jump_forward")),
+                experiment_config=config("experiments", "jump_forward"))
+    v = macros.problem_values(desc)
+    assert (v["groundknots"], v["flightknots"], v["recoveryknots"]) == ("45", "29", "25")
+    assert v["standings"] == "0.30" and v["dt"] == "0.01" and v["count"] == "1"
+    assert v["foottracking"] == "10^{6}" and v["touchdownplacement"] == "10^{8}"
+    assert "boxes" not in v
+
+
+def test_problem_settings_of_the_obstacles(macros, talos):
+    exp = config("experiments", "jump_obstacles")
+    desc = dict(build_jump(talos, exp), experiment_config=exp)
+    v = macros.problem_values(desc)
+    assert (v["count"], v["flightknots"], v["knotsperjump"], v["knots"]) == ("3", "45", "146",
+                                                                            "438")
+    assert v["boxes"] == "3" and v["boxsize"] == "0.20 \\times 1.00 \\times 0.10"
+    assert float(v["referenceclearancecm"]) >= float(v["requiredclearancecm"]) == 2
+
+
+def test_sequence_values(macros):
+    meta = {"jump": {"planned": {"length_m": 0.6},
+                     "jumps": [{"apex_height_m": 0.21, "landing_displacement_m": 0.6004},
+                               {"apex_height_m": 0.23, "landing_displacement_m": 0.5990}]},
+            "sequence": [{"status": "converged"}, {"status": "max_iterations"}]}
+    v = macros.sequence_values(meta, {"obstacles": {"min_distance_m": 0.0301, "passed": True}})
+    assert (v["jumpsconverged"], v["apexmincm"], v["apexmaxcm"]) == ("1", "21.0", "23.0")
+    assert float(v["displacementerrormm"]) == pytest.approx(1.0)
+    assert (v["clearancecm"], v["clearancepassed"]) == ("3.0", "yes")
+    assert macros.sequence_values({"jump": {}}, {}) == {}
