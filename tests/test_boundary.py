@@ -137,3 +137,61 @@ def test_boundary_json_without_bracket():
     out = boundary(grid(v0_05="feasible", v0_1="undecided"), 0.01, solve, META)
     assert out["case"] == "undecided" and out["largest_feasible"] == 0.05
     assert solve.calls == []  # no bisection without a bracket
+
+
+# ------------------------------------------- end to end: a feasible / infeasible pair on disk
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    """The short Talos vertical jump of tests/test_infeasibility_jump.py (its description and
+    its scaling of the joint velocity rows), solved through the pipeline stage (solve.run: the
+    solution JSON on disk) with the velocity limits at 100 % (feasible) and 10 % (infeasible)
+    of the robot's; the verdicts are read back from the JSON."""
+    import yaml
+
+    from conftest import config
+    from test_infeasibility_jump import scaled
+    from wbto.analysis.io import load_json
+    from wbto.pipeline import solve
+    from wbto.pipeline.generate import describe
+    from wbto.pipeline.io import write_json
+
+    folder = tmp_path_factory.mktemp("pair")
+    exp = config("experiments", "jump_vertical")
+    ground, flight, touchdown, recovery = exp["phases"][:4]
+    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown,
+                     dict(recovery, duration=0.05)]
+    exp["jump"]["height"] = 0.03
+    exp["applied_limits"] = ["torque", "joint_position", "joint_velocity"]
+    exp["weights"]["joint_limit_penalty"] = 100.0
+    base = describe(config("robots", "talos"), exp)
+    cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=100,
+               globalisation={"method": "none"})  # as test_infeasibility_jump: the verdicts
+    (folder / "constrained.yaml").write_text(yaml.safe_dump(cfg))
+    out = {}
+    for scale in (1.0, 0.1):
+        desc = scaled(base, scale)
+        desc["provenance"] = {"config_sha256": f"scale-{scale}"}
+        write_json(folder / f"{scale}.json", desc)
+        solve.run(folder / f"{scale}.json", folder / "constrained.yaml",
+                  folder / f"{scale}.npz", folder / f"{scale}.sol.json")
+        out[scale] = load_json(folder / f"{scale}.sol.json")
+    return out
+
+
+def test_pair_feasible_and_certified_infeasible(pair):
+    from conftest import load_script
+
+    loose, tight = verdict(pair[1.0]), verdict(pair[0.1])
+    assert loose["verdict"] == "feasible", loose
+    assert pair[1.0]["status"] == "converged" and loose["largest_violation"] <= 1e-6
+    assert loose["warm_start_from"] == "penalty"
+    assert tight["verdict"] == "infeasible", tight
+    assert pair[0.1]["status"] == "infeasible"
+    assert tight["smallest_violation"] > 1e-3 and "joint_velocity" in tight["violated_kinds"]
+    assert tight["violated_knots"]
+    # the hard-limit table says the same from the same JSONs
+    table = load_script("workflow/scripts/tables/limits_hard_table.py", "wbto_hard_pair")
+    assert table.point_result(pair[1.0], 1e-6)["feasible"]
+    cell = table.verdict_cell(table.point_result(pair[0.1], 1e-6))
+    assert cell.startswith("infeasible: smallest violation") and "joint\\_velocity" in cell

@@ -87,10 +87,25 @@ def solve_constrained(problem, settings, al_rows, xs0, us0):
         result = ConstrainedFDDP(problem, settings, al_rows).solve(xs0, us0)
         result.attempts = []
         return result
-    first = ConstrainedFDDP(problem, replace(settings, certify_infeasibility=False),
-                            al_rows).solve(xs0, us0)
+    solver = ConstrainedFDDP(problem, replace(settings, certify_infeasibility=False), al_rows)
+    first = solver.solve(xs0, us0)
     first.attempts = []
-    if first.status == "converged" or first.al_phase is not None:
+    if first.status == "converged":
+        return first
+    if first.al_phase is not None:
+        # the start ran the AL phase already (a resampled continuation start has gaps, a
+        # penalty plan beyond the joint limits a violation above trigger_violation): no retry,
+        # but the verdict of the minimum-violation solve from its end point, as a solve with
+        # certify_infeasibility does (measured: without it such a point ended `diverged`
+        # without evidence)
+        if settings.certify_infeasibility:
+            solver.settings = settings
+            t0, before = time.perf_counter(), first.timings.get("total", 0.0)
+            first = solver._certify(first, t0, None)
+            first.timings = dict(solver.timings, total=before + time.perf_counter() - t0)
+            if first.status == "stalled":
+                first.status = "diverged"
+            first.attempts = []
         return first
     print(f"[constrained] stagewise iterations from the start ended {first.status}: "
           "retrying with the augmented-Lagrangian phase", file=sys.stderr, flush=True)
@@ -156,8 +171,9 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
         warm = BoxFDDP(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
         xs0, us0 = warm.xs, warm.us
-        info = {"solver": "penalty", "status": warm.status, "iterations": warm.iterations,
-                "solve_time_s": warm.timings["total"], "from_file": False}
+        info = {"from": "penalty", "solver": "penalty", "status": warm.status,
+                "iterations": warm.iterations, "solve_time_s": warm.timings["total"],
+                "from_file": False}
     settings = ConstrainedSettings.from_config(solver_cfg)
     # cold start: the first AL subproblem is the penalty problem (rows without penalty weight
     # start at 1e-12); from a penalty solution those rows start at penalty_initial instead, so
