@@ -195,3 +195,72 @@ def test_pair_feasible_and_certified_infeasible(pair):
     assert table.point_result(pair[1.0], 1e-6)["feasible"]
     cell = table.verdict_cell(table.point_result(pair[0.1], 1e-6))
     assert cell.startswith("infeasible: smallest violation") and "joint\\_velocity" in cell
+
+
+# ------------------------------------------- the stage (boundary.run) with a fake solve stage
+
+def test_boundary_stage_with_fake_solves(tmp_path, monkeypatch):
+    """boundary.run: the grid's verdicts from the solution JSONs, each midpoint generated as a
+    sweep point (its description has the sweep block and the sweep's limits) and solved from
+    the last feasible plan; the JSON is the same on a second run, the run times are elsewhere."""
+    import json
+
+    from conftest import ROOT
+    from wbto.pipeline import boundary as bd
+    from wbto.pipeline import solve
+    from wbto.pipeline.io import write_json
+
+    calls = []
+
+    def fake_run(problem, solver_cfg, npz, js, warm_start_cfg_path=None, timing_json=None,
+                 warm_start_neighbours=None, **kw):
+        desc = json.loads(open(problem).read())
+        value = desc["sweep"]["value"]
+        calls.append((value, json.loads(open(warm_start_neighbours[0][1]).read())["sweep"]
+                      ["value"], desc["experiment_config"]["applied_limits"]))
+        ok = value <= 0.072
+        meta = {"status": "converged" if ok else "infeasible", "task_achieved": ok,
+                "iterations": 12, "solver": "constrained", "sweep": desc["sweep"],
+                "max_violation": dict(LIMITS, joint_velocity=0.0 if ok else 0.9),
+                "warm_start": {"from": json.loads(open(warm_start_neighbours[0][1]).read())
+                               ["sweep"]["point"]}}
+        if not ok:
+            meta["feasibility"] = CERT
+        write_json(js, meta)
+        if timing_json is not None:
+            write_json(timing_json, {"solve_time_s": 1.0})
+        return dict(meta, solve_time_s=1.0)
+
+    monkeypatch.setattr(solve, "run", fake_run)
+    grid, probs = [], []
+    for value, ok in ((0.01, True), (0.05, True), (0.1, False)):
+        point = f"jump_vertical@height={value:g}"
+        m = {"status": "converged" if ok else "infeasible", "task_achieved": ok,
+             "iterations": 5, "robot": {"name": "talos"},
+             "max_violation": dict(LIMITS, joint_velocity=0.0 if ok else 0.5),
+             "sweep": {"point": point, "experiment": "jump_vertical", "key": "jump.height",
+                       "value": value}}
+        if not ok:
+            m["feasibility"] = CERT
+        write_json(tmp_path / f"{point}.json", m)
+        grid.append((tmp_path / f"{point}.npz", tmp_path / f"{point}.json"))
+        probs.append(tmp_path / f"{point}.problem.json")
+    spec = {"experiment": "jump_vertical", "key": "jump.height",
+            "values": [0.01, 0.05, 0.1], "limits": ["joint_position", "joint_velocity"]}
+    args = (ROOT / "configs/robots/talos.yaml", ROOT / "configs/experiments/jump_vertical.yaml",
+            ROOT / "configs/solvers/constrained.yaml", ROOT / "configs/solvers/penalty.yaml",
+            spec, grid, probs)
+    out = bd.run(*args, tmp_path / "b.json", tmp_path / "solves", 0.01, 10,
+                 tmp_path / "timing.json", tmp_path / "timings")
+    assert out["case"] == "bracketed" and out["bracket_grid"] == {"feasible": 0.05,
+                                                                  "infeasible": 0.1}
+    assert [c[:2] for c in calls] == [(0.075, 0.05), (0.0625, 0.05), (0.06875, 0.0625)]
+    assert all(c[2][-2:] == ["joint_position", "joint_velocity"] for c in calls)
+    assert out["largest_feasible"] == 0.06875 and out["smallest_infeasible"] == 0.075
+    assert out["bisection"][0]["warm_start_from"] == "jump_vertical@height=0.05"
+    assert out["bisection"][0]["point"] == "jump_vertical@height=0.075"
+    first = (tmp_path / "b.json").read_bytes()
+    assert b"wall_s" not in first and b"time" not in first
+    assert json.loads((tmp_path / "timing.json").read_text())["solves"][0]["value"] == 0.075
+    bd.run(*args, tmp_path / "b.json", tmp_path / "solves", 0.01, 10, None, None)
+    assert (tmp_path / "b.json").read_bytes() == first
