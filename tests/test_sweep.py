@@ -128,3 +128,47 @@ def test_each_point_is_its_own_target():
                        "data/solutions/talos/jump_vertical@height=0.07/penalty.json")
     assert result.returncode != 0
     assert "not a sweep point" in result.stdout + result.stderr
+
+
+@pytest.mark.parametrize("boundary, key, words", [
+    ({"tolerance": 0.0}, "sweep_boundary.tolerance", []),
+    ({"tolerance": 0.01, "experiments": ["jump_sideways"]}, "sweep_boundary.experiments[0]",
+     ["one of sweeps"]),
+    ({"tolerance": 0.01, "experiments": ["jump_obstacles"]}, "sweep_boundary.experiments[0]",
+     ["at least two values"]),
+    ({"tol": 0.01}, "sweep_boundary", []),
+])
+def test_bad_sweep_boundary_is_rejected_with_its_key(tmp_path, boundary, key, words):
+    configs = copy_configs(tmp_path)
+    project = yaml.safe_load((configs / "config.yaml").read_text())
+    project["sweep_boundary"] = boundary
+    with pytest.raises(ConfigError) as err:
+        validate_all(configs / "config.yaml", config=project)
+    text = str(err.value)
+    assert key in text and all(w in text for w in words), text
+
+
+def test_constrained_points_are_a_chain_and_the_boundary_a_target():
+    """Continuation in the DAG: the constrained solve of a point has the constrained solutions
+    of the smaller points of its sweep as inputs; the boundary of a sweep reads all of them
+    (dry run, mode constrained on the sweep)."""
+    target = "data/sweeps/talos/jump_vertical_boundary.json"
+    result = snakemake("-n", "--forceall", "--cores", "1", "--nolock", "-p", target)
+    out = result.stdout + result.stderr
+    assert result.returncode == 0, out
+    assert "rule sweep_boundary" in out
+    jobs = out.split("rule solve:")
+    chain = [j for j in jobs if "jump_vertical@height=0.1/constrained.npz" in
+             j.split("output:")[-1].split("\n")[0]]
+    assert chain, out
+    inputs = chain[0].split("output:")[0]
+    for smaller in ("0.01", "0.05"):
+        assert f"data/solutions/talos/jump_vertical@height={smaller}/constrained.json" in inputs
+        assert f"data/problems/talos/jump_vertical@height={smaller}.json" in inputs
+    assert "jump_vertical@height=0.2/constrained.json" not in inputs
+    assert "data/solutions/talos/jump_vertical@height=0.1/penalty.json" in inputs  # fallback
+    # chapter 5 with mode constrained on the sweep: the boundaries are targets
+    result = snakemake("-n", "--cores", "1", "--nolock", "chapter5", "--config",
+                       "sweep_solvers=[penalty,constrained]")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "sweep_boundary" in result.stdout + result.stderr
