@@ -42,3 +42,24 @@ def test_sequence_values(macros):
     assert float(v["displacementerrormm"]) == pytest.approx(1.0)
     assert (v["clearancecm"], v["clearancepassed"]) == ("3.0", "yes")
     assert macros.sequence_values({"jump": {}}, {}) == {}
+
+
+def test_sweep_summaries(macros):
+    """Per robot, swept experiment and solver: the points, those within every limit, and the
+    numbers of the largest point under '{experiment}@largest'."""
+    def plan(value, velocity_joints, status="converged"):
+        excess = {"joint_position": {"joints": 0}, "torque": {"joints": 0},
+                  "joint_velocity": {"joints": velocity_joints}}
+        return ("rh5", "penalty", {"status": status, "iterations": 7, "task_achieved": True,
+                                   "limit_excess": excess,
+                                   "sweep": {"experiment": "jump_vertical", "value": value},
+                                   "jump": {"velocity_limit_exceeded": {"a": 1.0} if
+                                            velocity_joints else {},
+                                            "largest_velocity_excess": ["a", 1.0] if
+                                            velocity_joints else None}})
+    plans = [plan(0.01, 0), plan(0.3, 2), plan(0.05, 0, "diverged"), plan(0.1, 0)]
+    out = macros.sweep_summaries(plans + [("rh5", "penalty", {"status": "converged"})])
+    v = out[("rh5", "jump_vertical@largest", "penalty")]
+    assert (v["points"], v["pointswithin"], v["valuecm"]) == ("4", "2", "30")
+    assert v["velocityworst"] == "a" and v["velocityworstexcess"] == "1.00"
+    assert list(out) == [("rh5", "jump_vertical@largest", "penalty")]

@@ -138,6 +138,9 @@ rule macros_chapter5:
             robot=ROBOTS,
             experiment=[e for e in experiments_of(5) if CFG["experiments"][e]["motion"] == "jump"],
         ),
+        # the limit study's plans (config `sweeps`, every mode of `sweep_solvers`), quoted by
+        # the text's "System limits" section
+        sweep=lambda w: [p for s in SWEEP_SOLVERS for p in sweep_solutions(s)],
         code=["workflow/scripts/tables/chapter5_macros.py", *CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter5/macros.tex",

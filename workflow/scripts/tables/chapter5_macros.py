@@ -2,8 +2,9 @@
 
 Each value is defined as ``\\csname wbto@{robot}@{experiment}@{solver}@{key}\\endcsname`` and
 printed by ``\\wbto{robot}{experiment}{solver}{key}`` (thesis.tex; '--' when not built); the
-settings of each problem under the solver ``problem``. Reads the problem, solution and
-physics-check JSONs only.
+settings of each problem under the solver ``problem``; the sweep points of the limit study under
+their point name (``\\wbto{rh5}{jump_vertical@height=0.3}{penalty}{velocityjoints}``). Reads
+the problem, solution and physics-check JSONs only.
 """
 import math
 from pathlib import Path
@@ -112,6 +113,31 @@ def sequence_values(meta: dict, check: dict) -> dict:
     return out
 
 
+def sweep_summaries(plans) -> dict:
+    """Per (robot, swept experiment, solver) of the limit study, from the sweep points' solution
+    JSONs (``plans``: [(robot, solver, meta)]): the number of points, of points whose plan
+    converged, met its task and stays within every joint limit (``limit_excess``: no joint beyond
+    its position, velocity or torque limit), and the values of the largest point (its swept value
+    ``value``, in cm, and the plan numbers of :func:`values`), so that the text can quote the
+    grid's end without naming it."""
+    groups = {}
+    for robot, solver, meta in plans:
+        sweep = meta.get("sweep") or {}
+        if sweep:
+            groups.setdefault((robot, sweep["experiment"], solver), []).append(meta)
+    out = {}
+    for (robot, experiment, solver), metas in groups.items():
+        within = [m for m in metas if m.get("status") == "converged"
+                  and m.get("task_achieved") is not False
+                  and all(int((m.get("limit_excess") or {}).get(k, {}).get("joints", 1)) == 0
+                          for k in ("joint_position", "joint_velocity", "torque"))]
+        largest = max(metas, key=lambda m: float(m["sweep"]["value"]))
+        out[(robot, f"{experiment}@largest", solver)] = {
+            **values(largest, {}), "valuecm": f"{100 * float(largest['sweep']['value']):.0f}",
+            "points": str(len(metas)), "pointswithin": str(len(within))}
+    return out
+
+
 def define(lines, cells, robot, experiment, solver, table):
     for key, value in table.items():
         cells.append([robot, experiment, solver, key, value])
@@ -130,13 +156,17 @@ def rule_values(params) -> dict:
 def main(smk) -> None:
     checks = {Path(p).parts[-3:]: load_json(p) for p in smk.input.checks}
     lines, cells = [], []
-    for path in smk.input.solutions:
+    plans = []
+    for path in [*smk.input.solutions, *smk.input.get("sweep", [])]:
         p = Path(path)
         robot, experiment, solver = p.parts[-3], p.parts[-2], p.stem
         meta = load_json(p)
+        plans.append((robot, solver, meta))
         check = checks.get((robot, experiment, f"{solver}.json"), {})
         define(lines, cells, robot, experiment, solver,
                {**values(meta, check), **sequence_values(meta, check)})
+    for (robot, experiment, solver), table in sorted(sweep_summaries(plans).items()):
+        define(lines, cells, robot, experiment, solver, table)
     for path in smk.input.problems:
         p = Path(path)
         define(lines, cells, p.parent.name, p.stem, "problem", problem_values(load_json(p)))
