@@ -165,3 +165,18 @@ def test_a_plan_through_a_box_misses_its_task():
     ok, errors = task_achievement({}, dict(base, obstacle_clearance=through))
     assert not ok and not errors["obstacle_clearance_m"]["ok"]
     assert "obstacle_clearance_m" not in task_achievement({}, base)[1]
+
+
+def test_sequence_warm_start_from_one_saved_solution_is_counted_once():
+    def result(iters):
+        return SimpleNamespace(status="converged", xs=[np.zeros(2)] * 3, us=[np.zeros(1)] * 2,
+                               K=[np.zeros((1, 2))] * 2, k=[np.zeros(1)] * 2, iterations=iters,
+                               cost=1.0, stop=0.0, max_gap=0.0, message="", timings={},
+                               history=[], diagnostics={}, qp_iterations=5,
+                               violation_per_kind={"cop": 1e-9},
+                               warm_start={"solver": "penalty", "status": "converged",
+                                           "iterations": 434, "from_file": True})
+    joined = SequenceResult(["a", "b", "c"], [result(2), result(3), result(4)])
+    assert joined.warm_start["iterations"] == 434 and joined.iterations == 9
+    assert [s["segment"] for s in joined.warm_start["segments"]] == ["a", "b", "c"]
+    assert joined.qp_iterations == 15

@@ -96,10 +96,14 @@ class SequenceResult:
         infos = [dict(getattr(r, "warm_start", None) or {}, segment=name)
                  for name, r in zip(names, results)]
         first = infos[0]
+        # a saved penalty solution of the whole sequence: each segment reports its status and
+        # iterations (those of the whole plan), counted once; new warm-start solves add up
+        from_file = bool(first.get("from_file"))
         out = {"solver": first.get("solver"), "from_file": first.get("from_file"),
                "status": next((i.get("status") for i in infos if i.get("status") != "converged"),
                               first.get("status")),
-               "iterations": sum(int(i.get("iterations") or 0) for i in infos),
+               "iterations": (int(first.get("iterations") or 0) if from_file else
+                              sum(int(i.get("iterations") or 0) for i in infos)),
                "segments": [{k: v for k, v in i.items() if k != "solve_time_s"} for i in infos]}
         times = [i["solve_time_s"] for i in infos if "solve_time_s" in i]
         if times:
