@@ -63,3 +63,16 @@ def test_sweep_summaries(macros):
     assert (v["points"], v["pointswithin"], v["valuecm"]) == ("4", "2", "30")
     assert v["velocityworst"] == "a" and v["velocityworstexcess"] == "1.00"
     assert list(out) == [("rh5", "jump_vertical@largest", "penalty")]
+
+
+def test_boundary_values(macros):
+    bracketed = {"case": "bracketed", "largest_feasible": 0.0625, "smallest_infeasible": 0.07,
+                 "interval_width": 0.0075, "tolerance": 0.01, "resolved": True,
+                 "grid": [{"verdict": "feasible"}, {"verdict": "infeasible"},
+                          {"verdict": "undecided"}], "bisection": [{}, {}, {}]}
+    v = macros.boundary_values(bracketed)
+    assert (v["largestcm"], v["smallestinfeasiblecm"], v["widthcm"]) == ("6.2", "7.0", "0.8")
+    assert (v["gridpoints"], v["gridfeasible"], v["bisections"], v["resolved"]) == (
+        "3", "1", "3", "yes")
+    v = macros.boundary_values({"case": "below_grid", "largest_feasible": None, "grid": []})
+    assert v["largestcm"] == "--" and v["case"] == "below grid" and v["resolved"] == "no"

@@ -141,6 +141,12 @@ rule macros_chapter5:
         # the limit study's plans (config `sweeps`, every mode of `sweep_solvers`), quoted by
         # the text's "System limits" section
         sweep=lambda w: [p for s in SWEEP_SOLVERS for p in sweep_solutions(s)],
+        # the feasibility boundaries (mode constrained in the sweep: workflow/rules/sweeps.smk)
+        boundaries=expand(
+            "data/sweeps/{robot}/{experiment}_boundary.json",
+            robot=ROBOTS if "constrained" in SWEEP_SOLVERS else [],
+            experiment=SWEEP_BOUNDARY_EXPERIMENTS,
+        ),
         code=["workflow/scripts/tables/chapter5_macros.py", *CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter5/macros.tex",

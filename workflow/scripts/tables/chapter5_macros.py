@@ -138,6 +138,26 @@ def sweep_summaries(plans) -> dict:
     return out
 
 
+def boundary_values(boundary: dict) -> dict:
+    """The feasibility boundary of a swept jump (``data/sweeps/{robot}/{experiment}_boundary
+    .json``, mode constrained): its case (``bracketed``, ``above_grid``, ``below_grid``,
+    ``undecided``), the largest feasible and smallest infeasible value found (cm), the width of
+    the final interval (cm), whether it reached the tolerance, the grid points and how many of
+    them are feasible, and the number of bisection solves."""
+    cm = lambda v: "--" if v is None else f"{100 * float(v):.1f}"
+    grid = boundary.get("grid") or []
+    width = boundary.get("interval_width")
+    return {"case": latex.escape(str(boundary.get("case", "--")).replace("_", " ")),
+            "largestcm": cm(boundary.get("largest_feasible")),
+            "smallestinfeasiblecm": cm(boundary.get("smallest_infeasible")),
+            "widthcm": "--" if width is None else f"{100 * float(width):.1f}",
+            "tolerancecm": cm(boundary.get("tolerance")),
+            "resolved": "yes" if boundary.get("resolved") else "no",
+            "gridpoints": str(len(grid)),
+            "gridfeasible": str(sum(p.get("verdict") == "feasible" for p in grid)),
+            "bisections": str(len(boundary.get("bisection") or []))}
+
+
 def define(lines, cells, robot, experiment, solver, table):
     for key, value in table.items():
         cells.append([robot, experiment, solver, key, value])
@@ -170,6 +190,10 @@ def main(smk) -> None:
     for path in smk.input.problems:
         p = Path(path)
         define(lines, cells, p.parent.name, p.stem, "problem", problem_values(load_json(p)))
+    for path in smk.input.get("boundaries", []):
+        boundary = load_json(path)
+        define(lines, cells, boundary["robot"], boundary["experiment"], "boundary",
+               boundary_values(boundary))
     define(lines, cells, "all", "limits", "rule", rule_values(smk.params))
     latex.write(smk.output.tex, "\n".join(lines))
     sidecar.write_csv(smk.output.csv, ["robot", "experiment", "solver", "key", "value"], cells)
