@@ -98,7 +98,7 @@ def bisect(lo: float, hi: float, tolerance: float, solve, max_solves: int = 20) 
         else:
             stopped = "undecided midpoint"
             break
-    return {"lo": lo, "hi": hi, "width": hi - lo, "solves": solves, "stopped": stopped}
+    return {"lo": lo, "hi": hi, "width": round(hi - lo, 9), "solves": solves, "stopped": stopped}
 
 
 def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 20) -> dict:
@@ -127,7 +127,8 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
         out.update(bisection=[], bisection_stopped=f"not run ({br['case']})",
                    largest_feasible=lo, smallest_infeasible=hi,
                    interval=[lo, hi] if lo is not None and hi is not None else None,
-                   interval_width=(hi - lo) if lo is not None and hi is not None else None,
+                   interval_width=round(hi - lo, 9) if lo is not None and hi is not None
+                   else None,
                    resolved=False)
     return out
 
