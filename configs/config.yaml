@@ -14,11 +14,12 @@ validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo
 # the thesis's formulation (torque box only) and the table reads which limits its plan breaks;
 # mode constrained makes them hard (is a jump possible within every limit?). Add a value for a
 # finer grid.
-# Modes the sweep points are solved in. Mode constrained (every limit hard, the hard-limit table)
-# is not in the default build yet: from the penalty warm start, whose joint velocities exceed the
-# limits by up to 4 rad/s, each point ran more than 10 min in its augmented-Lagrangian phase
-# (measured on RH5 forward jumps, l = 0.1 and 0.4 m). Add `constrained` to build it
-# (docs/sweeps.md); continuation from the neighbouring point is the planned remedy.
+# Modes the sweep points are solved in. Mode constrained (every limit hard, continuation from the
+# nearest smaller feasible point, the boundary bisection, the hard-limit table) stays opt-in:
+# measured 2026-12-17 (docs/sweeps.md), a feasible point takes 1 s to 5 min but each point
+# beyond the feasibility boundary 8-10 min (AL budget, then the minimum-violation verdict), so
+# the constrained sweep + bisections of both robots take well over an hour, not ~30 min.
+# Add `constrained` to build it.
 sweep_solvers: [penalty]
 # The feasibility boundary (mode constrained, workflow/rules/sweeps.smk): between the largest
 # feasible and the smallest infeasible grid value, bisect until the interval is at most

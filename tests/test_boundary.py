@@ -38,6 +38,14 @@ def test_verdicts_need_evidence():
     # converged but beyond the tolerance, or the task missed: not feasible
     assert verdict(solution(vel=2e-6))["verdict"] == "undecided"
     assert verdict(solution(task=False))["verdict"] == "undecided"
+    # within every limit and consistent, but not converged: undecided, the evidence flagged
+    m = dict(solution(status="diverged"), max_dynamics_gap=1e-17, task_errors={
+        "status": {"ok": False}, "apex_height_m": {"ok": True}})
+    v = verdict(m)
+    assert v["verdict"] == "undecided" and v["plan_within_limits"]
+    m["task_errors"]["apex_height_m"]["ok"] = False
+    assert not verdict(m)["plan_within_limits"]
+    assert not verdict(solution())["plan_within_limits"]
     assert verdict(solution(frm="jump_vertical@height=0.1"))["warm_start_from"] == \
         "jump_vertical@height=0.1"
 

@@ -250,7 +250,10 @@ def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
     ``tolerance``) or ``undecided`` (anything else: the status it ended with). Returns
     ``{verdict, status, task_achieved, iterations, largest_violation, worst_kind,
     smallest_violation, violated_kinds, violated_knots, minimum_violation_verdict,
-    warm_start_from}`` (the violation fields None where they do not apply)."""
+    warm_start_from, plan_within_limits}`` (the violation fields None where they do not apply;
+    ``plan_within_limits``: not converged, but a dynamically consistent plan within every limit
+    that meets every task check except the solver status, e.g. after the minimum-violation
+    solve's restoration: evidence for feasibility, still ``undecided``)."""
     viol = meta.get("max_violation") or {}
     kinds = [k for k in HARD_KINDS if viol.get(k) is not None]
     worst_kind = max(kinds, key=lambda k: viol[k], default=None)
@@ -262,6 +265,16 @@ def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
            "worst_kind": worst_kind, "smallest_violation": None, "violated_kinds": [],
            "violated_knots": [], "minimum_violation_verdict": fz.get("verdict"),
            "warm_start_from": (meta.get("warm_start") or {}).get("from")}
+    # a dynamically consistent plan within every limit whose only missed task check is the
+    # solver status (not converged: no optimality): evidence of a feasible jump, but not the
+    # verdict `feasible`, which needs a converged plan
+    errors = meta.get("task_errors") or {}
+    out["plan_within_limits"] = bool(
+        meta.get("status") != "converged" and kinds
+        and all(viol[k] <= tolerance for k in kinds)
+        and all(k in viol for k in ("joint_position", "joint_velocity"))
+        and (meta.get("max_dynamics_gap") is not None and meta["max_dynamics_gap"] < 1e-9)
+        and errors and all(e.get("ok") for name, e in errors.items() if name != "status"))
     if within_limits(meta, tolerance):
         out["verdict"] = "feasible"
     elif (fz.get("verdict") == "infeasible" and mv.get("max_violation") is not None

@@ -32,7 +32,8 @@ def point_result(meta: dict, tolerance: float) -> dict:
     return {"feasible": v["verdict"] == "feasible", "status": v["status"],
             "worst_kind": v["worst_kind"], "worst": v["largest_violation"],
             "verdict": v["verdict"], "minimum": v["smallest_violation"],
-            "kinds": v["violated_kinds"], "mv_verdict": v["minimum_violation_verdict"]}
+            "kinds": v["violated_kinds"], "mv_verdict": v["minimum_violation_verdict"],
+            "plan_within_limits": v["plan_within_limits"]}
 
 
 def verdict_cell(r: dict) -> str:
@@ -43,6 +44,8 @@ def verdict_cell(r: dict) -> str:
         return (f"infeasible: smallest violation {latex.num(r['minimum'])}"
                 + (f" ({kinds})" if kinds else ""))
     text = f"undecided ({latex.escape(str(r['status']))}"
+    if r.get("plan_within_limits"):
+        return text + "; a plan within every limit, not converged)"
     if r["mv_verdict"]:
         text += f"; minimum-violation solve {latex.escape(r['mv_verdict'])}"
         if r["minimum"] is not None:
@@ -76,7 +79,8 @@ def boundary_rows(boundaries: list) -> list:
             sweep = {"experiment": b["experiment"], "key": b["key"], "value": s["value"]}
             r = {"verdict": s["verdict"], "status": s["status"], "minimum":
                  s["smallest_violation"], "kinds": s["violated_kinds"],
-                 "mv_verdict": s.get("minimum_violation_verdict")}
+                 "mv_verdict": s.get("minimum_violation_verdict"),
+                 "plan_within_limits": s.get("plan_within_limits")}
             worst = ("--" if s.get("largest_violation") is None else
                      f"{latex.num(s['largest_violation'])} ({latex.escape(s['worst_kind'])})")
             rows.append([latex.escape(b["robot"]), point_label(sweep) + " (bisection)",
