@@ -314,6 +314,13 @@ rule fig_limit_sweep:
     input:
         solutions=lambda w: robot_sweep_solutions(w.robot, "penalty"),
         arrays=lambda w: robot_sweep_solutions(w.robot, "penalty", "npz"),
+        # the feasibility boundaries, marked in the figure when the sweep is also solved in
+        # mode constrained (workflow/rules/sweeps.smk)
+        boundaries=lambda w: expand(
+            "data/sweeps/{robot}/{experiment}_boundary.json",
+            robot=w.robot if "constrained" in SWEEP_SOLVERS else [],
+            experiment=SWEEP_BOUNDARY_EXPERIMENTS,
+        ),
         code=["workflow/scripts/figures/limit_sweep.py", *CODE_ANALYSIS],
     output:
         pdf="figures/chapter5/{robot}/limit_sweep/limit_sweep.pdf",

@@ -316,6 +316,12 @@ rule table_limits_hard:
     status and the minimum-violation verdict; the largest feasible value of the grid."""
     input:
         solutions=lambda w: sweep_solutions("constrained"),
+        # the feasibility boundaries (workflow/rules/sweeps.smk)
+        boundaries=expand(
+            "data/sweeps/{robot}/{experiment}_boundary.json",
+            robot=ROBOTS,
+            experiment=SWEEP_BOUNDARY_EXPERIMENTS,
+        ),
         code=[
             "workflow/scripts/tables/limits_hard_table.py",
             *CODE_ANALYSIS,
