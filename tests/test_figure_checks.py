@@ -105,6 +105,32 @@ def _figure(path, bump=0.0):
     plt.close(fig)
 
 
+def test_iteration_columns_and_round_off_forces(check):
+    """Cells of a `column_rtol` column (numbers inside the text too) get that tolerance, the
+    other cells keep the default one; `key_atol` keys get an absolute tolerance."""
+    expected = [["robot", "iter.", "cost"], ["talos", "410", "1334.2"],
+                ["talos", "6 (+410)", "1334.3"]]
+    machine = [["robot", "iter.", "cost"], ["talos", "367", "1334.2"],
+               ["talos", "6 (+367)", "1334.3"]]
+    assert check.compare_rows(expected, machine, 1e-2, 1e-6, {"iter.": 0.25}) == []
+    assert len(check.compare_rows(expected, machine, 1e-2, 1e-6)) == 2
+    far = [machine[0], ["talos", "250", "1334.2"], ["talos", "6 (+410)", "1400"]]
+    assert len(check.compare_rows(expected, far, 1e-2, 1e-6, {"iter.": 0.25})) == 2
+    text = [machine[0], machine[1], ["talos", "6 [+367]", "1334.3"]]
+    assert len(check.compare_rows(expected, text, 1e-2, 1e-6, {"iter.": 0.25})) == 1
+    macros = [["talos", "jump_vertical", "penalty", "iterations", "410"],
+              ["talos", "jump_vertical", "penalty", "peakgrf", "2000"]]
+    other = [["talos", "jump_vertical", "penalty", "iterations", "367"],
+             ["talos", "jump_vertical", "penalty", "peakgrf", "2100"]]
+    assert len(check.compare_rows(macros, other, 1e-2, 1e-6, row_rtol={"iterations": 0.25})) == 1
+    wrench = {"feet": {"right": {"Fy": {"max": -0.0258}, "Fz": {"max": 900.0}}}}
+    noisy = {"feet": {"right": {"Fy": {"max": -0.0253}, "Fz": {"max": 900.0}}}}
+    assert check.compare_values(wrench, noisy, key_atol={"Fy": 0.05}) == []
+    assert len(check.compare_values(wrench, noisy)) == 1
+    heavy = {"feet": {"right": {"Fy": {"max": -0.0253}, "Fz": {"max": 880.0}}}}
+    assert len(check.compare_values(wrench, heavy, key_atol={"Fy": 0.05})) == 1
+
+
 def test_image_comparison_fails_on_tampered_png(tmp_path, check):
     baseline, same, tampered = tmp_path / "base.png", tmp_path / "same.png", tmp_path / "bad.png"
     _figure(baseline)

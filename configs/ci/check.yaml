@@ -15,6 +15,16 @@ numbers:                     # sidecars (figures/**/*.json) and table cells (the
   rtol: 1.0e-2               # |actual - expected| <= atol + rtol |expected|
   atol: 1.0e-6
   ignore_keys: []            # e.g. [touchdown_times_s]
+  # Iteration counts are path-dependent: the Talos vertical jump (penalty, from the thesis's
+  # nominal start) took 410 Box-FDDP iterations on one machine and 367 on another (AMD EPYC,
+  # the same code, OpenBLAS kernels), to the same optimum (cost within 1e-5). Cells of these
+  # table columns (numbers inside the text too, e.g. '6 (+410)') are compared with this rtol.
+  column_rtol: {"iter.": 0.25}
+  row_rtol: {iterations: 0.25}   # the same for key-value rows (chapter-5 macros)
+  # Absolute tolerances (SI) below sidecar keys of these names: the tangential forces of a
+  # symmetric jump are round-off-sized (|Fy| ~ 0.03 N against ~900 N normal force) and differ by
+  # 2 % between those machines.
+  key_atol: {Fx: 0.05, Fy: 0.05}
 images:                      # PNG of each baseline figure, rendered with pdftoppm
   dpi: 40
   tol: 3.0                   # RMS (0-255 scale) of matplotlib.testing.compare.compare_images

@@ -66,12 +66,20 @@ def _as_number(value):
     return None
 
 
-def compare_values(expected, actual, rtol=1e-2, atol=1e-6, path="", ignore=()) -> list:
+def compare_values(expected, actual, rtol=1e-2, atol=1e-6, path="", ignore=(),
+                   key_atol=None) -> list:
     """Differences between two JSON-like values, as 'path: expected X, got Y' lines.
 
     Numbers (and numeric strings, e.g. table cells '0.123' or '$1.2 \\times 10^{-3}$') within
     ``atol + rtol |expected|``; everything else equal; dict keys and list lengths must match.
+    ``key_atol``: an absolute tolerance for the numbers below a key of that name (e.g. ``Fy``:
+    tangential forces of a symmetric jump are round-off, whose relative error means nothing).
     """
+    key_atol = key_atol or {}
+    for part in reversed(path.split("/")):
+        if part in key_atol:
+            atol = max(atol, float(key_atol[part]))
+            break
     if path.rsplit("/", 1)[-1] in ignore:
         return []
     if isinstance(expected, dict) and isinstance(actual, dict):
@@ -85,14 +93,15 @@ def compare_values(expected, actual, rtol=1e-2, atol=1e-6, path="", ignore=()) -
             elif key not in expected:
                 out.append(f"{sub}: unexpected key (got {json.dumps(actual[key])[:60]})")
             else:
-                out += compare_values(expected[key], actual[key], rtol, atol, sub, ignore)
+                out += compare_values(expected[key], actual[key], rtol, atol, sub, ignore,
+                                      key_atol)
         return out
     if isinstance(expected, list) and isinstance(actual, list):
         if len(expected) != len(actual):
             return [f"{path}: expected {len(expected)} entries, got {len(actual)}"]
         out = []
         for i, (e, a) in enumerate(zip(expected, actual)):
-            out += compare_values(e, a, rtol, atol, f"{path}[{i}]", ignore)
+            out += compare_values(e, a, rtol, atol, f"{path}[{i}]", ignore, key_atol)
         return out
     e, a = _as_number(expected), _as_number(actual)
     if e is not None and a is not None and not isinstance(expected, bool):
@@ -102,6 +111,52 @@ def compare_values(expected, actual, rtol=1e-2, atol=1e-6, path="", ignore=()) -
     if expected != actual:
         return [f"{path or '/'}: expected {expected!r}, got {actual!r}"]
     return []
+
+
+_NUMBER = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
+
+
+def compare_cell_numbers(expected, actual, rtol, atol, path) -> list:
+    """A table cell whose numbers are compared with ``rtol`` (e.g. '6 (+410)' vs '6 (+367)'):
+    the same text around them and the same count of numbers, each within the tolerance."""
+    e, a = str(expected), str(actual)
+    if _NUMBER.sub("#", e) != _NUMBER.sub("#", a):
+        return [f"{path}: expected {expected!r}, got {actual!r}"]
+    for x, y in zip(_NUMBER.findall(e), _NUMBER.findall(a)):
+        if not math.isclose(float(x), float(y), rel_tol=rtol, abs_tol=atol):
+            return [f"{path}: expected {expected!r}, got {actual!r} (rtol {rtol:g})"]
+    return []
+
+
+def compare_rows(expected, actual, rtol, atol, column_rtol=None, ignore=(),
+                 row_rtol=None) -> list:
+    """Differences between two tables (lists of rows). A row that holds a column name of
+    ``column_rtol`` is a header: below it, the cells of that column are compared with that
+    column's relative tolerance (numbers inside the text too), the others as in
+    :func:`compare_values`. A row that holds a cell named in ``row_rtol`` (a key-value table,
+    e.g. the macros' ``iterations`` rows) has all its cells compared with that tolerance."""
+    column_rtol, row_rtol = column_rtol or {}, row_rtol or {}
+    if len(expected) != len(actual):
+        return [f": expected {len(expected)} entries, got {len(actual)}"]
+    out, header = [], []
+    for i, (er, ar) in enumerate(zip(expected, actual)):
+        if isinstance(er, list) and any(c in column_rtol for c in er):
+            header = er
+        if not (isinstance(er, list) and isinstance(ar, list)) or len(er) != len(ar):
+            out += compare_values(er, ar, rtol, atol, f"[{i}]", ignore)
+            continue
+        row_tol = next((float(row_rtol[c]) for c in er if c in row_rtol), None)
+        if row_tol is not None:
+            for j, (e, a) in enumerate(zip(er, ar)):
+                out += compare_cell_numbers(e, a, row_tol, atol, f"[{i}][{j}]")
+            continue
+        for j, (e, a) in enumerate(zip(er, ar)):
+            name = header[j] if j < len(header) and er is not header else None
+            if name in column_rtol:
+                out += compare_cell_numbers(e, a, float(column_rtol[name]), atol, f"[{i}][{j}]")
+            else:
+                out += compare_values(e, a, rtol, atol, f"[{i}][{j}]", ignore)
+    return out
 
 
 def load_numbers(path: Path):
@@ -135,9 +190,15 @@ def check_numbers(work: Path, expected_dir: Path, cfg: dict, skip_robots=()) -> 
         if rel not in wanted:
             failures.append(f"{rel}: no expected values (run workflow/ci/check.sh --update)")
             continue
-        diffs = compare_values(load_numbers(expected_dir / rel), load_numbers(work / rel),
-                               cfg.get("rtol", 1e-2), cfg.get("atol", 1e-6),
-                               ignore=tuple(cfg.get("ignore_keys") or ()))
+        expected, actual = load_numbers(expected_dir / rel), load_numbers(work / rel)
+        rtol, atol = cfg.get("rtol", 1e-2), cfg.get("atol", 1e-6)
+        ignore = tuple(cfg.get("ignore_keys") or ())
+        if rel.suffix == ".csv":
+            diffs = compare_rows(expected, actual, rtol, atol, cfg.get("column_rtol"), ignore,
+                                 cfg.get("row_rtol"))
+        else:
+            diffs = compare_values(expected, actual, rtol, atol, ignore=ignore,
+                                   key_atol=cfg.get("key_atol"))
         failures += [f"{rel}: {d}" for d in diffs[:10]]
         if len(diffs) > 10:
             failures.append(f"{rel}: ... {len(diffs) - 10} more differences")
