@@ -445,7 +445,8 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     desc = load_json(problem_json)
     solver_cfg = load_config(solver_cfg_path, "solver")
     penalty_cfg = load_config(warm_start_cfg_path or PENALTY_CONFIG, "solver")
-    print(f"[solve] {desc['robot']['name']}/{desc['experiment']} mode {solver_cfg['name']}: "
+    name = (desc.get("sweep") or {}).get("point", desc["experiment"])  # a sweep point's name
+    print(f"[solve] {desc['robot']['name']}/{name} mode {solver_cfg['name']}: "
           f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
     start = time.perf_counter()
     warm = None
