@@ -151,6 +151,11 @@ def test_short_sequence_end_to_end(tmp_path):
     assert [j["landing_displacement_m"] for j in jumps] == pytest.approx([0.05, 0.05], abs=0.01)
     assert meta["physics_check"]["passed"]
     assert meta["task_achieved"], {k: v for k, v in meta["task_errors"].items() if not v["ok"]}
+    # the same inputs give byte-identical files
+    solve.run(tmp_path / "p.json", tmp_path / "penalty.yaml", tmp_path / "s2.npz",
+              tmp_path / "s2.json")
+    assert (tmp_path / "s2.npz").read_bytes() == (tmp_path / "s.npz").read_bytes()
+    assert (tmp_path / "s2.json").read_bytes() == (tmp_path / "s.json").read_bytes()
 
 
 def test_a_plan_through_a_box_misses_its_task():
