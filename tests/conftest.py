@@ -1,10 +1,16 @@
 """Shared fixtures: robots and problem descriptions from the project's own configs."""
+import copy
+import hashlib
 import importlib.util
+import json
 from pathlib import Path
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 import yaml
 
+from wbto.pipeline.generate import describe
 from wbto.robots import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,3 +57,116 @@ def write_short_jump(folder: Path, modes=("penalty", "constrained"), height: flo
         solvers[mode].write_text(yaml.safe_dump(dict(config("solvers", mode), verbose=False,
                                                      max_iterations=100)))
     return path, solvers
+
+
+# ------------------------------------------------------------------ velocity-limited short jump
+
+VELOCITY_SCALES = (0.1, 0.7, 0.8, 1.0)
+
+
+def velocity_limited_description(joint_position: bool = False) -> dict:
+    """The short Talos vertical jump (0.15 s ground, 3 cm flight, touchdown, 0.05 s recovery;
+    37 knots) with the torque box and the joint velocity limits applied as hard rows (penalty
+    weight 100 in mode penalty): the problem of tests/test_infeasibility_jump.py; with
+    ``joint_position`` the joint position limits as well (as the sweeps apply them)."""
+    exp = config("experiments", "jump_vertical")
+    ground, flight, touchdown, recovery = exp["phases"][:4]
+    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown, dict(recovery, duration=0.05)]
+    exp["jump"]["height"] = 0.03
+    exp["applied_limits"] = ["torque"] + ["joint_position"] * joint_position + ["joint_velocity"]
+    exp["weights"]["joint_limit_penalty"] = 100.0
+    return describe(config("robots", "talos"), exp)
+
+
+def scaled(desc: dict, scale: float) -> dict:
+    """The description with every joint velocity row's bounds multiplied by ``scale``."""
+    desc = copy.deepcopy(desc)
+    n = 0
+    for knot in desc["knots"]:
+        for term in knot["terms"]:
+            if term.get("kind") == "joint_velocity":
+                act = term["activation"]
+                act["lower"] = [scale * v for v in act["lower"]]
+                act["upper"] = [scale * v for v in act["upper"]]
+                n += 1
+    assert n > 0
+    return desc
+
+
+def solve_velocity_limited(base: dict, scale: float, folder: Path) -> SimpleNamespace:
+    """``base`` (:func:`velocity_limited_description`) at ``scale`` of the velocity limits,
+    solved in mode constrained (a new penalty warm start, at most 100 stagewise iterations,
+    ``globalisation: none``: the verdicts, not the AL phase, are tested) through the pipeline
+    stage ``solve.run``: problem JSON, solver config, solution npz + JSON in ``folder``.
+
+    ``solve.run`` returns only the metadata; the solver's own result is needed as well, so
+    ``solve.solve_description`` is wrapped for the call by a pass-through that records what
+    the real function returns (nothing else is changed). Returns desc, meta (the JSON read back
+    from disk), robot, problem, result and the file paths."""
+    from wbto.analysis.io import load_json
+    from wbto.pipeline import solve
+    from wbto.pipeline.io import write_json
+
+    folder.mkdir(parents=True, exist_ok=True)
+    cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=100,
+               globalisation={"method": "none"})
+    (folder / "constrained.yaml").write_text(yaml.safe_dump(cfg))
+    desc = scaled(base, scale)
+    desc["provenance"] = {"config_sha256": f"scale-{scale}"}
+    write_json(folder / f"{scale}.json", desc)
+    real, returned = solve.solve_description, []
+
+    def recorded(*args, **kwargs):
+        returned.append(real(*args, **kwargs))
+        return returned[-1]
+
+    paths = {"problem_json": folder / f"{scale}.json", "npz": folder / f"{scale}.npz",
+             "sol_json": folder / f"{scale}.sol.json"}
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(solve, "solve_description", recorded)
+        solve.run(paths["problem_json"], folder / "constrained.yaml", paths["npz"],
+                  paths["sol_json"])
+    (robot, problem, result), = returned
+    return SimpleNamespace(desc=desc, meta=load_json(paths["sol_json"]), robot=robot,
+                           problem=problem, result=result, **paths)
+
+
+def solve_digest(result) -> str:
+    """One JSON line that fixes a constrained solve bit for bit: status, cost (hex), SHA-256 of
+    the trajectory's bytes and of the iteration log (history, minimum-violation report without
+    its run time, AL phase summary)."""
+    h = hashlib.sha256()
+    for a in list(result.xs) + list(result.us):
+        h.update(np.ascontiguousarray(a, float).tobytes())
+    feas = getattr(result, "feasibility", None)
+    log = json.dumps([result.history, feas and {k: v for k, v in feas.items() if k != "time_s"},
+                      result.warm_start.get("al_phase")], sort_keys=True)
+    return json.dumps({"status": result.status, "cost": result.cost.hex(), "traj": h.hexdigest(),
+                       "log": hashlib.sha256(log.encode()).hexdigest()})
+
+
+@pytest.fixture(scope="session")
+def velocity_limited_jump(tmp_path_factory):
+    """The velocity-limited short Talos jump solved once per scale and session:
+    ``velocity_limited_jump(scale)`` solves :func:`velocity_limited_description` at ``scale``
+    (0.1: certified infeasible; 0.7 ... 1.0: feasible) with :func:`solve_velocity_limited` on
+    first use (about 45 s at 0.1, 60 s at 0.7, a few s at 0.8 and 1.0) and returns the same
+    namespace afterwards; ``joint_position=True``: the variant with the joint position limits
+    applied too (a separate solve). Used by tests/test_infeasibility_jump.py (VELOCITY_SCALES:
+    the solver's results), tests/test_boundary.py (0.1, and 1.0 with the joint position limits:
+    the solution JSONs through the verdicts and the hard-limit table) and
+    tests/test_reproducible_constrained.py (0.1: this process's solve against the same solve
+    in a process with another hash seed)."""
+    folder = tmp_path_factory.mktemp("velocity_limited_jump")
+    bases, solved = {}, {}
+
+    def get(scale: float, joint_position: bool = False) -> SimpleNamespace:
+        key = (scale, joint_position)
+        if key not in solved:
+            if joint_position not in bases:
+                bases[joint_position] = velocity_limited_description(joint_position)
+            solved[key] = solve_velocity_limited(
+                bases[joint_position], scale,
+                folder / ("with_joint_position" if joint_position else "velocity"))
+        return solved[key]
+    return get

@@ -150,41 +150,16 @@ def test_boundary_json_without_bracket():
 # ------------------------------------------- end to end: a feasible / infeasible pair on disk
 
 @pytest.fixture(scope="module")
-def pair(tmp_path_factory):
+def pair(velocity_limited_jump):
     """The short Talos vertical jump of tests/test_infeasibility_jump.py (its description and
     its scaling of the joint velocity rows), solved through the pipeline stage (solve.run: the
     solution JSON on disk) with the velocity limits at 100 % (feasible) and 10 % (infeasible)
-    of the robot's; the verdicts are read back from the JSON."""
-    import yaml
-
-    from conftest import config
-    from test_infeasibility_jump import scaled
-    from wbto.analysis.io import load_json
-    from wbto.pipeline import solve
-    from wbto.pipeline.generate import describe
-    from wbto.pipeline.io import write_json
-
-    folder = tmp_path_factory.mktemp("pair")
-    exp = config("experiments", "jump_vertical")
-    ground, flight, touchdown, recovery = exp["phases"][:4]
-    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown,
-                     dict(recovery, duration=0.05)]
-    exp["jump"]["height"] = 0.03
-    exp["applied_limits"] = ["torque", "joint_position", "joint_velocity"]
-    exp["weights"]["joint_limit_penalty"] = 100.0
-    base = describe(config("robots", "talos"), exp)
-    cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=100,
-               globalisation={"method": "none"})  # as test_infeasibility_jump: the verdicts
-    (folder / "constrained.yaml").write_text(yaml.safe_dump(cfg))
-    out = {}
-    for scale in (1.0, 0.1):
-        desc = scaled(base, scale)
-        desc["provenance"] = {"config_sha256": f"scale-{scale}"}
-        write_json(folder / f"{scale}.json", desc)
-        solve.run(folder / f"{scale}.json", folder / "constrained.yaml",
-                  folder / f"{scale}.npz", folder / f"{scale}.sol.json")
-        out[scale] = load_json(folder / f"{scale}.sol.json")
-    return out
+    of the robot's; the verdicts are read back from the JSON. The feasible one with the joint
+    position limits applied as well: the verdict ``feasible`` needs both joint limits among the
+    applied ones (wbto.analysis.limits.within_limits). The solves are the session fixture's
+    (conftest); tests/test_infeasibility_jump.py checks the one at 10 % as a solver result."""
+    return {1.0: velocity_limited_jump(1.0, joint_position=True).meta,
+            0.1: velocity_limited_jump(0.1).meta}
 
 
 def test_pair_feasible_and_certified_infeasible(pair):

@@ -8,54 +8,19 @@ From 70 % on the problem is feasible (a feasible trajectory is found: converged,
 minimum-violation solve's feasible point), and no instance from there on may be called
 infeasible.
 """
-import copy
-
 import numpy as np
 import pytest
 
-from conftest import config
-from wbto.pipeline.generate import describe
-from wbto.pipeline.solve import solve_description
+from conftest import VELOCITY_SCALES as SCALES
 from wbto.solvers.feasibility import violation_report
 
-SCALES = (0.1, 0.7, 0.8, 1.0)
-
 
 @pytest.fixture(scope="module")
-def description():
-    exp = config("experiments", "jump_vertical")
-    ground, flight, touchdown, recovery = exp["phases"][:4]
-    exp["phases"] = [dict(ground, duration=0.15), flight, touchdown, dict(recovery, duration=0.05)]
-    exp["jump"]["height"] = 0.03
-    exp["applied_limits"] = ["torque", "joint_velocity"]
-    exp["weights"]["joint_limit_penalty"] = 100.0
-    return describe(config("robots", "talos"), exp)
-
-
-def scaled(desc, scale):
-    """The description with every joint velocity row's bounds multiplied by ``scale``."""
-    desc = copy.deepcopy(desc)
-    n = 0
-    for knot in desc["knots"]:
-        for term in knot["terms"]:
-            if term.get("kind") == "joint_velocity":
-                act = term["activation"]
-                act["lower"] = [scale * v for v in act["lower"]]
-                act["upper"] = [scale * v for v in act["upper"]]
-                n += 1
-    assert n > 0
-    return desc
-
-
-@pytest.fixture(scope="module")
-def results(description):
-    cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=100,
-               globalisation={"method": "none"})  # the verdicts, not the AL phase, are tested
-    out = {}
-    for scale in SCALES:
-        _, problem, res = solve_description(scaled(description, scale), cfg)
-        out[scale] = (problem, res)
-    return out
+def results(velocity_limited_jump):
+    """{scale: (problem, result)}: the solves of the session fixture (conftest), mode constrained
+    with ``globalisation: none`` (the verdicts, not the AL phase, are tested)."""
+    return {scale: (s.problem, s.result) for scale in SCALES
+            for s in [velocity_limited_jump(scale)]}
 
 
 def test_tight_limits_are_certified_infeasible(results):
