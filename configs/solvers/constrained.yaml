@@ -31,3 +31,8 @@ globalisation: {method: auto, trigger_violation: 1.0, penalty_initial: 10.0, pen
 # iterations (restoration).
 infeasibility: {certify: true, max_iterations: 500, window: 100, stationarity: 1.0e-6,
                 stall: 1.0e-2, reg_min: 1.0e-8}
+# Screening (wbto.pipeline.solve.screened, docs/sweeps.md "Screening"): a sweep point above a
+# smaller point of its sweep that is certified infeasible (no feasible point between them) is
+# solved with these budgets instead (stagewise iterations, AL inner iterations, minimum-violation
+# iterations); its verdict is decided as for any point (infeasible only with the certificate).
+screening: {max_iterations: 20, max_inner_total: 400, infeasibility_max_iterations: 200}

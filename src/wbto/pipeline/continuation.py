@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.io import load_json, load_npz
-from ..analysis.limits import TOLERANCE, within_limits
+from ..analysis.limits import TOLERANCE, verdict, within_limits
 
 def phases_of(desc: dict) -> list:
     """``[(name, first_knot, knots, impulse)]`` of a description, in order (checked to tile the
@@ -121,7 +121,7 @@ def select_warm_start(candidates: list, desc: dict, tolerance: float = TOLERANCE
     """(chosen candidate or None, skipped): ``candidates`` are ``{"point", "meta", ...}`` of
     the smaller points of the sweep, nearest first; the first whose plan is within limits
     (:func:`within_limits`) and of the same sweep (:func:`same_sweep`) is chosen. ``skipped``
-    lists ``{point, status, reason}`` of the ones passed over (the solution JSON records them).
+    lists ``{point, status, verdict, reason}`` of the ones passed over (the solution JSON records them).
     A candidate of another experiment or key raises ValueError (a wiring error)."""
     skipped = []
     for c in candidates:
@@ -141,6 +141,7 @@ def select_warm_start(candidates: list, desc: dict, tolerance: float = TOLERANCE
         if within_limits(meta, tolerance):
             return c, skipped
         skipped.append({"point": meta["sweep"]["point"], "status": meta.get("status"),
+                        "verdict": verdict(meta, tolerance)["verdict"],
                         "reason": "not within limits"})
     return None, skipped
 
@@ -167,3 +168,10 @@ def continuation_warm_start(candidate: dict, desc: dict, model) -> dict:
     arrays = candidate.get("arrays") or load_npz(candidate["npz"])
     xs, us = resample(arrays["xs"], arrays["us"], src, desc, model)
     return {"xs": xs, "us": us, "meta": candidate["meta"], "from": candidate["point"]}
+
+
+def screened_by(skipped: list) -> str | None:
+    """The nearest point passed over (``skipped`` of :func:`select_warm_start`) that is
+    certified infeasible, else None: the point being solved lies above it with no plan within
+    limits between them (the solve then gets the ``screening`` budgets, docs/sweeps.md)."""
+    return next((s["point"] for s in skipped if s.get("verdict") == "infeasible"), None)

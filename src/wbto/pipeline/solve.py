@@ -25,6 +25,7 @@ from ..simulation.physics_check import newton_euler_residual
 from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
 from ..solvers.qp_backend import BUILD as QP_BUILD
 from .io import atomic_write, portable_path, write_json, write_npz, write_timing
+from . import continuation
 from .sequence import solve_sequence
 
 MODES = ("penalty", "constrained")
@@ -167,6 +168,8 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
                 "from_file": True}  # its run time is in its own timing file
         if "skipped" in warm_start:  # continuation: the nearer points that were passed over
             info["skipped"] = warm_start["skipped"]
+        if "screening" in warm_start:  # above a certified infeasible point: reduced budgets
+            info["screening"] = warm_start["screening"]
     else:
         penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
         warm = BoxFDDP(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
@@ -408,7 +411,6 @@ def choose_warm_start(desc: dict, warm_start_solution=None, neighbours=None) -> 
     solution ``warm_start_solution`` = (npz, json) of the same problem (``from`` = penalty;
     hash-checked by :func:`load_warm_start`); else None (a new penalty solve). ``skipped``:
     the neighbours passed over (not within limits)."""
-    from . import continuation
 
     skipped = []
     if neighbours and desc.get("sweep") and not desc.get("segments"):
@@ -433,6 +435,26 @@ def choose_warm_start(desc: dict, warm_start_solution=None, neighbours=None) -> 
     return warm
 
 
+def screened(solver_cfg: dict, after: str) -> tuple:
+    """(settings, record) of a sweep point above the certified infeasible point ``after`` with
+    no plan within limits between them: ``solver_cfg`` with its ``screening`` budgets
+    (stagewise ``max_iterations``, the AL phase's ``max_inner_total``, the minimum-violation
+    solve's ``max_iterations``). Beyond the feasibility boundary these points would otherwise
+    spend the full budgets (measured, docs/sweeps.md "Screening"); their verdicts keep their
+    meaning (``infeasible`` only with the certificate, else ``undecided``)."""
+    budget = solver_cfg.get("screening")
+    if not budget:
+        return solver_cfg, None
+    cfg = dict(solver_cfg, max_iterations=int(budget["max_iterations"]))
+    glob = cfg.get("globalisation", {})
+    if isinstance(glob, str):
+        glob = {"method": glob}
+    cfg["globalisation"] = dict(glob, max_inner_total=int(budget["max_inner_total"]))
+    cfg["infeasibility"] = dict(cfg.get("infeasibility", {}),
+                                max_iterations=int(budget["infeasibility_max_iterations"]))
+    return cfg, {"after": after, **{k: int(v) for k, v in sorted(budget.items())}}
+
+
 def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=None,
         warm_start_solution=None, timing_json=None, warm_start_neighbours=None) -> dict:
     """Solve a problem description; mode ``constrained`` starts from the saved penalty
@@ -453,6 +475,15 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     if solver_cfg["name"] == "constrained" and \
             solver_cfg.get("warm_start", "penalty") == "penalty":
         warm = choose_warm_start(desc, warm_start_solution, warm_start_neighbours)
+        after = continuation.screened_by((warm or {}).get("skipped", []))
+        if after:
+            solver_cfg, warm["screening"] = screened(solver_cfg, after)
+            if warm["screening"]:
+                print(f"[solve] screening: {after} is certified infeasible and no point between "
+                      f"is within limits: budgets {warm['screening']}", file=sys.stderr,
+                      flush=True)
+            else:
+                del warm["screening"]
     if desc.get("segments"):  # a sequence of problems (jump_obstacles), solved in order
         robot, problem, result = solve_sequence(desc, solve_description, solver_cfg,
                                                 penalty_cfg, warm)
