@@ -3,6 +3,11 @@ import copy
 import hashlib
 import importlib.util
 import json
+import os
+import pickle
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -101,8 +106,8 @@ def solve_velocity_limited(base: dict, scale: float, folder: Path) -> SimpleName
 
     ``solve.run`` returns only the metadata; the solver's own result is needed as well, so
     ``solve.solve_description`` is wrapped for the call by a pass-through that records what
-    the real function returns (nothing else is changed). Returns desc, meta (the JSON read back
-    from disk), robot, problem, result and the file paths."""
+    the real function returns (nothing else is changed). Returns meta (the JSON read back from
+    disk), robot, problem, result."""
     from wbto.analysis.io import load_json
     from wbto.pipeline import solve
     from wbto.pipeline.io import write_json
@@ -120,15 +125,52 @@ def solve_velocity_limited(base: dict, scale: float, folder: Path) -> SimpleName
         returned.append(real(*args, **kwargs))
         return returned[-1]
 
-    paths = {"problem_json": folder / f"{scale}.json", "npz": folder / f"{scale}.npz",
-             "sol_json": folder / f"{scale}.sol.json"}
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(solve, "solve_description", recorded)
-        solve.run(paths["problem_json"], folder / "constrained.yaml", paths["npz"],
-                  paths["sol_json"])
+        solve.run(folder / f"{scale}.json", folder / "constrained.yaml", folder / f"{scale}.npz",
+                  folder / f"{scale}.sol.json")
     (robot, problem, result), = returned
-    return SimpleNamespace(desc=desc, meta=load_json(paths["sol_json"]), robot=robot,
-                           problem=problem, result=result, **paths)
+    return SimpleNamespace(meta=load_json(folder / f"{scale}.sol.json"), robot=robot,
+                           problem=problem, result=result)
+
+
+NEW_PROCESS = textwrap.dedent("""
+    import pickle, sys
+    from pathlib import Path
+    sys.path.insert(0, sys.argv[1])
+    from conftest import solve_velocity_limited, velocity_limited_description
+    scale, folder = float(sys.argv[2]), Path(sys.argv[4])
+    s = solve_velocity_limited(velocity_limited_description(sys.argv[3] == "1"), scale, folder)
+    (folder / f"{scale}.result.pickle").write_bytes(pickle.dumps(s.result))
+""")
+
+
+def solve_in_new_process(scale: float, folder: Path, joint_position: bool = False,
+                         hash_seed: str = "1") -> SimpleNamespace:
+    """:func:`solve_velocity_limited` of :func:`velocity_limited_description` at ``scale`` in a
+    new Python process with ``PYTHONHASHSEED=hash_seed``, as the workflow runs a solve (the
+    result of a solve in a long-lived process, after other solves, can differ bit-wise: the
+    infeasible one at 0.1 measured so inside pytest). The solver's result comes back pickled;
+    the problem is rebuilt here from the problem JSON as solve_description builds it. Returns
+    desc, meta (solution JSON), robot, problem, result, digest (:func:`solve_digest`),
+    hash_seed and the folder."""
+    from wbto.analysis.io import load_json
+    from wbto.problems import build_problem
+
+    folder.mkdir(parents=True, exist_ok=True)
+    out = subprocess.run([sys.executable, "-c", NEW_PROCESS, str(ROOT / "tests"), repr(scale),
+                          str(int(joint_position)), str(folder)],
+                         env=dict(os.environ, PYTHONHASHSEED=hash_seed), cwd=ROOT,
+                         capture_output=True, text=True)
+    if out.returncode:
+        raise RuntimeError(f"the solve at scale {scale} failed:\n{out.stderr[-5000:]}")
+    result = pickle.loads((folder / f"{scale}.result.pickle").read_bytes())
+    desc = load_json(folder / f"{scale}.json")
+    robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
+    problem = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
+    return SimpleNamespace(desc=desc, meta=load_json(folder / f"{scale}.sol.json"), robot=robot,
+                           problem=problem, result=result, digest=solve_digest(result),
+                           hash_seed=hash_seed, folder=folder)
 
 
 def solve_digest(result) -> str:
@@ -147,26 +189,24 @@ def solve_digest(result) -> str:
 
 @pytest.fixture(scope="session")
 def velocity_limited_jump(tmp_path_factory):
-    """The velocity-limited short Talos jump solved once per scale and session:
-    ``velocity_limited_jump(scale)`` solves :func:`velocity_limited_description` at ``scale``
-    (0.1: certified infeasible; 0.7 ... 1.0: feasible) with :func:`solve_velocity_limited` on
-    first use (about 45 s at 0.1, 60 s at 0.7, a few s at 0.8 and 1.0) and returns the same
-    namespace afterwards; ``joint_position=True``: the variant with the joint position limits
-    applied too (a separate solve). Used by tests/test_infeasibility_jump.py (VELOCITY_SCALES:
-    the solver's results), tests/test_boundary.py (0.1, and 1.0 with the joint position limits:
-    the solution JSONs through the verdicts and the hard-limit table) and
-    tests/test_reproducible_constrained.py (0.1: this process's solve against the same solve
-    in a process with another hash seed)."""
+    """The velocity-limited short Talos jump solved once per scale and session, each solve in a
+    new process (:func:`solve_in_new_process`, PYTHONHASHSEED=1): ``velocity_limited_jump(scale)``
+    solves :func:`velocity_limited_description` at ``scale`` (0.1: certified infeasible;
+    0.7 ... 1.0: feasible) on first use (about 45 s at 0.1, 60 s at 0.7, a few s at 0.8 and 1.0)
+    and returns the same namespace afterwards; ``joint_position=True``: the variant with the
+    joint position limits applied too (a separate solve). Used by
+    tests/test_infeasibility_jump.py (VELOCITY_SCALES: the solver's results),
+    tests/test_boundary.py (0.1, and 1.0 with the joint position limits: the solution JSONs
+    through the verdicts and the hard-limit table) and tests/test_reproducible_constrained.py
+    (0.1: against the same solve in a process with another hash seed)."""
     folder = tmp_path_factory.mktemp("velocity_limited_jump")
-    bases, solved = {}, {}
+    solved = {}
 
     def get(scale: float, joint_position: bool = False) -> SimpleNamespace:
         key = (scale, joint_position)
         if key not in solved:
-            if joint_position not in bases:
-                bases[joint_position] = velocity_limited_description(joint_position)
-            solved[key] = solve_velocity_limited(
-                bases[joint_position], scale,
-                folder / ("with_joint_position" if joint_position else "velocity"))
+            solved[key] = solve_in_new_process(
+                scale, folder / ("with_joint_position" if joint_position else "velocity"),
+                joint_position)
         return solved[key]
     return get
