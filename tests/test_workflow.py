@@ -70,9 +70,12 @@ def test_dry_run_chapter3_has_mode_comparison():
 
 
 def test_dry_run_chapter_targets():
-    for target in ("chapter3", "chapter5", "chapter6", "results"):
-        result = snakemake("-n", "--cores", "1", "--nolock", target)
-        assert result.returncode == 0, target + "\n" + result.stdout + result.stderr
+    """One dry run of the four targets together: it fails when any of them cannot be planned
+    (unknown target, missing input, ambiguous rule), as four dry runs would, in about a third
+    of their time (the Snakefile is parsed once)."""
+    targets = ("chapter3", "chapter5", "chapter6", "results")
+    result = snakemake("-n", "--cores", "1", "--nolock", *targets)
+    assert result.returncode == 0, " ".join(targets) + "\n" + result.stdout + result.stderr
 
 
 def test_lint():
