@@ -54,18 +54,50 @@ def slsqp(prob, u0, u_max):
                     options=dict(ftol=1e-16, maxiter=2000))
 
 
-@pytest.mark.parametrize("start,method", [("nominal", "auto"), ("nominal", "augmented_lagrangian"),
-                                          ("rollout", "augmented_lagrangian")])
-def test_cold_pendulum_matches_slsqp(start, method):
-    N, u_max = 40, 3.0
-    prob = pendulum(N, u_max=u_max)
+N_PENDULUM, U_MAX = 40, 3.0
+
+
+def cold_solve(start, method):
+    """(problem, result): the cold constrained solve of the limited pendulum from ``start``
+    with ``globalisation: method``."""
+    N = N_PENDULUM
+    prob = pendulum(N, u_max=U_MAX)
     us0 = [np.zeros(1)] * N
     # nominal: states interpolated from rest to upright (gaps, so `auto` runs the AL phase);
     # rollout: the states of the zero torques (no gaps)
     xs0 = [np.array([np.pi * k / N, 0.0]) for k in range(N + 1)] if start == "nominal" else None
     s = ConstrainedSettings(verbose=False, stop_tolerance=1e-18, violation_tolerance=1e-10,
                             max_iterations=200, globalisation=method)
-    res = ConstrainedFDDP(prob, s).solve(xs0, us0)
+    return prob, ConstrainedFDDP(prob, s).solve(xs0, us0)
+
+
+@pytest.fixture(scope="module")
+def cold_solves():
+    """:func:`cold_solve` once per (start, method) and module."""
+    solved = {}
+
+    def get(start, method):
+        if (start, method) not in solved:
+            solved[(start, method)] = cold_solve(start, method)
+        return solved[(start, method)]
+    return get
+
+
+@pytest.fixture(scope="module")
+def reference(cold_solves):
+    """SLSQP on the whole problem, started 1e-3 off the cold solve from the nominal guess with
+    ``auto``: the optimum that each parametrisation of test_cold_pendulum_matches_slsqp is
+    compared with (about 5 s: run once, no longer once per parametrisation from its own
+    solution; a solve that ended elsewhere is now measured against an independent start)."""
+    prob, res = cold_solves("nominal", "auto")
+    return slsqp(prob, np.array(res.us).ravel() + 1e-3, U_MAX)
+
+
+@pytest.mark.parametrize("start,method", [("nominal", "auto"), ("nominal", "augmented_lagrangian"),
+                                          ("rollout", "augmented_lagrangian")])
+def test_cold_pendulum_matches_slsqp(start, method, cold_solves, reference):
+    u_max = U_MAX
+    prob, res = cold_solves(start, method)
     assert res.status == "converged", res.message
     assert res.al_phase is not None and res.al_phase["outer"] >= 1
     assert res.max_violation <= 1e-6 and res.max_gap < 1e-9
@@ -73,7 +105,7 @@ def test_cold_pendulum_matches_slsqp(start, method):
     om = np.array([x[1] for x in res.xs])
     assert np.isclose(np.abs(us).max(), u_max)  # torque limit active
     assert np.isclose(np.abs(om).max(), W_MAX, atol=1e-6)  # velocity limit active
-    ref = slsqp(prob, us + 1e-3, u_max)
+    ref = reference
     # (with ftol 1e-16 SLSQP ends at the optimum with "positive directional derivative")
     assert ref.success or ref.status == 8, ref.message
     assert np.all(ref.x >= -u_max - 1e-9) and np.all(ref.x <= u_max + 1e-9)
