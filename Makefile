@@ -88,9 +88,18 @@ all: $(INSTALLED) latex
 	  $(SNAKEMAKE) --cores $(CORES) results; \
 	fi
 
-results chapter3 chapter4 chapter5 chapter6: $(INSTALLED)
+results chapter3 chapter4 chapter6: $(INSTALLED)
 	@$(UNLOCK)
 	$(SNAKEMAKE) --cores $(CORES) $@
+
+# Chapter 5 in full: the limit sweep in mode penalty (the thesis's table) and in mode constrained
+# (every limit hard: the hard-limit table, the feasibility boundaries); it takes much longer than
+# `make` (README "The system-limit study"). `make chapter5 CHAPTER5_SOLVERS='[penalty]'`: the
+# thesis form only, as `make` builds it (config.yaml `sweep_solvers`).
+CHAPTER5_SOLVERS ?= [penalty,constrained]
+chapter5: $(INSTALLED)
+	@$(UNLOCK)
+	$(SNAKEMAKE) --cores $(CORES) chapter5 --config 'sweep_solvers=$(CHAPTER5_SOLVERS)'
 
 thesis: $(INSTALLED) latex
 	@$(UNLOCK)

@@ -15,11 +15,11 @@ validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo
 # mode constrained makes them hard (is a jump possible within every limit?). Add a value for a
 # finer grid.
 # Modes the sweep points are solved in. Mode constrained (every limit hard, continuation from the
-# nearest smaller feasible point, the boundary bisection, the hard-limit table) stays opt-in:
-# measured 2026-12-17 (docs/sweeps.md), a feasible point takes 1 s to 5 min but each point
-# beyond the feasibility boundary 8-10 min (AL budget, then the minimum-violation verdict), so
-# the constrained sweep + bisections of both robots take well over an hour, not ~30 min.
-# Add `constrained` to build it.
+# nearest smaller point within limits, screening above a certified infeasible point, the
+# boundary bisection, the hard-limit table) is what `make chapter5` adds; not in `make`:
+# measured 2026-12-17 (docs/sweeps.md), a feasible point takes 1 s to 5 min but a point beyond
+# the feasibility boundary 8-25 min (about 6 min screened), so the constrained study of both
+# robots takes hours. Add `constrained` here to build it with everything.
 sweep_solvers: [penalty]
 # The feasibility boundary (mode constrained, workflow/rules/sweeps.smk): between the largest
 # feasible and the smallest infeasible grid value, bisect until the interval is at most

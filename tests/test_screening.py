@@ -99,3 +99,18 @@ def test_bad_screening_block_is_named(bad, words):
     with pytest.raises(ConfigError, match=words) as err:
         check(cfg, "solver", "constrained.yaml")
     assert "screening" in str(err.value)
+
+
+def test_hard_table_marks_screened_points():
+    from conftest import load_script
+
+    table = load_script("workflow/scripts/tables/limits_hard_table.py", "wbto_hard_screening")
+    plain = meta(0.2, "diverged")
+    screened_meta = dict(meta(0.3, "diverged"), warm_start={
+        "from": "jump_vertical@height=0.05",
+        "screening": {"after": "jump_vertical@height=0.1", "max_iterations": 20}})
+    sweep = lambda m: m["sweep"]  # noqa: E731
+    rows, _ = table.hard_rows([("talos", sweep(plain), plain, None),
+                               ("talos", sweep(screened_meta), screened_meta, None)], 1e-6)
+    assert not rows[0][1].endswith("(screened)") and rows[1][1].endswith("(screened)")
+    assert "Screened" in table.hard_table(rows, 1e-6)

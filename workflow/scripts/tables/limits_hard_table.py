@@ -65,6 +65,8 @@ def hard_rows(plans: list, tolerance: float) -> tuple:
             key = (robot, sweep["experiment"])
             largest[key] = max(largest.get(key, float("-inf")), float(sweep["value"]))
         label = point_label(sweep) + (" (bisection)" if sweep.get("bisection") else "")
+        if (meta.get("warm_start") or {}).get("screening"):  # above a certified infeasible point
+            label += " (screened)"
         rows.append([latex.escape(robot), label, latex.status(meta), worst, verdict_cell(r)])
         log.info("%s %s: %s", robot, sweep.get("point"), r)
     return rows, largest
@@ -134,6 +136,8 @@ def hard_table(rows: list, tolerance: float) -> str:
                f"feasible (converged, task met, every violation $\\le$ {latex.num(tolerance)}"
                "); infeasible: certified by the minimum-violation solve (smallest violation "
                "reached, kinds); undecided: neither, with the status the solve ended with. "
+               "Screened: a point above a certified infeasible one of its sweep, solved with "
+               "smaller iteration budgets. "
                "Last rows: the largest feasible value, bisected between the grid points where "
                "the grid brackets it.")
     return "\n".join(["\\begin{table}[htbp]", "\\centering", "\\small", body,
