@@ -15,6 +15,13 @@ import numpy as np
 import pytest
 import yaml
 
+# ProxQP's build is chosen by the first `import proxsuite` of the process: wbto.solvers.qp_backend
+# pins the scalar (bitwise reproducible) one, as every workflow process has it. Imported before
+# any test module, so that a test importing proxsuite itself does not get the AVX build for the
+# whole session (measured: it did, and the constrained solves inside pytest then differed
+# bit-wise from the same solves in a fresh process).
+import wbto.solvers.qp_backend  # noqa: F401, E402
+
 from wbto.pipeline.generate import describe
 from wbto.robots import load_robot
 

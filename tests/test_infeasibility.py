@@ -7,7 +7,7 @@ feasible instance converges, every infeasible one is certified with the QP's min
 """
 import numpy as np
 import pytest
-from proxsuite import proxqp
+from wbto.solvers.qp_backend import proxqp  # the scalar build, as the solver uses it
 from scipy.optimize import linprog
 
 from wbto.solvers import EuclideanSpace, ShootingProblem

@@ -1,7 +1,7 @@
 """Constrained DDP (mode ``constrained``) against whole-horizon references on small problems."""
 import numpy as np
 import pytest
-from proxsuite import proxqp
+from wbto.solvers.qp_backend import proxqp  # the scalar build, as the solver uses it
 from scipy.optimize import minimize
 
 from wbto.solvers import EuclideanSpace, ShootingProblem, StageModel, TerminalModel
@@ -185,3 +185,30 @@ def test_torque_limited_swing_up_matches_nlp_solver():
                    options=dict(ftol=1e-16, maxiter=2000))
     assert res.cost <= ref.fun + 1e-9
     assert np.max(np.abs(us - ref.x)) < 1e-6
+
+
+def test_tests_run_on_the_solvers_proxqp_build():
+    """The test process solves with the same ProxQP build as the workflow (the scalar one that
+    wbto.solvers.qp_backend pins), whatever a test module imported first."""
+    import proxsuite
+
+    from wbto.solvers.qp_backend import BUILD
+
+    assert BUILD == "proxsuite_pywrap"
+    assert proxsuite.proxqp is proxqp
+
+
+def test_proxsuite_imported_first_is_reported():
+    """A process that imported proxsuite before wbto keeps proxsuite's own (AVX) build where the
+    CPU has one: wbto says so (RuntimeWarning) instead of silently solving non-reproducibly."""
+    import subprocess
+    import sys
+
+    code = ("import warnings; warnings.simplefilter('always'); import proxsuite; "
+            "import wbto.solvers.qp_backend as q; print(q.BUILD)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    build = out.stdout.strip()
+    if build == "proxsuite_pywrap":
+        pytest.skip("proxsuite's default build on this CPU is the scalar one: nothing to report")
+    assert "RuntimeWarning" in out.stderr and build in out.stderr

@@ -18,6 +18,7 @@ from __future__ import annotations
 import importlib
 import sys
 import types
+import warnings
 
 
 def _import_scalar_proxsuite():
@@ -40,3 +41,7 @@ def _import_scalar_proxsuite():
 proxsuite = _import_scalar_proxsuite()
 proxqp = proxsuite.proxqp
 BUILD = getattr(getattr(proxsuite, "_submodule", None), "__name__", "unknown").split(".")[-1]
+if BUILD != "proxsuite_pywrap":  # imported before wbto.solvers (measured: the pytest session)
+    warnings.warn(f"proxsuite was imported before wbto.solvers: its {BUILD} build is used, whose "
+                  "mode-constrained solves are not bitwise reproducible; import wbto.solvers "
+                  "(or wbto.solvers.qp_backend) first", RuntimeWarning, stacklevel=2)
