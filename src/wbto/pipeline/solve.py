@@ -411,7 +411,6 @@ def choose_warm_start(desc: dict, warm_start_solution=None, neighbours=None) -> 
     solution ``warm_start_solution`` = (npz, json) of the same problem (``from`` = penalty;
     hash-checked by :func:`load_warm_start`); else None (a new penalty solve). ``skipped``:
     the neighbours passed over (not within limits)."""
-
     skipped = []
     if neighbours and desc.get("sweep") and not desc.get("segments"):
         chosen, skipped = continuation.select_warm_start(
@@ -476,14 +475,13 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
             solver_cfg.get("warm_start", "penalty") == "penalty":
         warm = choose_warm_start(desc, warm_start_solution, warm_start_neighbours)
         after = continuation.screened_by((warm or {}).get("skipped", []))
+        record = None
         if after:
-            solver_cfg, warm["screening"] = screened(solver_cfg, after)
-            if warm["screening"]:
-                print(f"[solve] screening: {after} is certified infeasible and no point between "
-                      f"is within limits: budgets {warm['screening']}", file=sys.stderr,
-                      flush=True)
-            else:
-                del warm["screening"]
+            solver_cfg, record = screened(solver_cfg, after)
+        if record:
+            warm["screening"] = record
+            print(f"[solve] screening: {after} is certified infeasible and no point between is "
+                  f"within limits: budgets {record}", file=sys.stderr, flush=True)
     if desc.get("segments"):  # a sequence of problems (jump_obstacles), solved in order
         robot, problem, result = solve_sequence(desc, solve_description, solver_cfg,
                                                 penalty_cfg, warm)
