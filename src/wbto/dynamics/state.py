@@ -14,6 +14,12 @@ class MultibodyState(StateSpace):
         self.model = model
         self.nq, self.nv = model.nq, model.nv
         self.nx, self.ndx = model.nq + model.nv, 2 * model.nv
+        #: True when q is a free-flyer base followed by one-dof joints: then ``x1 ⊖ x0`` is
+        #: ``q1 - q0`` on every row but the base's first 6 (Jacobian identity there)
+        self.euclidean_joints = (model.njoints >= 2
+                                 and model.joints[1].shortname() == "JointModelFreeFlyer"
+                                 and all(j.nq == 1 and j.nv == 1
+                                         for j in list(model.joints)[2:]))
 
     def integrate(self, x, dx):
         nq, nv = self.nq, self.nv
@@ -29,3 +35,9 @@ class MultibodyState(StateSpace):
         J = np.eye(self.ndx)
         J[:nv, :nv] = pin.dDifference(self.model, x0[:nq], x1[:nq], pin.ArgumentPosition.ARG1)
         return J
+
+    def jdifference_base(self, x0, x1):
+        """(6, 6) block of :meth:`jdifference_x1` on the base rows and columns; with
+        ``euclidean_joints`` the rest of that Jacobian is the identity."""
+        nq = self.nq
+        return pin.dDifference(self.model, x0[:nq], x1[:nq], pin.ArgumentPosition.ARG1)[:6, :6]

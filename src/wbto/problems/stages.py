@@ -14,25 +14,9 @@ from ..dynamics import (ContactDynamicsModel, ImpulseDynamicsModel, MultibodySta
                         contact_dynamics, contact_dynamics_diff, impulse_dynamics,
                         impulse_dynamics_diff)
 from ..constraints import stack
+from ..costs.sum import CostSum
 from ..residuals.base import KnotContext
 from ..solvers.problem import StageData, StageModel, TerminalModel
-
-
-def _accumulate_costs(costs, ctx, data, scale, with_u=True):
-    data.Lx[:] = 0.0
-    data.Lxx[:] = 0.0
-    if with_u:
-        data.Lu[:] = 0.0
-        data.Luu[:] = 0.0
-        data.Lxu[:] = 0.0
-    for cost in costs:
-        Lx, Lu, Lxx, Lxu, Luu = cost.derivatives(ctx)
-        data.Lx += scale * Lx
-        data.Lxx += scale * Lxx
-        if with_u:
-            data.Lu += scale * Lu
-            data.Luu += scale * Luu
-            data.Lxu += scale * Lxu
 
 
 def _constraint_values(constraints, ctx, data):
@@ -63,7 +47,10 @@ class RobotStageData(StageData):
     def __init__(self, stage, dyn_data):
         super().__init__(stage.ndx, stage.nu, stage.nx)
         self.dyn = dyn_data
-        self.kin = stage.model.createData()
+        # the costs' kinematics (frame placements, joint Jacobians at q) on the dynamics' own
+        # pin.Data: the stages update them after the dynamics at the same q (same values), and
+        # a pin.Data is about 1 MB whose first allocation dominated creating the solver's data
+        self.kin = dyn_data.pin
         self.ctx = KnotContext(stage.model, self.kin, np.zeros(stage.nx), np.zeros(stage.nu),
                                stage.contact_frames)
 
@@ -80,6 +67,7 @@ class ContactStage(ConstrainedMixin, StageModel):
         self.model = state.model
         self.nx, self.ndx, self.nu = state.nx, state.ndx, state.nv - 6
         self.contact_frames = tuple(dynamics.frame_ids)
+        self.cost_sum = CostSum(self.costs, self.contact_frames)
         self.set_control_bounds(u_lower, u_upper)
 
     def create_data(self):
@@ -99,7 +87,7 @@ class ContactStage(ConstrainedMixin, StageModel):
         data.xnext = np.concatenate([pin.integrate(model, q, data.v_next * dt), data.v_next])
         pin.framesForwardKinematics(model, data.kin, q)
         ctx = self._context(data, x, u)
-        data.cost = dt * sum(c.value(ctx) for c in self.costs)
+        data.cost = dt * self.cost_sum.value(ctx)
         _constraint_values(self.constraints, ctx, data)
 
     def calc_diff(self, data, x, u):
@@ -121,7 +109,7 @@ class ContactStage(ConstrainedMixin, StageModel):
         pin.computeJointJacobians(model, data.kin, q)
         pin.updateFramePlacements(model, data.kin)
         ctx = self._context(data, x, u)
-        _accumulate_costs(self.costs, ctx, data, dt)
+        self.cost_sum.accumulate(ctx, data, dt)
         _constraint_jacobians(self.constraints, ctx, data, self.nu)
 
 
@@ -138,6 +126,7 @@ class ImpulseStage(ConstrainedMixin, StageModel):
         self.model = state.model
         self.nx, self.ndx, self.nu = state.nx, state.ndx, 0
         self.contact_frames = tuple(impulse.frame_ids)
+        self.cost_sum = CostSum(self.costs, self.contact_frames)
         self.dt = 0.0
 
     def create_data(self):
@@ -157,7 +146,7 @@ class ImpulseStage(ConstrainedMixin, StageModel):
         data.xnext = np.concatenate([q, data.dyn.v_plus])
         pin.framesForwardKinematics(self.model, data.kin, q)
         ctx = self._context(data, x)
-        data.cost = sum(c.value(ctx) for c in self.costs)
+        data.cost = self.cost_sum.value(ctx)
         _constraint_values(self.constraints, ctx, data)
 
     def calc_diff(self, data, x, u):
@@ -170,7 +159,7 @@ class ImpulseStage(ConstrainedMixin, StageModel):
         pin.computeJointJacobians(self.model, data.kin, q)
         pin.updateFramePlacements(self.model, data.kin)
         ctx = self._context(data, x)
-        _accumulate_costs(self.costs, ctx, data, 1.0, with_u=False)
+        self.cost_sum.accumulate(ctx, data, 1.0, with_u=False)
         _constraint_jacobians(self.constraints, ctx, data, 0)
 
 
@@ -181,6 +170,7 @@ class TerminalStage(ConstrainedMixin, TerminalModel):
 
     def __init__(self, state: MultibodyState, costs, constraints=()):
         self.state, self.costs, self.model = state, tuple(costs), state.model
+        self.cost_sum = CostSum(self.costs)
         self._init_constraints(constraints)
         self.nx, self.ndx = state.nx, state.ndx
         self.contact_frames = ()
@@ -194,7 +184,7 @@ class TerminalStage(ConstrainedMixin, TerminalModel):
     def calc(self, data, x):
         pin.framesForwardKinematics(self.model, data.kin, x[:self.state.nq])
         data.ctx.x = x
-        data.cost = sum(c.value(data.ctx) for c in self.costs)
+        data.cost = self.cost_sum.value(data.ctx)
         _constraint_values(self.constraints, data.ctx, data)
 
     def calc_diff(self, data, x):
@@ -202,5 +192,5 @@ class TerminalStage(ConstrainedMixin, TerminalModel):
         pin.computeJointJacobians(self.model, data.kin, q)
         pin.updateFramePlacements(self.model, data.kin)
         data.ctx.x = x
-        _accumulate_costs(self.costs, data.ctx, data, 1.0, with_u=False)
+        self.cost_sum.accumulate(data.ctx, data, 1.0, with_u=False)
         _constraint_jacobians(self.constraints, data.ctx, data, 0)

@@ -48,6 +48,11 @@ class Residual(ABC):
     nr: int
     ndx: int
     nu: int
+    #: True when ``r`` depends on ``q`` only: ``Rx[:, nv:] = 0`` and ``Ru = 0``
+    configuration_only = False
+    #: (nr,) distinct tangent indices when ``r`` is a selection of ``dx``: ``Rx`` = those rows
+    #: of the identity, ``Ru = 0`` (else None)
+    tangent_rows = None
 
     @abstractmethod
     def calc(self, ctx: KnotContext) -> np.ndarray:

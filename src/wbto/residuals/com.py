@@ -13,6 +13,8 @@ class CoMPositionResidual(Residual):
     ``Rx[:, :nv] = J_com(q)`` (3, nv); no dependence on ``v`` or ``u``.
     """
 
+    configuration_only = True  # Rx[:, nv:] = 0 and Ru = 0 (wbto.costs.sum)
+
     def __init__(self, model: pin.Model, reference, nu: int):
         self.model, self.reference = model, np.asarray(reference, float)
         self.nr, self.ndx, self.nu = 3, 2 * model.nv, nu

@@ -13,6 +13,8 @@ class FramePlacementResidual(Residual):
     ``Rx[:, :nv] = Jlog6(r) J_local(q)``; no dependence on ``v`` or ``u``.
     """
 
+    configuration_only = True  # Rx[:, nv:] = 0 and Ru = 0 (wbto.costs.sum)
+
     def __init__(self, model: pin.Model, frame_id: int, placement: pin.SE3, nu: int):
         self.model, self.frame_id, self.placement = model, frame_id, placement
         self.inv_ref = placement.inverse()

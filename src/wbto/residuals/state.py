@@ -43,6 +43,7 @@ class JointPositionResidual(Residual):
         self.nq, self.nv = nq, nv
         self.nr = self.nu = nv - 6
         self.ndx = 2 * nv
+        self.tangent_rows = np.arange(6, nv)  # Rx = the rows of I at these (wbto.costs.sum)
 
     def calc(self, ctx):
         return ctx.x[7:self.nq]
@@ -60,6 +61,7 @@ class JointVelocityResidual(Residual):
         self.nq, self.nv = nq, nv
         self.nr = self.nu = nv - 6
         self.ndx = 2 * nv
+        self.tangent_rows = np.arange(nv + 6, 2 * nv)  # Rx = the rows of I at these
 
     def calc(self, ctx):
         return ctx.x[self.nq + 6:]
@@ -78,6 +80,7 @@ class VelocityResidual(Residual):
         self.nq, self.nv = nq, nv
         self.indices = np.asarray(indices, int)
         self.nr, self.ndx, self.nu = self.indices.shape[0], 2 * nv, nu
+        self.tangent_rows = nv + self.indices  # Rx = the rows of I at these
 
     def calc(self, ctx):
         return ctx.x[self.nq + self.indices]
