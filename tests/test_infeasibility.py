@@ -158,3 +158,30 @@ def test_knot0_state_violation_is_infeasible_whatever_the_controls():
     assert res.status == "infeasible"
     assert 0 in res.feasibility["minimum_violation"]["violated_knots"]
     assert res.feasibility["minimum_violation"]["worst"][0][0] == 0
+
+
+def test_equality_row_met_exactly_keeps_its_curvature():
+    """The minimum-violation Hessian G' D G counts an equality row also where it is met exactly
+    (its dist^2 = (g - c)^2 is smooth), an inequality row only outside its interval."""
+    from wbto.solvers.feasibility import ViolationStage
+    A, B = np.eye(2), np.array([[0.0], [1.0]])
+    stage = ConstrainedLQStage(A, B, np.zeros(2), np.eye(2), np.eye(1), np.zeros((2, 1)),
+                               np.zeros(2), np.zeros(1), [-1.0], [1.0],
+                               D=[[1.0, 0.0], [0.0, 1.0]], E=[[0.0], [2.0]],
+                               g_lower=[0.5, -1.0], g_upper=[0.5, 1.0])
+    wrapped = ViolationStage(stage, [True, True])
+    data = wrapped.create_data()
+    x, u = np.array([0.5, 0.2]), np.array([0.1])   # row 0 met exactly, row 1 inside
+    wrapped.calc(data, x, u)
+    wrapped.calc_diff(data, x, u)
+    assert data.cost == 0.0
+    np.testing.assert_array_equal(data.Lx, np.zeros(2))
+    np.testing.assert_array_equal(data.Lxx, [[1.0, 0.0], [0.0, 0.0]])
+    np.testing.assert_array_equal(data.Luu, np.zeros((1, 1)))
+    x = np.array([0.7, 1.5])                        # row 0 off by 0.2, row 1 above by 0.7
+    wrapped.calc(data, x, u)
+    wrapped.calc_diff(data, x, u)
+    np.testing.assert_allclose(data.Lx, [0.2, 0.7])
+    np.testing.assert_allclose(data.Lxx, np.eye(2))
+    np.testing.assert_allclose(data.Luu, [[4.0]])
+    np.testing.assert_allclose(data.Lu, [1.4])

@@ -10,7 +10,8 @@ dynamics and the hard torque box, and ignores the cost:
 
 (rows in their own units: N, N m, rad, rad/s). It is solved by Box-FDDP
 (:mod:`wbto.solvers.fddp`) with the Gauss-Newton Hessian ``G' D G`` of ``V`` (``D``: rows
-outside their interval); the regularisation of the solver keeps the singular Hessian of ``V``
+outside their interval and every equality row, whose ``dist^2 = (g - c)^2`` is smooth and has
+its curvature also where it is met exactly, as in the AL phase); the regularisation of the solver keeps the singular Hessian of ``V``
 invertible without adding a cost term, so the stationary point is that of ``V`` itself.
 
 Verdicts (:func:`minimum_violation`):
@@ -51,6 +52,8 @@ class ViolationStage(StageModel):
 
     def __init__(self, stage, mask):
         self.inner, self.mask = stage, np.asarray(mask, bool)
+        self.eq = self.mask & (np.asarray(stage.g_lower) == np.asarray(stage.g_upper)) \
+            if stage.nc else np.zeros(0, bool)
         self.nx, self.ndx, self.nu = stage.nx, stage.ndx, stage.nu
         self.nc = 0
         self.set_control_bounds(stage.u_lower, stage.u_upper)
@@ -68,13 +71,16 @@ class ViolationStage(StageModel):
 
     def calc_diff(self, data, x, u):
         self.inner.calc_diff(data, x, u)
-        _gauss_newton(data, self._p(data.g) if self.inner.nc else np.zeros(0), self.nu)
+        _gauss_newton(data, self._p(data.g) if self.inner.nc else np.zeros(0), self.nu,
+                      self.eq)
 
 
 class ViolationTerminal(TerminalModel):
     def __init__(self, terminal):
         self.inner = terminal
         self.nx, self.ndx = terminal.nx, terminal.ndx
+        self.eq = (np.asarray(terminal.g_lower) == np.asarray(terminal.g_upper)) \
+            if terminal.nc else np.zeros(0, bool)
         self.nc = 0
 
     def create_data(self):
@@ -90,16 +96,17 @@ class ViolationTerminal(TerminalModel):
 
     def calc_diff(self, data, x):
         self.inner.calc_diff(data, x)
-        _gauss_newton(data, self._p(data.g) if self.inner.nc else np.zeros(0), 0)
+        _gauss_newton(data, self._p(data.g) if self.inner.nc else np.zeros(0), 0, self.eq)
 
 
-def _gauss_newton(data, p, nu) -> None:
-    """Replace the cost derivatives of ``data`` by those of ``0.5 |p|^2`` with ``p`` the excess
-    of the rows: gradient ``G' p``, Gauss-Newton Hessian ``G' D G`` (``D``: rows with p != 0)."""
+def _gauss_newton(data, p, nu, eq) -> None:
+    """Replace the cost derivatives of ``data`` by those of ``0.5 |p|^2`` with ``p`` (nc,) the
+    excess of the rows: gradient ``G' p``, Gauss-Newton Hessian ``G' D G`` (``D``: rows with
+    ``p != 0`` and the equality rows ``eq`` (nc,), bool, also where they are met exactly)."""
     ndx = data.Lx.shape[0]
     data.Lx, data.Lxx = np.zeros(ndx), np.zeros((ndx, ndx))
     data.Lu, data.Luu, data.Lxu = np.zeros(nu), np.zeros((nu, nu)), np.zeros((ndx, nu))
-    act = p != 0.0
+    act = (p != 0.0) | eq
     if not act.any():
         return
     Gx = data.Gx[act]
