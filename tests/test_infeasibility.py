@@ -185,3 +185,24 @@ def test_equality_row_met_exactly_keeps_its_curvature():
     np.testing.assert_allclose(data.Lxx, np.eye(2))
     np.testing.assert_allclose(data.Luu, [[4.0]])
     np.testing.assert_allclose(data.Lu, [1.4])
+
+
+def test_al_rows_without_penalty_weight_get_the_initial_penalty_once_violated():
+    """A cold start gives rows without a penalty weight rho = 1e-12 (the first AL subproblem is
+    the penalty problem). Once such a row is violated it gets al_penalty_initial: the phase
+    then meets the rows within a few outer iterations (growing from 1e-12 by the penalty factor
+    stalled: measured on the cold Talos walk)."""
+    from wbto.solvers.augmented import augmented_lagrangian_phase
+    prob = reach(1.2)                      # feasible (the LP says so)
+    assert lp_feasible(1.2)
+    us = [np.zeros(1)] * N
+    xs = prob.rollout(us)
+    floor = [np.full(st.nc, 1e-12) for st in prob.stages] + [np.zeros(0)]
+    s = settings(al_penalty_initial=10.0, al_violation_tolerance=1e-4, al_stall_outer=4)
+    al = augmented_lagrangian_phase(prob, s, xs, us, rho_rows=floor)
+    first = al["history"][0]["max_violation"]
+    assert first > 0.1                     # the first subproblem ignores the rows
+    assert al["status"] == "converged", al["history"]
+    assert al["max_violation"] <= 1e-4
+    rho = np.concatenate([r for r in al["multipliers"].rho if r.size])
+    assert rho.max() >= 10.0

@@ -209,6 +209,13 @@ def augmented_lagrangian_phase(problem: ShootingProblem, settings, xs, us, log=N
                 continue
             p, _ = mult.shifted(i, g)
             mult.lam[i] = mult.rho[i] * p
+            # a row that started below al_penalty_initial (no weight in the penalty
+            # formulation, e.g. the touchdown orientation of a cold start) and is violated gets
+            # al_penalty_initial: growing from 1e-12 by al_penalty_factor per stalled outer
+            # iteration took longer than the stall test allows (measured: the cold Talos walk
+            # stalled at 7.8e-3 on those rows)
+            mult.rho[i] = np.where(viol[i] > vtol, np.maximum(mult.rho[i], s.al_penalty_initial),
+                                   mult.rho[i])
             if prev is not None:
                 stall = viol[i] > s.al_decrease * prev[i]
                 mult.rho[i] = np.where(stall & (viol[i] > vtol),
