@@ -149,3 +149,23 @@ def test_failed_solve_is_recorded_and_keeps_valid_outputs(short_jump):
     # without a valid predecessor the failure is the output
     solve.run(d / "bad.json", d / "penalty.yaml", d / "new.npz", d / "new.json")
     assert json.loads((d / "new.json").read_text())["status"] == "numerical_failure"
+
+
+def test_all_finite_fast_path_and_overflow():
+    """The finite-sum shortcut of the solvers' checks: an overflowing sum of finite entries is
+    still finite, a NaN or an inf anywhere is not."""
+    import numpy as np
+    from wbto.solvers.faults import all_finite, check_finite, NumericalFailure
+    big = np.full(4, 1e308)
+    assert all_finite(big, np.ones((2, 2)))
+    assert all_finite(big, -big)
+    assert not all_finite(np.ones(3), np.array([1.0, np.nan]))
+    assert not all_finite(np.array([np.inf]), np.array([-np.inf]))
+    assert all_finite(None, np.zeros(0))
+    check_finite("backward", 3, Qu=big)
+    try:
+        check_finite("backward", 3, Qu=np.ones(2), Quu=np.array([[np.nan]]))
+    except NumericalFailure as err:
+        assert err.nonfinite == ["Quu"] and "knot 3" in err.text
+    else:
+        raise AssertionError("NaN not reported")

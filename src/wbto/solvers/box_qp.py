@@ -19,19 +19,22 @@ class BoxQPResult:
     iterations: int
 
 
-def solve_box_qp(H, g, lb, ub, du0=None, max_iterations=100, tol=1e-12) -> BoxQPResult:
+def solve_box_qp(H, g, lb, ub, du0=None, max_iterations=100, tol=1e-12,
+                 check_finite=True) -> BoxQPResult:
     """Projected-Newton box QP. ``H`` (n, n) must be positive definite.
 
     Raises ``numpy.linalg.LinAlgError`` when the free Hessian is not positive definite.
+    ``check_finite=False`` skips scipy's input checks (the caller has checked ``H``, ``g``).
     """
+    cf = check_finite
     n = g.shape[0]
     if n == 0:
         return BoxQPResult(np.zeros(0), np.zeros(0, bool), None, 0)
     lb = np.minimum(lb, 0.0)  # the current control is feasible up to round-off
     ub = np.maximum(ub, 0.0)
     # Unconstrained Newton step first: most stages never reach their bounds.
-    chol = cho_factor(H, lower=True)
-    du = -cho_solve(chol, g)
+    chol = cho_factor(H, lower=True, check_finite=cf)
+    du = -cho_solve(chol, g, check_finite=cf)
     if np.all(du >= lb) and np.all(du <= ub):
         return BoxQPResult(du, np.ones(n, bool), chol, 0)
     du = np.clip(du if du0 is None else du0, lb, ub)
@@ -44,11 +47,11 @@ def solve_box_qp(H, g, lb, ub, du0=None, max_iterations=100, tol=1e-12) -> BoxQP
         if not free.any():
             return BoxQPResult(du, free, None, it)
         Hff = H[np.ix_(free, free)]
-        chol = cho_factor(Hff, lower=True)
+        chol = cho_factor(Hff, lower=True, check_finite=cf)
         if np.linalg.norm(grad[free]) < tol:
             break
         step = np.zeros(n)
-        step[free] = -cho_solve(chol, grad[free])
+        step[free] = -cho_solve(chol, grad[free], check_finite=cf)
         # projected Armijo line search
         alpha, accepted = 1.0, False
         while alpha > 1e-10:
@@ -66,7 +69,8 @@ def solve_box_qp(H, g, lb, ub, du0=None, max_iterations=100, tol=1e-12) -> BoxQP
             break
     grad = g + H @ du
     free = ~(((du <= lb) & (grad > 0)) | ((du >= ub) & (grad < 0)) | (du <= lb) | (du >= ub))
-    chol = cho_factor(H[np.ix_(free, free)], lower=True) if free.any() else None
+    chol = (cho_factor(H[np.ix_(free, free)], lower=True, check_finite=cf) if free.any()
+            else None)
     return BoxQPResult(du, free, chol, it)
 
 

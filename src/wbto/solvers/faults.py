@@ -43,8 +43,22 @@ def nonfinite_names(**arrays) -> list:
             if a is not None and not np.all(np.isfinite(np.asarray(a, float)))]
 
 
+def all_finite(*arrays) -> bool:
+    """Whether every entry of ``arrays`` is finite. Fast path: a finite sum of all entries
+    means that every entry is finite (a NaN or an inf makes it non-finite); only when the sum
+    is not finite (possibly an overflow of finite entries) are the arrays checked entry by
+    entry."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = sum(float(np.sum(a)) for a in arrays if a is not None)
+    if np.isfinite(total):
+        return True
+    return all(np.all(np.isfinite(np.asarray(a, float))) for a in arrays if a is not None)
+
+
 def check_finite(where: str, knot, **arrays) -> None:
     """Raise :class:`NumericalFailure` naming the non-finite ``arrays``."""
+    if all_finite(*arrays.values()):
+        return
     bad = nonfinite_names(**arrays)
     if bad:
         raise NumericalFailure(where, knot, bad)

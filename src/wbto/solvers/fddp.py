@@ -38,7 +38,8 @@ from numpy.linalg import LinAlgError
 from scipy.linalg import cho_solve
 
 from .box_qp import solve_box_qp
-from .faults import NUMERICAL_FAILURE, NumericalFailure, check_finite, check_settings
+from .faults import (NUMERICAL_FAILURE, NumericalFailure, all_finite, check_finite,
+                     check_settings)
 from .problem import ShootingProblem
 
 SETTINGS_CHECKED = ("stop_tolerance", "gap_tolerance", "reg_initial", "reg_min", "reg_max",
@@ -176,7 +177,11 @@ class BoxFDDP:
         dg = dq = stop = 0.0
         for t in range(N - 1, -1, -1):
             d = self.datas[t]
-            Vxx_reg = Vxx[t + 1] + reg * np.eye(Vxx[t + 1].shape[0]) if reg > 0 else Vxx[t + 1]
+            if reg > 0:
+                Vxx_reg = Vxx[t + 1].copy()
+                Vxx_reg[np.diag_indices(Vxx_reg.shape[0])] += reg
+            else:
+                Vxx_reg = Vxx[t + 1]
             FxTV = d.Fx.T @ Vxx_reg
             Qx = d.Lx + d.Fx.T @ Vx[t + 1]
             Qxx = d.Lxx + FxTV @ d.Fx
@@ -187,11 +192,14 @@ class BoxFDDP:
                 K[t] = np.zeros((0, Qx.shape[0]))
             else:
                 Qu = d.Lu + d.Fu.T @ Vx[t + 1]
-                Quu = d.Luu + d.Fu.T @ Vxx_reg @ d.Fu + reg * np.eye(nu)
-                Qux = d.Lxu.T + d.Fu.T @ Vxx_reg @ d.Fx
+                FuTV = d.Fu.T @ Vxx_reg
+                Quu = d.Luu + FuTV @ d.Fu
+                Quu[np.diag_indices(nu)] += reg
+                Qux = d.Lxu.T + FuTV @ d.Fx
                 check_finite("backward", t, Qu=Qu, Quu=Quu, Qux=Qux)
                 try:
-                    qp = solve_box_qp(Quu, Qu, self.lower[t] - us[t], self.upper[t] - us[t])
+                    qp = solve_box_qp(Quu, Qu, self.lower[t] - us[t], self.upper[t] - us[t],
+                                      check_finite=False)  # checked just above
                 except LinAlgError:
                     self.last_failure = (t, "box-QP Cholesky factorisation of Quu failed")
                     raise
@@ -201,7 +209,7 @@ class BoxFDDP:
                 kt = qp.du
                 Kt = np.zeros((nu, Qx.shape[0]))
                 if qp.free.any():
-                    Kt[qp.free] = -cho_solve(qp.chol, Qux[qp.free])
+                    Kt[qp.free] = -cho_solve(qp.chol, Qux[qp.free], check_finite=False)
                 k[t], K[t] = kt, Kt
                 QuuK = Quu @ Kt
                 # value gradient along the closed-loop policy (Crocoddyl's form): equal to
@@ -216,7 +224,7 @@ class BoxFDDP:
                 at_upper = us[t] >= self.upper[t] - 1e-10
                 g = np.where((at_lower & (Qu > 0)) | (at_upper & (Qu < 0)), 0.0, Qu)
                 stop += g @ g
-            if not (np.all(np.isfinite(Vx[t])) and np.all(np.isfinite(Vxx[t]))):
+            if not all_finite(Vx[t], Vxx[t]):
                 self.last_failure = (t, "non-finite value function (Vx, Vxx)")
                 raise LinAlgError("non-finite value function")
             if not feasible:
