@@ -1,4 +1,4 @@
-"""Cold vs warm start of mode ``constrained`` on the four jumps (issue 8).
+"""Cold vs warm start of mode ``constrained`` on the jumps and walks (issue 8).
 
 Usage (from the repository root, with the project's venv; RH5 needs ``WBTO_RH5_DIR``)::
 
@@ -7,10 +7,10 @@ Usage (from the repository root, with the project's venv; RH5 needs ``WBTO_RH5_D
         [--starts penalty nominal rollout]
 
 Starts: ``penalty`` = the workflow's warm start (Box-FDDP with ``configs/solvers/penalty.yaml``
-from its initial guess, then ``ConstrainedFDDP`` from that solution; the penalty time is
-reported separately); ``nominal`` / ``rollout`` = cold start, ``ConstrainedFDDP`` directly from
-``initial_guess(desc, penalised, start)``. The problems are built as ``solve_description`` does,
-and ``ConstrainedFDDP`` gets the same AL start values ``al_penalty_rows`` (docs/solver.md).
+from its initial guess, then the constrained solve from that solution; the penalty time is
+reported separately); ``nominal`` / ``rollout`` = cold start (``warm_start: none``) from
+``initial_guess(desc, penalised, start)``. Each run is the workflow's own
+``wbto.pipeline.solve.solve_description`` (AL start values, the retry of ``solve_constrained``).
 Each run is a fresh Python process with one BLAS thread. ``iterations`` counts the stagewise-QP
 iterations; a cold start adds the AL phase (``al_outer`` outer iterations, ``al_inner_iterations``
 Box-FDDP iterations, ``al_time_s``, included in ``solve_time_s``). The CSV holds one row per run; stdout a
@@ -41,37 +41,29 @@ def one_run(robot: str, experiment: str, start: str, solver_cfg_path: str | None
 
     from wbto.config import load_config
     from wbto.pipeline.generate import describe
-    from wbto.pipeline.solve import PENALTY_CONFIG, al_penalty_rows
-    from wbto.problems import build_problem, initial_guess
-    from wbto.robots import load_robot
-    from wbto.solvers import BoxFDDP, SolverSettings
-    from wbto.solvers.constrained import ConstrainedFDDP, ConstrainedSettings
+    from wbto.pipeline.solve import PENALTY_CONFIG, solve_description
 
     robot_cfg = load_config(ROOT / "configs/robots" / f"{robot}.yaml", "robot")
     exp_cfg = load_config(ROOT / "configs/experiments" / f"{experiment}.yaml", "experiment")
     desc = describe(robot_cfg, exp_cfg)
     cfg = load_config(solver_cfg_path or ROOT / "configs/solvers/constrained.yaml", "solver")
-    cfg = dict(cfg, verbose=False)
     pen_cfg = dict(load_config(PENALTY_CONFIG, "solver"), verbose=False)
-    rob = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
-    penalised = build_problem(desc, rob, roles=("cost", "penalty"))
-    problem = build_problem(desc, rob, roles=("cost",), constraint_roles=("penalty",))
-    row = {"robot": robot, "experiment": experiment, "start": start}
     if start == "penalty":
-        xs, us = initial_guess(desc, penalised, pen_cfg.get("initial_guess", "rollout"))
-        warm = BoxFDDP(penalised, SolverSettings.from_config(pen_cfg)).solve(xs, us)
-        row["warm_start_time_s"] = warm.timings["total"]
-        row["warm_start_iterations"] = warm.iterations
-        xs, us = warm.xs, warm.us
-    else:
-        xs, us = initial_guess(desc, penalised, start)
-        row["warm_start_time_s"] = 0.0
-        row["warm_start_iterations"] = 0
+        cfg = dict(cfg, verbose=False, warm_start="penalty")
+    else:  # cold: the penalty config's initial guess set to `start`
+        cfg = dict(cfg, verbose=False, warm_start="none")
+        pen_cfg["initial_guess"] = start
+    row = {"robot": robot, "experiment": experiment, "start": start}
     t0 = time.perf_counter()
-    res = ConstrainedFDDP(problem, ConstrainedSettings.from_config(cfg),
-                          al_penalty_rows(desc, problem)).solve(xs, us)
-    row["solve_time_s"] = time.perf_counter() - t0
-    row["total_time_s"] = row["solve_time_s"] + row["warm_start_time_s"]
+    # the workflow's own path (wbto.pipeline.solve): the penalty solve for the warm start, the
+    # AL start values, the retry with the AL phase of solve_constrained
+    _, _, res = solve_description(desc, cfg, penalty_cfg=pen_cfg)
+    total = time.perf_counter() - t0
+    warm = res.warm_start or {}
+    row["warm_start_time_s"] = warm.get("solve_time_s", 0.0)
+    row["warm_start_iterations"] = warm.get("iterations", 0)
+    row["solve_time_s"] = res.timings["total"]
+    row["total_time_s"] = total
     row.update(status=res.status, iterations=res.iterations, cost=res.cost,
                max_violation=res.max_violation, max_gap=res.max_gap,
                dual_infeasibility=res.dual_infeasibility, qp_iterations=res.qp_iterations,

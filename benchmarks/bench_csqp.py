@@ -170,7 +170,10 @@ def run_one(robot, exp, solver, start, repeat, max_seconds) -> dict:
     npz.unlink(missing_ok=True)
     if solver == "csqp":
         cmd = [str(PEER_PYTHON), str(PEERS / "solve_csqp.py"), "--description", str(desc),
-               "--out", str(npz), "--start", "nominal"]
+               "--out", str(npz), "--start", "nominal",
+               # CSQP returns its iterate before the run is killed (the walks take longer
+               # than solve_csqp's default of 280 s)
+               "--max-solve-time", f"{max(max_seconds - 20.0, 1.0):g}"]
     else:
         cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(desc), start,
                str(npz)]

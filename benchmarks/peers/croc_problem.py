@@ -24,6 +24,8 @@ frame_placement ``ResidualModelFramePlacement`` (``log6(oMref^-1 oMf)``)
 com_position   ``ResidualModelCoMPosition``
 velocity       all velocities: ``ResidualModelState`` with zero weights on the positions; a
                subset (the terminal rest rows): :class:`VelocityRows` (a Python residual)
+joint_position ``ResidualModelState`` with ``x_ref = (neutral, 0)``: the bounds on the joint rows
+joint_velocity (``6..`` / ``nv + 6..``), none on the others (the walks' applied limits)
 wrench_linear  row selection of the sole wrench: ``ResidualModelContactForce`` (6 rows, LOCAL)
                with zero weight on the rows not selected
 friction       ``ResidualModelContactFrictionCone`` (``FrictionCone(I, mu, 4, inner=False)``):
@@ -145,6 +147,15 @@ class Builder:
                 return crocoddyl.ResidualModelState(st, xref, nu), w, (list(range(nv, 2 * nv)),
                                                                        [1.0] * nv)
             return VelocityRows(st, idx, nu), None, None
+        if kind in ("joint_position", "joint_velocity"):
+            # x ⊖ x_ref with x_ref = (neutral q, 0): rows 6.. are the (revolute) joint angles,
+            # rows nv + 6.. the joint velocities; the other rows get no weight / no bounds
+            xref = np.concatenate([pin.neutral(self.model), np.zeros(nv)])
+            first = 6 if kind == "joint_position" else nv + 6
+            rows = list(range(first, first + nv - 6))
+            w = np.zeros(2 * nv)
+            w[rows] = 1.0
+            return crocoddyl.ResidualModelState(st, xref, nu), w, (rows, [1.0] * len(rows))
         if kind == "wrench_linear":
             A = np.array(spec["matrix"], float)
             rows = [int(np.flatnonzero(a)[0]) for a in A]
