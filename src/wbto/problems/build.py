@@ -124,7 +124,7 @@ def build_problem(description: dict, robot: Robot, roles=("cost", "penalty"),
     return ShootingProblem(np.array(description["x0"], float), tuple(stages), terminal, state)
 
 
-INITIAL_GUESSES = ("nominal", "rollout")
+INITIAL_GUESSES = ("nominal", "ballistic", "rollout")
 
 
 def initial_guess(description: dict, problem: ShootingProblem, kind: str = "rollout"):
@@ -133,6 +133,9 @@ def initial_guess(description: dict, problem: ShootingProblem, kind: str = "roll
 
     - ``nominal`` (the thesis's): the initial state repeated at every knot (with gaps, which the
       feasibility-driven solver closes);
+    - ``ballistic``: ``nominal``, except that the knots of each flight phase lie on the
+      free-fall arc of the robot frozen in its nominal posture (:func:`ballistic_arc`): no gaps
+      in flight, the jump's lift-off velocity at the take-off knot;
     - ``rollout``: the states of the nonlinear rollout of those torques from ``x0``, a
       dynamically feasible start.
     """
@@ -140,6 +143,82 @@ def initial_guess(description: dict, problem: ShootingProblem, kind: str = "roll
         raise ValueError(f"initial_guess: '{kind}' is not allowed (allowed: {list(INITIAL_GUESSES)})")
     us_contact = iter(description["initial_guess"]["us"])
     us = [np.array(next(us_contact)) if s.nu else np.zeros(0) for s in problem.stages]
-    if kind == "nominal":
-        return [np.array(problem.x0, float) for _ in range(problem.horizon + 1)], us
-    return problem.rollout(us), us
+    if kind == "rollout":
+        return problem.rollout(us), us
+    xs = [np.array(problem.x0, float) for _ in range(problem.horizon + 1)]
+    if kind == "ballistic":
+        knots = description["knots"]
+        for first, end in flight_phases(knots):
+            arc = ballistic_arc(problem, xs[first], us, first, end,
+                                landing_displacement(knots, first, end))
+            xs[first:end] = arc[:-1]
+    return xs, us
+
+
+def flight_phases(knots) -> list:
+    """``(first, end)`` knot ranges of the flight phases (running knots without contacts) that
+    follow a knot with contacts and end at a knot with contacts (the touchdown)."""
+    phases, t = [], 0
+    while t < len(knots):
+        if knots[t]["kind"] == "contact" and not knots[t]["contacts"]:
+            first = t
+            while t < len(knots) and knots[t]["kind"] == "contact" and not knots[t]["contacts"]:
+                t += 1
+            if first > 0 and knots[first - 1]["contacts"] and t < len(knots) \
+                    and knots[t]["contacts"]:
+                phases.append((first, t))
+        t += 1
+    return phases
+
+
+def landing_displacement(knots, first: int, end: int) -> np.ndarray:
+    """(3,) mean translation of the soles from take-off (knot ``first - 1``) to touchdown
+    (knot ``end``), over the feet in contact at both (all feet of either if none is)."""
+    before, after = knots[first - 1]["placements"], knots[end]["placements"]
+    feet = [f for f in after if f in before]
+
+    def mean(placements, names):
+        return np.mean([placements[f]["translation"] for f in names], axis=0)
+    if feet:
+        return mean(after, feet) - mean(before, feet)
+    return mean(after, list(after)) - mean(before, list(before))
+
+
+def ballistic_arc(problem: ShootingProblem, x_takeoff, us, first: int, end: int,
+                  displacement, iterations: int = 3) -> list:
+    """States of knots ``first..end`` (``end - first + 1``, each (nx,)): the rollout of the
+    flight stages ``first..end-1`` (controls ``us``, zero in flight) from ``x_takeoff`` with
+    the base's linear velocity (local frame, the first three entries of ``v``) chosen so that the
+    base moves by ``displacement`` (3,) by knot ``end``. With the joints at rest, the free fall
+    keeps the posture and the arc is affine in that velocity: Newton with a finite-difference
+    Jacobian converges in one step (``iterations`` bounds it)."""
+    nq = problem.state.nq
+    stages = problem.stages[first:end]
+    datas = [stage.create_data() for stage in stages]
+    target = np.asarray(x_takeoff[:3], float) + np.asarray(displacement, float)
+
+    def arc(v_lin):
+        x = np.array(x_takeoff, float)
+        x[nq:nq + 3] = v_lin
+        out = [x]
+        for stage, data, u in zip(stages, datas, us[first:end]):
+            stage.calc(data, out[-1], u)
+            out.append(np.array(data.xnext))
+        return out
+
+    duration = sum(stage.dt for stage in stages)
+    v = np.asarray(displacement, float) / duration
+    # a first guess: the continuous free fall (world frame; Newton corrects for the base frame)
+    v -= 0.5 * duration * problem.state.model.gravity.linear
+    for _ in range(iterations):
+        states = arc(v)
+        err = states[-1][:3] - target
+        if np.max(np.abs(err)) < 1e-12:
+            break
+        J = np.empty((3, 3))
+        for i in range(3):
+            dv = np.zeros(3)
+            dv[i] = 1e-3
+            J[:, i] = (arc(v + dv)[-1][:3] - states[-1][:3]) / 1e-3
+        v = v - np.linalg.solve(J, err)
+    return arc(v)
