@@ -13,7 +13,9 @@ reported separately); ``nominal`` / ``rollout`` = cold start (``warm_start: none
 ``wbto.pipeline.solve.solve_description`` (AL start values, the retry of ``solve_constrained``).
 Each run is a fresh Python process with one BLAS thread. ``iterations`` counts the stagewise-QP
 iterations; a cold start adds the AL phase (``al_outer`` outer iterations, ``al_inner_iterations``
-Box-FDDP iterations, ``al_time_s``, included in ``solve_time_s``). The CSV holds one row per run; stdout a
+Box-FDDP iterations, ``al_time_s``, included in ``solve_time_s``). A sequence (``jump_obstacles``)
+is solved segment by segment (``wbto.pipeline.sequence.solve_sequence``), times and iterations
+summed. The CSV holds one row per run; stdout a
 Markdown table of medians per (robot, experiment, start).
 """
 from __future__ import annotations
@@ -41,6 +43,7 @@ def one_run(robot: str, experiment: str, start: str, solver_cfg_path: str | None
 
     from wbto.config import load_config
     from wbto.pipeline.generate import describe
+    from wbto.pipeline.sequence import solve_sequence
     from wbto.pipeline.solve import PENALTY_CONFIG, solve_description
 
     robot_cfg = load_config(ROOT / "configs/robots" / f"{robot}.yaml", "robot")
@@ -57,7 +60,10 @@ def one_run(robot: str, experiment: str, start: str, solver_cfg_path: str | None
     t0 = time.perf_counter()
     # the workflow's own path (wbto.pipeline.solve): the penalty solve for the warm start, the
     # AL start values, the retry with the AL phase of solve_constrained
-    _, _, res = solve_description(desc, cfg, penalty_cfg=pen_cfg)
+    if desc.get("segments"):  # jump_obstacles: its jumps in order, as the workflow solves them
+        _, _, res = solve_sequence(desc, solve_description, cfg, pen_cfg)
+    else:
+        _, _, res = solve_description(desc, cfg, penalty_cfg=pen_cfg)
     total = time.perf_counter() - t0
     warm = res.warm_start or {}
     row["warm_start_time_s"] = warm.get("solve_time_s", 0.0)

@@ -13,7 +13,10 @@ process with ``OMP/OPENBLAS/MKL_NUM_THREADS=1``, interleaved per repeat (a, b, c
 
 - ``csqp`` / ``cold``: mim-solvers' CSQP on croc_problem's ``constrained`` build
   (``benchmarks/peers/solve_csqp.py`` in ``benchmarks/peers/.venv``), from wbto's initial
-  guess of the penalty config (``initial_guess: nominal``);
+  guess of the penalty config (``initial_guess`` of ``configs/solvers/penalty.yaml``, e.g.
+  ``ballistic``), computed by wbto's ``initial_guess`` and handed over as an npz
+  (``--init-npz``), so that both sides start from the same trajectory (column
+  ``initial_guess``);
 - ``wbto`` / ``cold``: ``solve_description`` with ``configs/solvers/constrained.yaml`` and
   ``warm_start: none`` (same initial guess, AL phase then stagewise QPs);
 - ``wbto`` / ``warm``: the same with ``warm_start: penalty`` (the default: a Box-FDDP penalty
@@ -51,8 +54,10 @@ PEER_PYTHON = PEERS / ".venv" / "bin" / "python"
 WORK = ROOT / "benchmarks" / "results" / "csqp"
 CONSTRAINED_CFG = ROOT / "configs" / "solvers" / "constrained.yaml"
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+PENALTY_CFG = ROOT / "configs" / "solvers" / "penalty.yaml"
 RUNS = (("csqp", "cold"), ("wbto", "cold"), ("wbto", "warm"))
-FIELDS = ["robot", "experiment", "knots", "solver", "start", "repeat", "status", "iterations",
+FIELDS = ["robot", "experiment", "knots", "solver", "start", "initial_guess", "repeat", "status",
+          "iterations",
           "al_inner_iterations", "solve_time_s", "primal_tolerance_iteration",
           "primal_tolerance_time_s", "warm_start_time_s", "warm_start_iterations", "wall_time_s",
           "cpu_time_s", "cost", "max_violation", "torque_excess", "max_gap",
@@ -118,6 +123,28 @@ def wbto_worker(desc_path: str, start: str, out_npz: str) -> dict:
             "al_phase": warm.get("al_phase")}
 
 
+def load_config_guess() -> str:
+    """The penalty config's ``initial_guess``: wbto's and CSQP's cold start."""
+    from wbto.config import load_config
+    return load_config(PENALTY_CFG, "solver").get("initial_guess", "rollout")
+
+
+def write_guess(desc_path: Path) -> tuple[Path, str]:
+    """(npz, kind): wbto's cold-start guess of the description (``initial_guess`` of the
+    penalty config, as ``solve_description`` computes it), written beside the description as
+    ``xs`` (N+1, nx), ``us`` (N, nu; zeros at the impact knot) for CSQP's ``--init-npz``."""
+    from wbto.problems import build_problem, initial_guess
+    from wbto.robots import load_robot
+    kind = load_config_guess()
+    desc = json.loads(desc_path.read_text())
+    robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
+    xs, us = initial_guess(desc, build_problem(desc, robot, roles=("cost", "penalty")), kind)
+    path = desc_path.with_suffix(f".guess_{kind}.npz")
+    np.savez(path, xs=np.array(xs, float),
+             us=np.array([u if len(u) else np.zeros(robot.nu) for u in us], float))
+    return path, kind
+
+
 # ----- wbto's measures of a trajectory ------------------------------------------------------------
 _PROBLEMS = {}
 
@@ -169,8 +196,9 @@ def run_one(robot, exp, solver, start, repeat, max_seconds) -> dict:
     npz = WORK / f"{robot}_{exp}_{solver}_{start}_{repeat}.npz"
     npz.unlink(missing_ok=True)
     if solver == "csqp":
+        guess, _ = write_guess(desc)
         cmd = [str(PEER_PYTHON), str(PEERS / "solve_csqp.py"), "--description", str(desc),
-               "--out", str(npz), "--start", "nominal",
+               "--out", str(npz), "--init-npz", str(guess),
                # CSQP returns its iterate before the run is killed (the walks take longer
                # than solve_csqp's default of 280 s)
                "--max-solve-time", f"{max(max_seconds - 20.0, 1.0):g}"]
@@ -180,6 +208,7 @@ def run_one(robot, exp, solver, start, repeat, max_seconds) -> dict:
     env = dict(os.environ, **{k: "1" for k in THREAD_VARS})
     load = os.getloadavg()[0]
     row = {"robot": robot, "experiment": exp, "solver": solver, "start": start,
+           "initial_guess": load_config_guess(),
            "repeat": repeat, "loadavg_1min": load}
     t0 = time.perf_counter()
     try:

@@ -183,5 +183,10 @@ def test_sequence_warm_start_from_one_saved_solution_is_counted_once():
                                            "iterations": 434, "from_file": True})
     joined = SequenceResult(["a", "b", "c"], [result(2), result(3), result(4)])
     assert joined.warm_start["iterations"] == 434 and joined.iterations == 9
+    assert not hasattr(joined, "max_violation")  # not every segment reports one
+    parts = [result(2), result(3), result(4)]
+    for r, v in zip(parts, (1e-9, 3e-7, 2e-8)):
+        r.max_violation = v
+    assert SequenceResult(["a", "b", "c"], parts).max_violation == 3e-7
     assert [s["segment"] for s in joined.warm_start["segments"]] == ["a", "b", "c"]
     assert joined.qp_iterations == 15

@@ -2,10 +2,12 @@
 # bounds where an experiment applies them) as hard constraints, stagewise QPs solved by ProxQP.
 # Warm start: `penalty` = the solution of the penalty formulation (configs/solvers/penalty.yaml
 # settings); `none` = cold start from the penalty config's `initial_guess`, globalised by the
-# augmented-Lagrangian phase below (docs/solver.md, "Cold start"). Both reach the same optima on
-# the four jumps; the default stays `penalty`: faster on three of them and within the noise on the
-# Talos vertical one (measured, docs/solver.md "Measured: cold vs warm start"), and the workflow
-# reuses the saved penalty solution.
+# augmented-Lagrangian phase below (docs/solver.md, "Cold start"). Measured on the whole catalogue
+# (both robots, 2026-12-18, docs/solver.md "The whole catalogue from the `ballistic` guess"):
+# every cold start converges; alone, cold takes 552 s against 600 s warm (penalty + constrained),
+# but the workflow solves mode penalty anyway and reuses its saved solution, so there the warm
+# start costs 387 s against 552 s. The default stays `penalty`; `none` when only mode constrained
+# is wanted.
 name: constrained
 warm_start: penalty           # penalty | none
 max_iterations: 100

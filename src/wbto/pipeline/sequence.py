@@ -79,6 +79,8 @@ class SequenceResult:
                             if r.diagnostics}
         if all(hasattr(r, "dual_infeasibility") for r in results):
             self.dual_infeasibility = max(float(r.dual_infeasibility) for r in results)
+        if all(hasattr(r, "max_violation") for r in results):
+            self.max_violation = max(float(r.max_violation) for r in results)
         if all(hasattr(r, "qp_iterations") for r in results):
             self.qp_iterations = sum(int(r.qp_iterations) for r in results)
             self.violation_per_kind = {}
