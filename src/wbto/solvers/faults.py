@@ -17,6 +17,8 @@ regularisation exceeds its maximum does the solve end, as ``diverged``, with the
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 NUMERICAL_FAILURE = "numerical_failure"
@@ -43,14 +45,20 @@ def nonfinite_names(**arrays) -> list:
             if a is not None and not np.all(np.isfinite(np.asarray(a, float)))]
 
 
+_add = np.add.reduce
+
+
 def all_finite(*arrays) -> bool:
     """Whether every entry of ``arrays`` is finite. Fast path: a finite sum of all entries
     means that every entry is finite (a NaN or an inf makes it non-finite); only when the sum
     is not finite (possibly an overflow of finite entries) are the arrays checked entry by
     entry."""
+    total = 0.0
     with np.errstate(over="ignore", invalid="ignore"):
-        total = sum(float(np.sum(a)) for a in arrays if a is not None)
-    if np.isfinite(total):
+        for a in arrays:
+            if a is not None:
+                total += _add(a, None)  # np.add.reduce over all entries: np.sum's result
+    if math.isfinite(total):
         return True
     return all(np.all(np.isfinite(np.asarray(a, float))) for a in arrays if a is not None)
 

@@ -29,21 +29,23 @@ rejected step. ``diagnostics`` then names the iteration, the knot and the quanti
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.linalg import LinAlgError
-from scipy.linalg import cho_solve
 
-from .box_qp import solve_box_qp
+from .box_qp import chol_solve, solve_box_qp
 from .faults import (NUMERICAL_FAILURE, NumericalFailure, all_finite, check_finite,
                      check_settings)
 from .problem import ShootingProblem
 
 SETTINGS_CHECKED = ("stop_tolerance", "gap_tolerance", "reg_initial", "reg_min", "reg_max",
                     "reg_increase", "reg_decrease", "step_factor", "min_step")
+
+_minimum, _maximum, _sum = np.minimum, np.maximum, np.add.reduce
 
 STOP_CRITERION = ("feasible (all gaps < gap_tolerance) and sum_k |projected Qu_k|^2 < "
                   "stop_tolerance")
@@ -203,19 +205,21 @@ class BoxFDDP:
                 except LinAlgError:
                     self.last_failure = (t, "box-QP Cholesky factorisation of Quu failed")
                     raise
-                except ValueError as err:  # scipy's cho_factor on non-finite input
+                except ValueError as err:  # the factorisation on non-finite input
                     raise NumericalFailure("backward", t, ["box_qp"], f"box QP at knot {t}: "
                                            f"{err}") from None
                 kt = qp.du
                 Kt = np.zeros((nu, Qx.shape[0]))
                 if qp.free.any():
-                    Kt[qp.free] = -cho_solve(qp.chol, Qux[qp.free], check_finite=False)
+                    Kt[qp.free] = -chol_solve(qp.chol, Qux[qp.free], check_finite=False)
                 k[t], K[t] = kt, Kt
-                QuuK = Quu @ Kt
                 # value gradient along the closed-loop policy (Crocoddyl's form): equal to
                 # Tassa's Qx + K'Quu k + K'Qu + Qux'k on free controls, consistent on clamped ones
                 Vx[t] = Qx + Kt.T @ Qu
-                Vxx_t = Qxx + Kt.T @ QuuK + Kt.T @ Qux + Qux.T @ Kt
+                # Hessian: Qxx + K'Quu K + K'Qux + Qux'K with K = -Quu_ff^-1 Qux_f on the free
+                # rows and 0 on the clamped ones, i.e. K'Quu K = -K'Qux: one product instead of
+                # four (Crocoddyl's form, Vxx = Qxx - Qxu K with its sign of K)
+                Vxx_t = Qxx + Qux.T @ Kt
                 Vxx[t] = 0.5 * (Vxx_t + Vxx_t.T)
                 dg += Qu @ kt
                 dq += kt @ Quu @ kt
@@ -243,14 +247,16 @@ class BoxFDDP:
         for t, (stage, data) in enumerate(zip(self.problem.stages, datas)):
             dx = state.difference(xs[t], xs_try[t])
             u = us[t] + alpha * k[t] + K[t] @ dx
-            u = np.clip(u, self.lower[t], self.upper[t])
+            u = _minimum(_maximum(u, self.lower[t]), self.upper[t])  # np.clip, without its wrapper
             us_try.append(u)
             stage.calc(data, xs_try[t], u)
             cost += data.cost
             xnext = data.xnext
             if alpha != 1.0:
                 xnext = state.integrate(xnext, (alpha - 1.0) * fs[t + 1])
-            if not (np.all(np.isfinite(xnext)) and np.isfinite(data.cost)):
+            # a NaN or inf in the state or the cost makes this sum non-finite (so does an
+            # overflow: a trial state that large is rejected too)
+            if not math.isfinite(_sum(xnext, None) + data.cost):
                 self.timings["forward"] += time.perf_counter() - t0
                 self.trial_fault = {"knot": t, "alpha": float(alpha)}
                 return None, None, np.inf
