@@ -1,0 +1,96 @@
+"""One Crocoddyl Box-FDDP solve of a wbto problem's penalty build, with sweep timings (peer venv).
+
+Usage::
+
+    benchmarks/peers/.venv/bin/python benchmarks/peers/solve_boxfddp.py \
+        --description D.json --init-npz GUESS.npz [--sweeps 5]
+
+The problem is croc_problem's ``penalty`` build (the same costs, penalties and torque box as
+wbto's mode penalty; checked by check_same_problem.py), solved by ``crocoddyl.SolverBoxFDDP``
+with wbto's ``configs/solvers/penalty.yaml`` settings: stop threshold 1e-7, initial
+regularisation 0.1, at most 500 iterations, from the xs, us of ``--init-npz`` (wbto's guess).
+Then, at the solution, the median over ``--sweeps`` repetitions of one sweep of each part of an
+iteration: ``problem.calc`` (all knots), ``problem.calcDiff``, ``backwardPass``,
+``forwardPass(1)``. Prints one JSON line.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import croc_problem  # noqa: E402  (imports pinocchio before crocoddyl)
+import crocoddyl  # noqa: E402
+
+STOP, REG_INITIAL, MAX_ITERATIONS = 1e-7, 0.1, 500  # configs/solvers/penalty.yaml
+
+
+def _median_ms(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--description", required=True)
+    ap.add_argument("--init-npz", required=True, help="xs, us of the start (wbto's guess)")
+    ap.add_argument("--sweeps", type=int, default=5)
+    a = ap.parse_args(argv)
+    desc = croc_problem.load_description(a.description)
+    problem, robot, _ = croc_problem.build(desc, "penalty")
+    init = np.load(a.init_npz)
+    xs0 = [np.array(x, float) for x in init["xs"]]
+    us0 = [np.array(u, float) if m.nu else np.zeros(0)
+           for u, m in zip(init["us"], problem.runningModels)]
+    solver = crocoddyl.SolverBoxFDDP(problem)
+    solver.th_stop = STOP
+    ru0 = resource.getrusage(resource.RUSAGE_SELF)
+    start = time.perf_counter()
+    error = ""
+    try:
+        done = solver.solve(xs0, us0, MAX_ITERATIONS, False, REG_INITIAL)
+    except Exception as err:  # a numerical failure inside Crocoddyl
+        done, error = False, f"{type(err).__name__}: {err}"
+    elapsed = time.perf_counter() - start
+    ru1 = resource.getrusage(resource.RUSAGE_SELF)
+    iters = int(solver.iter)
+    status = ("numerical_failure" if error else "converged" if done else
+              "max_iterations" if iters >= MAX_ITERATIONS else "stopped")
+    xs, us = list(solver.xs), list(solver.us)
+    sweeps = {}
+    if not error:
+        n = a.sweeps
+        sweeps["calc"] = _median_ms(lambda: problem.calc(xs, us), n)
+        sweeps["calc_diff"] = _median_ms(lambda: problem.calcDiff(xs, us), n)
+        solver.setCandidate(xs, us, True)
+        solver.calcDiff()
+        try:  # at a point where Box-FDDP stopped early the full step may fail to roll out
+            sweeps["backward"] = _median_ms(solver.backwardPass, n)
+            sweeps["forward"] = _median_ms(lambda: solver.forwardPass(1.0), n)
+        except Exception as err:
+            error = f"sweep timing: {type(err).__name__}: {str(err).splitlines()[-1]}"
+    row = {"status": status, "iterations": iters, "solve_time_s": elapsed,
+           "cpu_time_s": (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime),
+           "cost": float(solver.cost), "stop": float(solver.stop), "knots": int(problem.T),
+           "feasible": bool(solver.isFeasible), "message": error,
+           "sweep_ms": sweeps,
+           "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+    print(json.dumps(row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
