@@ -215,6 +215,8 @@ def _med(values):
 def summary(rows) -> str:
     groups = {}
     for r in rows:
+        if not r.get("knots"):  # a run that failed before its problem was built
+            continue
         groups.setdefault((r["robot"], r["experiment"], int(r["knots"])), {}).setdefault(
             r["solver"], []).append(r)
     head = ("| robot | experiment | N | solver | runs | status | iterations | solve (s) | "
@@ -229,9 +231,10 @@ def summary(rows) -> str:
             rs = [r for r in by.get(solver, []) if r.get("status") not in ("error", "timeout")]
             if not rs:
                 continue
-            m = {k: _med(r.get(k) for r in rs) for k in
+            m = {"converged": all(r["status"] == "converged" for r in rs)}
+            m.update({k: _med(r.get(k) for r in rs) for k in
                  ["iterations", "solve_time_s", "ms_per_iteration", "cost", "floor_ms"]
-                 + [f"sweep_{s}_ms" for s in SWEEPS]}
+                 + [f"sweep_{s}_ms" for s in SWEEPS]})
             med[solver] = m
             statuses = sorted({r["status"] for r in rs})
             out.append(f"| {robot} | {exp} | {n} | {solver} | {len(rs)} | {', '.join(statuses)} "
@@ -243,9 +246,12 @@ def summary(rows) -> str:
                        f"{m['cost']:.6f} |")
         if len(med) == 2:
             w, c = med["wbto"], med["crocoddyl"]
+            # time to solution only where both converged (else the ratio compares a solution
+            # with a budget)
+            tts = (f"{w['solve_time_s'] / c['solve_time_s']:.2f}" if w["converged"] and
+                   c["converged"] else "– (not both converged)")
             ratios.append(f"| {robot} | {exp} | {n} | "
-                          f"{w['ms_per_iteration'] / c['ms_per_iteration']:.2f} | "
-                          f"{w['solve_time_s'] / c['solve_time_s']:.2f} | "
+                          f"{w['ms_per_iteration'] / c['ms_per_iteration']:.2f} | {tts} | "
                           f"{w['sweep_calc_diff_ms'] / w['floor_ms']:.2f} | "
                           f"{w['cost'] / c['cost']:.8f} |")
     out += ratios

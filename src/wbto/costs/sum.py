@@ -111,6 +111,10 @@ class CostSum:
 
         ndx = self.costs[0].residual.ndx if self.costs else 0
         self._diag = (np.arange(ndx), np.arange(ndx))
+        # every cost a weighted square with nonnegative weights: the sum is never negative
+        self.nonnegative = all(
+            c.weight >= 0.0 and isinstance(c.activation, (WeightedQuadratic, QuadraticBarrier))
+            and bool(np.all(c.activation.weights >= 0.0)) for c in self.costs)
 
     def value(self, ctx) -> float:
         """``sum(costs)`` at the knot context ``ctx``."""

@@ -68,6 +68,7 @@ class ContactStage(ConstrainedMixin, StageModel):
         self.nx, self.ndx, self.nu = state.nx, state.ndx, state.nv - 6
         self.contact_frames = tuple(dynamics.frame_ids)
         self.cost_sum = CostSum(self.costs, self.contact_frames)
+        self.nonnegative_cost = self.cost_sum.nonnegative and self.dt >= 0.0
         self.set_control_bounds(u_lower, u_upper)
 
     def create_data(self):
@@ -127,6 +128,7 @@ class ImpulseStage(ConstrainedMixin, StageModel):
         self.nx, self.ndx, self.nu = state.nx, state.ndx, 0
         self.contact_frames = tuple(impulse.frame_ids)
         self.cost_sum = CostSum(self.costs, self.contact_frames)
+        self.nonnegative_cost = self.cost_sum.nonnegative
         self.dt = 0.0
 
     def create_data(self):
@@ -171,6 +173,7 @@ class TerminalStage(ConstrainedMixin, TerminalModel):
     def __init__(self, state: MultibodyState, costs, constraints=()):
         self.state, self.costs, self.model = state, tuple(costs), state.model
         self.cost_sum = CostSum(self.costs)
+        self.nonnegative_cost = self.cost_sum.nonnegative
         self._init_constraints(constraints)
         self.nx, self.ndx = state.nx, state.ndx
         self.contact_frames = ()

@@ -57,6 +57,12 @@ class Multipliers:
         p = np.where(self.mask[i], p, 0.0)
         return p, ((p != 0.0) | self.eq[i]) & self.mask[i]
 
+    def value_lower_bound(self, i) -> float:
+        """The smallest value :meth:`value` can take for model ``i``: ``-sum lam^2 / (2 rho)``
+        (at ``p = 0``), a constant for fixed multipliers."""
+        lam = np.where(self.mask[i], self.lam[i], 0.0)
+        return float(-0.5 * np.sum(lam * lam / self.rho[i]))
+
     def value(self, i, g) -> float:
         p, _ = self.shifted(i, g)
         rho, lam = self.rho[i], np.where(self.mask[i], self.lam[i], 0.0)
@@ -91,6 +97,10 @@ class ALStage(StageModel):
     def create_data(self):
         return self.inner.create_data()
 
+    def cost_lower_bound(self) -> float:
+        bound = self.inner.cost_lower_bound()
+        return bound + self.mult.value_lower_bound(self.i) if self.inner.nc else bound
+
     def calc(self, data, x, u):
         self.inner.calc(data, x, u)
         if self.inner.nc:
@@ -110,6 +120,10 @@ class ALTerminal(TerminalModel):
 
     def create_data(self):
         return self.inner.create_data()
+
+    def cost_lower_bound(self) -> float:
+        bound = self.inner.cost_lower_bound()
+        return bound + self.mult.value_lower_bound(self.i) if self.inner.nc else bound
 
     def calc(self, data, x):
         self.inner.calc(data, x)

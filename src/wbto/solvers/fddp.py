@@ -121,6 +121,8 @@ class BoxFDDP:
         self.lower = [np.asarray(s.u_lower, float) for s in problem.stages]
         self.upper = [np.asarray(s.u_upper, float) for s in problem.stages]
         self.timings = dict(calc=0.0, calc_diff=0.0, backward=0.0, forward=0.0)
+        self.trials_cut = 0  # trial rollouts stopped early (their partial cost was too high)
+        self._tail = None  # lower bounds of the cost of knots t+1.. and the terminal (solve)
 
     # ----- problem evaluation ------------------------------------------------------------------
     def _calc(self, xs, us, datas, terminal_data) -> float:
@@ -237,7 +239,11 @@ class BoxFDDP:
         return Vx, Vxx, k, K, dg, dq, stop
 
     # ----- forward pass ------------------------------------------------------------------------
-    def _forward(self, xs, us, fs, k, K, alpha):
+    def _forward(self, xs, us, fs, k, K, alpha, bound=None):
+        """Trial rollout (``xs_try``, ``us_try``, cost); ``(None, None, inf)`` when it diverges
+        or, with ``bound``, as soon as the cost of the knots rolled out so far plus the lower
+        bounds of the rest (``cost_lower_bound`` of the models) exceeds ``bound``: the whole
+        trial would be rejected."""
         t0 = time.perf_counter()
         state = self.problem.state
         datas = self.try_datas
@@ -251,6 +257,10 @@ class BoxFDDP:
             us_try.append(u)
             stage.calc(data, xs_try[t], u)
             cost += data.cost
+            if bound is not None and cost + self._tail[t] > bound:
+                self.timings["forward"] += time.perf_counter() - t0
+                self.trials_cut += 1
+                return None, None, np.inf
             xnext = data.xnext
             if alpha != 1.0:
                 xnext = state.integrate(xnext, (alpha - 1.0) * fs[t + 1])
@@ -265,6 +275,35 @@ class BoxFDDP:
         cost += self.try_terminal.cost
         self.timings["forward"] += time.perf_counter() - t0
         return xs_try, us_try, cost
+
+    def _cost_tail(self):
+        """``tail[t]`` = the sum of the cost lower bounds of knots ``t+1..N-1`` and the
+        terminal model, or ``None`` when a model has none (``-inf``)."""
+        prob = self.problem
+        bounds = [st.cost_lower_bound() for st in prob.stages] + [prob.terminal.cost_lower_bound()]
+        if not all(np.isfinite(b) for b in bounds):
+            return None
+        tail = np.zeros(len(prob.stages))
+        acc = bounds[-1]
+        for t in range(len(prob.stages) - 1, -1, -1):
+            tail[t] = acc
+            acc += bounds[t]
+        return tail
+
+    def _rejection_bound(self, cost, d0, d1, alpha):
+        """The trial cost above which a step of a feasible iterate (no gap term: the expected
+        change is known before the rollout) is rejected by the acceptance test below, plus a
+        margin of 1e-9 (relative) so that only clear rejections are cut; ``None`` where every
+        finite trial is accepted (``|d0| < 1e-12``)."""
+        s = self.settings
+        expected = alpha * (d0 + 0.5 * alpha * d1)
+        if expected >= 0:
+            if abs(d0) < 1e-12:
+                return None
+            bound = cost - s.accept_step * expected
+        else:
+            bound = cost - s.accept_neg_step * expected
+        return bound + 1e-9 * max(abs(cost), 1.0)
 
     def _update_regularization(self, reg, alpha, accepted) -> float:
         """Raise ``reg`` after a small or rejected step, lower it after a large one."""
@@ -350,6 +389,7 @@ class BoxFDDP:
                                 diagnostics=err.diagnostics(0))
         reg = s.reg_initial
         N = prob.horizon
+        self._tail = self._cost_tail()
         status, message, stop = "max_iterations", "", np.inf
         diagnostics = {}
         need_diff = True
@@ -384,8 +424,11 @@ class BoxFDDP:
                 alpha = 1.0
                 accepted = False
                 while alpha >= s.min_step:
+                    bound = (self._rejection_bound(cost, d0_base, d1_base, alpha)
+                             if feasible and self._tail is not None else None)
                     with np.errstate(all="ignore"):  # diverging trials are rejected below
-                        xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha)
+                        xs_try, us_try, cost_try = self._forward(xs, us, fs, k, K, alpha,
+                                                                 bound)
                     if xs_try is not None and np.isfinite(cost_try):
                         dv = 0.0
                         if not feasible:

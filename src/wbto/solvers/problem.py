@@ -82,6 +82,14 @@ class StageModel(ABC):
     g_lower = np.zeros(0)
     g_upper = np.zeros(0)
     g_kinds: tuple = ()
+    # True when ``data.cost`` is never negative (sums of weighted squares)
+    nonnegative_cost: bool = False
+
+    def cost_lower_bound(self) -> float:
+        """A constant below every value of ``data.cost`` (``-inf``: none known). With it a
+        solver may stop a trial rollout as soon as the cost so far plus the bounds of the knots
+        still to come exceeds what it would accept."""
+        return 0.0 if self.nonnegative_cost else -np.inf
 
     _u_lower = None
     _u_upper = None
@@ -124,6 +132,11 @@ class TerminalModel(ABC):
     g_lower = np.zeros(0)
     g_upper = np.zeros(0)
     g_kinds: tuple = ()
+    nonnegative_cost: bool = False  # as for StageModel
+
+    def cost_lower_bound(self) -> float:
+        """As :meth:`StageModel.cost_lower_bound`."""
+        return 0.0 if self.nonnegative_cost else -np.inf
 
     def create_data(self) -> StageData:
         return StageData(self.ndx, 0, self.nx)
