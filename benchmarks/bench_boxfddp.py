@@ -42,7 +42,9 @@ from pathlib import Path
 
 import numpy as np
 
+from bench_csqp import write_guess
 from machine_info import cpu_model, package_versions
+from timing import median_ms
 
 ROOT = Path(__file__).resolve().parents[1]
 PEERS = ROOT / "benchmarks" / "peers"
@@ -88,8 +90,6 @@ def write_problem(robot: str, experiment: str, knots: int | None,
     ``guess`` an initial-guess kind (default: the penalty config's ``initial_guess``)."""
     from wbto.config import check, load_config
     from wbto.pipeline.generate import describe
-    from wbto.problems import build_problem, initial_guess
-    from wbto.robots import load_robot
     rc = load_config(ROOT / "configs" / "robots" / f"{robot}.yaml", "robot")
     ec = load_config(ROOT / "configs" / "experiments" / f"{experiment}.yaml", "experiment")
     if knots is not None:
@@ -99,22 +99,7 @@ def write_problem(robot: str, experiment: str, knots: int | None,
     WORK.mkdir(parents=True, exist_ok=True)
     path = WORK / f"{name}.json"
     path.write_text(json.dumps(desc))
-    kind = guess or load_config(PENALTY_CFG, "solver").get("initial_guess", "rollout")
-    model = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
-    xs, us = initial_guess(desc, build_problem(desc, model), kind)
-    guess = WORK / f"{name}.guess_{kind}.npz"
-    np.savez(guess, xs=np.array(xs, float),
-             us=np.array([u if len(u) else np.zeros(model.nu) for u in us], float))
-    return path, guess
-
-
-def _median_ms(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times)
+    return path, write_guess(path, guess)[0]
 
 
 def floor_ms(problem, xs, us, repeats: int) -> float:
@@ -139,7 +124,7 @@ def floor_ms(problem, xs, us, repeats: int) -> float:
             else:
                 f(m, d, x[:nq], x[nq:], u)
                 df(m, d, x[:nq], x[nq:], u)
-    return _median_ms(sweep, repeats)
+    return median_ms(sweep, repeats)
 
 
 def wbto_worker(desc_path: str, guess_path: str, sweeps: int) -> dict:
@@ -164,14 +149,14 @@ def wbto_worker(desc_path: str, guess_path: str, sweeps: int) -> dict:
     ru1 = resource.getrusage(resource.RUSAGE_SELF)
     xs, us = res.xs, res.us
     fs = [np.zeros(problem.state.ndx) for _ in range(problem.horizon + 1)]
-    out = {"sweep_calc_ms": _median_ms(lambda: solver._calc(xs, us, solver.datas,
+    out = {"sweep_calc_ms": median_ms(lambda: solver._calc(xs, us, solver.datas,
                                                              solver.terminal_data), sweeps),
-           "sweep_calc_diff_ms": _median_ms(lambda: solver._calc_diff(xs, us), sweeps)}
+           "sweep_calc_diff_ms": median_ms(lambda: solver._calc_diff(xs, us), sweeps)}
     solver._calc_diff(xs, us)
     back = solver._backward(us, fs, settings.reg_min, True)
-    out["sweep_backward_ms"] = _median_ms(lambda: solver._backward(us, fs, settings.reg_min,
+    out["sweep_backward_ms"] = median_ms(lambda: solver._backward(us, fs, settings.reg_min,
                                                                    True), sweeps)
-    out["sweep_forward_ms"] = _median_ms(lambda: solver._forward(xs, us, fs, back[2], back[3],
+    out["sweep_forward_ms"] = median_ms(lambda: solver._forward(xs, us, fs, back[2], back[3],
                                                                  1.0), sweeps)
     out["floor_ms"] = floor_ms(problem, xs, us, sweeps)
     return dict(out, status=res.status, iterations=res.iterations,

@@ -129,13 +129,14 @@ def load_config_guess() -> str:
     return load_config(PENALTY_CFG, "solver").get("initial_guess", "rollout")
 
 
-def write_guess(desc_path: Path) -> tuple[Path, str]:
-    """(npz, kind): wbto's cold-start guess of the description (``initial_guess`` of the
-    penalty config, as ``solve_description`` computes it), written beside the description as
-    ``xs`` (N+1, nx), ``us`` (N, nu; zeros at the impact knot) for CSQP's ``--init-npz``."""
+def write_guess(desc_path: Path, kind: str | None = None) -> tuple[Path, str]:
+    """(npz, kind): the initial guess ``kind`` of the description (default: wbto's cold-start
+    guess, the ``initial_guess`` of the penalty config, as ``solve_description`` computes it),
+    written beside the description as ``xs`` (N+1, nx), ``us`` (N, nu; zeros at the impact
+    knot) for a peer solver's ``--init-npz``."""
     from wbto.problems import build_problem, initial_guess
     from wbto.robots import load_robot
-    kind = load_config_guess()
+    kind = kind or load_config_guess()
     desc = json.loads(desc_path.read_text())
     robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
     xs, us = initial_guess(desc, build_problem(desc, robot, roles=("cost", "penalty")), kind)

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import resource
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -27,20 +26,13 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+sys.path.insert(1, str(HERE.parent))  # benchmarks/timing.py
 
 import croc_problem  # noqa: E402  (imports pinocchio before crocoddyl)
 import crocoddyl  # noqa: E402
+from timing import median_ms  # noqa: E402
 
 STOP, REG_INITIAL, MAX_ITERATIONS = 1e-7, 0.1, 500  # configs/solvers/penalty.yaml
-
-
-def _median_ms(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times)
 
 
 def main(argv=None) -> int:
@@ -73,13 +65,13 @@ def main(argv=None) -> int:
     sweeps = {}
     if not error:
         n = a.sweeps
-        sweeps["calc"] = _median_ms(lambda: problem.calc(xs, us), n)
-        sweeps["calc_diff"] = _median_ms(lambda: problem.calcDiff(xs, us), n)
+        sweeps["calc"] = median_ms(lambda: problem.calc(xs, us), n)
+        sweeps["calc_diff"] = median_ms(lambda: problem.calcDiff(xs, us), n)
         solver.setCandidate(xs, us, True)
         solver.calcDiff()
         try:  # at a point where Box-FDDP stopped early the full step may fail to roll out
-            sweeps["backward"] = _median_ms(solver.backwardPass, n)
-            sweeps["forward"] = _median_ms(lambda: solver.forwardPass(1.0), n)
+            sweeps["backward"] = median_ms(solver.backwardPass, n)
+            sweeps["forward"] = median_ms(lambda: solver.forwardPass(1.0), n)
         except Exception as err:
             error = f"sweep timing: {type(err).__name__}: {str(err).splitlines()[-1]}"
     row = {"status": status, "iterations": iters, "solve_time_s": elapsed,

@@ -3,7 +3,7 @@
 # at most 500 iterations for the jumps, initial guess = the nominal state at every knot with the
 # quasi-static torques (zero in flight). wbto's default guess `ballistic` is the thesis's with the
 # flight knots on the free-fall arc of the nominal posture (no gaps in flight): same optima,
-# Talos vertical jump 38 instead of 369 iterations (docs/solver.md, "Initial guess").
+# Talos vertical jump 38 instead of 369-449 iterations (docs/solver.md, "Initial guess").
 name: penalty
 initial_guess: ballistic      # ballistic | nominal (thesis) | rollout (of the torques)
 max_iterations: 500
