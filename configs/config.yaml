@@ -6,7 +6,7 @@ robots: [talos, rh5]
 experiments: [walk_static, walk_dynamic, walk_dynamic_cop50, jump_vertical, jump_forward,
               jump_obstacles]
 solvers: [penalty, constrained]
-controllers: [pd, feedback]
+controllers: [pd, feedback, wbc]
 validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo
 # Chapter 5 system-limit study (wbto.pipeline.sweep, docs/sweeps.md): each value makes a sweep
 # point, the experiment with `key` set to it, e.g. data/solutions/rh5/jump_vertical@height=0.2/

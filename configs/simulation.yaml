@@ -30,3 +30,8 @@ fall:                     # the robot has fallen at the first step where either 
                           # never fallen during plan + hold (fallen_at_s = that step's time)
   min_base_height_fraction: 0.7   # base height below this fraction of the nominal base height
   max_tilt_deg: 30.0              # angle between the base z axis and the world vertical
+push: null                # optional push on the base body, e.g. {weight_fraction: 0.1,
+                          # duration_s: 0.1, direction: [0, 1, 0], at: hold | double_support,
+                          # delay_s: 0.5}: weight_fraction x the robot's weight along direction
+                          # (world), `delay_s` after the end of the plan (hold) or after the
+                          # first touchdown that ends a single support (the walks)

@@ -25,6 +25,9 @@ BUILD = textwrap.dedent("""
     simulate.run("data/penalty.npz", "data/penalty.json", cfg / "robots/talos.yaml",
                  cfg / "controllers/pd.yaml", "data/pd.npz", "data/pd.json",
                  sim_cfg_path=sys.argv[5], timing_json="logs/simulate.json")
+    simulate.run("data/penalty.npz", "data/penalty.json", cfg / "robots/talos.yaml",
+                 cfg / "controllers/wbc.yaml", "data/wbc.npz", "data/wbc.json",
+                 sim_cfg_path=sys.argv[5])
     check.run("data/constrained.npz", "data/constrained.json", cfg / "robots/talos.yaml",
               "data/check.json")
 """)
@@ -55,5 +58,6 @@ def test_two_builds_in_two_folders_are_byte_identical(tmp_path):
                        cwd=folder, env=env, check=True, capture_output=True)
         results.append(digests(folder))
         assert (folder / "logs/solve_penalty.json").is_file()
-    assert len(results[0]) == 12  # problem, 2 solutions (+ .valid/ copies), pd npz+json, check
+    assert len(results[0]) == 14  # problem, 2 solutions (+ .valid/ copies), pd and wbc npz+json,
+    # check
     assert results[0] == results[1]

@@ -96,7 +96,7 @@ def test_pipeline_stage_with_feedback_gains(talos, tmp_path):
                        sim_cfg_path=sim_path, timing_json=tmp_path / "timing.json")
     result = json.loads(out_json.read_text())
     # run times live in their own file, not in the (byte-reproducible) result
-    assert "real_time_factor" not in result and "wall_time_s" not in result
+    assert not {"real_time_factor", "wall_time_s", "controller_us_per_step"} & set(result)
     assert json.loads((tmp_path / "timing.json").read_text())["real_time_factor"] > 0
     assert result["plan_status"] == "max_iterations"
     assert result["plan_config_sha256"] == "abc"

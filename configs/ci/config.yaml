@@ -5,12 +5,13 @@
 # committed expected values (tests/expected/) and baseline images (tests/baselines/) describe.
 # Both robots (RH5 only if WBTO_RH5_DIR or ../shared/robots/rh5 exists), both jumps (the thesis
 # text quotes tables of jump_vertical and figures of jump_forward, so a thesis without either
-# has undefined references), both solver modes, both controllers. Measured on 2 cores: 2 min 22 s
-# from scratch (`--fresh`), about 30 s when only figure/table code changed.
+# has undefined references), both solver modes, the three controllers (pd, feedback, wbc).
+# Measured on 2 cores: 2 min 22 s from scratch (`--fresh`, two controllers), about 30 s when
+# only figure/table code changed.
 robots: [talos, rh5]
 experiments: [jump_vertical, jump_forward]
 solvers: [penalty, constrained]
-controllers: [pd, feedback]
+controllers: [pd, feedback, wbc]
 validation_solver: penalty
 sweeps: null                 # no system-limit sweep (null: a mapping here would be merged into
                              # config.yaml's, not replace it)

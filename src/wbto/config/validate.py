@@ -592,7 +592,32 @@ def _check_solver(cfg: dict, file) -> None:
               f"must be <= globalisation.penalty_max = {rmax}")
 
 
+#: controller config keys that only one kind reads (a key of another kind is a mistake)
+_CONTROLLER_KEYS = {
+    "pd": {"gains"},
+    "feedback": {"gain_scale"},
+    "wbc": {"friction_margin", "cop_margin", "min_normal_force", "contact_damping",
+            "touchdown_height", "anchor_to_feet", "accelerations", "qp_tolerance",
+            "qp_max_iterations", "tasks"},
+}
+
+
 def _check_controller(cfg: dict, file) -> None:
+    kind = cfg.get("kind", "pd")
+    foreign = sorted(key for other, keys in _CONTROLLER_KEYS.items() if other != kind
+                     for key in keys & set(cfg) if key not in _CONTROLLER_KEYS[kind])
+    if foreign:
+        _fail(file, foreign[0], cfg[foreign[0]], f"not a setting of controller kind '{kind}'")
+    if kind == "pd" and "gains" not in cfg:
+        _fail(file, "gains", None, "controller kind 'pd' needs gains.default {kp, kd}")
+    if kind == "wbc":
+        if "tasks" not in cfg:
+            _fail(file, "tasks", None, "controller kind 'wbc' needs its tasks "
+                  "(com, base_orientation, posture, swing_foot, flight_foot, force, "
+                  "regularization)")
+        if cfg.get("damping", "explicit") != "explicit":
+            _fail(file, "damping", cfg["damping"],
+                  "controller kind 'wbc' computes the whole torque: must be 'explicit'")
     for robot, spec in ((cfg.get("gains") or {}).get("robots") or {}).items():
         for pattern in spec.get("joints", {}):
             _check_regex(file, f"gains.robots.{robot}.joints.{pattern}", pattern)

@@ -17,7 +17,8 @@ from wbto.simulation.run import simulate_plan
 
 from .io import atomic_write, portable_path, write_timing
 
-PLAN_KEYS = ("t", "xs", "us", "K", "knot_kind")
+PLAN_KEYS = ("t", "xs", "us", "K", "knot_kind", "in_contact_left", "in_contact_right",
+             "wrench_left", "wrench_right")
 
 
 def default_simulation_config(robot_cfg_path) -> Path:
@@ -68,7 +69,8 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_np
 
     result = dict(summary)
     timing = {"real_time_factor": result.pop("real_time_factor", None),
-              "wall_time_s": result.pop("wall_time_s", None)}
+              "wall_time_s": result.pop("wall_time_s", None),
+              "controller_us_per_step": result.pop("controller_us_per_step", None)}
     result.update({
         "robot": {"name": robot.name, "reduction": robot.reduction},
         "experiment": meta.get("experiment"),

@@ -178,11 +178,19 @@ class FeedbackController(Controller):
 
 
 CONTROLLERS = {"pd": PDController, "feedback": FeedbackController}
+KINDS = ("pd", "feedback", "wbc")
 
 
-def make_controller(robot, controller_cfg: dict, reference: Reference) -> Controller:
-    """The controller of :func:`controller_kind` (``pd`` or ``feedback``)."""
+def make_controller(robot, controller_cfg: dict, reference: Reference,
+                    plan: dict | None = None) -> Controller:
+    """The controller of :func:`controller_kind`: ``pd``, ``feedback`` or ``wbc`` (the
+    whole-body QP of :mod:`.wbc`, which also needs the ``plan``'s contact flags and wrenches)."""
     kind = controller_kind(controller_cfg)
-    if kind not in CONTROLLERS:
-        raise ValueError(f"controller kind: '{kind}' not in {sorted(CONTROLLERS)}")
+    if kind not in KINDS:
+        raise ValueError(f"controller kind: '{kind}' not in {sorted(KINDS)}")
+    if kind == "wbc":
+        from .wbc import WholeBodyQPController
+        if plan is None:
+            raise ValueError("controller kind 'wbc' needs the plan (contact flags, wrenches)")
+        return WholeBodyQPController(robot, controller_cfg, reference, plan)
     return CONTROLLERS[kind](robot, controller_cfg, reference)

@@ -35,6 +35,7 @@ class Reference:
     K: np.ndarray | None  # (M, nu, 2 nv) feedback gains, or None
     in_plan: np.ndarray  # (M,) bool, False during the hold after the plan
     dt: float
+    a: np.ndarray | None = None  # (M, nv) derivative of the velocity spline (0 in the hold)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -87,6 +88,7 @@ def _continuous_quaternions(quats: np.ndarray) -> np.ndarray:
 def _interpolate_states(t, xs, nq, query, kinds) -> tuple:
     q_out = np.zeros((len(query), nq))
     v_out = np.zeros((len(query), xs.shape[1] - nq))
+    a_out = np.zeros_like(v_out)
     segs = segments(t, kinds)
     starts = np.array([t[s[0]] for s in segs])
     which = np.searchsorted(starts, query + TIME_EPS, side="right") - 1
@@ -102,7 +104,9 @@ def _interpolate_states(t, xs, nq, query, kinds) -> tuple:
         qi[:, 3:7] /= np.linalg.norm(qi[:, 3:7], axis=1, keepdims=True)
         q_out[sel] = qi
         v_out[sel] = _spline(ts, x[:, nq:], query[sel])
-    return q_out, v_out
+        if len(ts) > 1:
+            a_out[sel] = CubicSpline(ts, x[:, nq:], axis=0)(query[sel], 1)
+    return q_out, v_out, a_out
 
 
 
@@ -122,13 +126,49 @@ def _interpolate_controls(times, values, query, method) -> np.ndarray:
     return out.reshape((len(query),) + values.shape[1:])
 
 
+def knot_accelerations(t: np.ndarray, xs: np.ndarray, nq: int, kinds: list,
+                       query: np.ndarray) -> np.ndarray:
+    """(M, nv) the plan's own accelerations ``(v[k+1] - v[k]) / (t[k+1] - t[k])`` of the running
+    knot ``k`` whose interval holds each query time (the solver's integrator keeps them constant
+    over the knot); impulse knots (zero duration) are skipped, after the last knot: 0."""
+    v = np.asarray(xs, float)[:, nq:]
+    run = np.array([k for k in range(len(t) - 1) if kinds[k] != "impulse"], dtype=int)
+    acc = (v[run + 1] - v[run]) / (t[run + 1] - t[run])[:, None]
+    idx = np.searchsorted(t[run], query + TIME_EPS, side="right") - 1
+    out = acc[np.clip(idx, 0, len(run) - 1)]
+    out[query > t[-1] - TIME_EPS] = 0.0
+    return out
+
+
+def contact_schedule(plan: dict, times: np.ndarray) -> np.ndarray:
+    """(M, 2) bool: planned contact of the (left, right) foot at each sample time.
+
+    The flags of the running knot whose interval ``[t_i, t_i+1)`` holds the time (impulse
+    knots share the next knot's time and are skipped); after the last knot, the last flags.
+    """
+    t = np.asarray(plan["t"], float)
+    kinds = [str(k) for k in plan.get("knot_kind", ["contact"] * (len(t) - 1))]
+    running = np.array([i for i, kind in enumerate(kinds) if kind != "impulse"], dtype=int)
+    flags = np.stack([np.asarray(plan["in_contact_left"], bool)[running],
+                      np.asarray(plan["in_contact_right"], bool)[running]], axis=1)
+    idx = np.searchsorted(t[running], np.asarray(times) + 1e-9, side="right") - 1
+    return flags[np.clip(idx, 0, len(running) - 1)]
+
+
+ACCELERATIONS = ("spline", "knots")
+
+
 def interpolate_plan(plan: dict, dt: float = 0.001, hold_s: float = 0.0,
-                     controls: str = "cubic", gains: bool = True) -> Reference:
+                     controls: str = "cubic", gains: bool = True,
+                     accelerations: str = "spline") -> Reference:
     """Sample ``plan`` (keys ``t``, ``xs``, ``us``, optional ``K`` and ``knot_kind``) every ``dt``.
 
     The samples run from ``t[0]`` to ``t[-1]`` (inclusive when it falls on the grid) and then
-    ``hold_s`` seconds more holding the last reference.
+    ``hold_s`` seconds more holding the last reference. ``accelerations``: ``spline`` = the
+    derivative of the velocity spline, ``knots`` = :func:`knot_accelerations`.
     """
+    if accelerations not in ACCELERATIONS:
+        raise ValueError(f"accelerations: '{accelerations}' not in {list(ACCELERATIONS)}")
     t = np.asarray(plan["t"], float)
     xs = np.asarray(plan["xs"], float)
     us = np.asarray(plan["us"], float)
@@ -144,7 +184,9 @@ def interpolate_plan(plan: dict, dt: float = 0.001, hold_s: float = 0.0,
     m_hold = int(np.floor(hold_s / dt + 1e-6))
     query = t[0] + dt * np.arange(m_plan)
 
-    q, v = _interpolate_states(t, xs, nq, query, kinds)
+    q, v, a = _interpolate_states(t, xs, nq, query, kinds)
+    if accelerations == "knots":
+        a = knot_accelerations(t, xs, nq, kinds, query)
 
     ctrl_knots = np.array([k for k in range(n) if kinds[k] != "impulse"], dtype=int)
     if len(ctrl_knots) == 0:
@@ -160,8 +202,9 @@ def interpolate_plan(plan: dict, dt: float = 0.001, hold_s: float = 0.0,
         query = np.concatenate([query, hold_t])
         q = np.concatenate([q, np.repeat(xs[-1:, :nq], m_hold, axis=0)])
         v = np.concatenate([v, np.zeros((m_hold, nv))])
+        a = np.concatenate([a, np.zeros((m_hold, nv))])
         u = np.concatenate([u, np.repeat(us[ctrl_knots[-1:]], m_hold, axis=0)])
         if K is not None:
             K = np.concatenate([K, np.repeat(K[-1:], m_hold, axis=0)])
     in_plan = np.arange(len(query)) < m_plan
-    return Reference(t=query, q=q, v=v, u=u, K=K, in_plan=in_plan, dt=float(dt))
+    return Reference(t=query, q=q, v=v, u=u, K=K, in_plan=in_plan, dt=float(dt), a=a)

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from .controllers import controller_kind, make_controller
-from .interpolation import interpolate_plan
+from .interpolation import contact_schedule, interpolate_plan
 from .mapping import StateMap
 from .mjcf import build_model, obstacle_contacts, sole_contact_forces
 
@@ -39,6 +39,33 @@ def torque_sign_flips(tau: np.ndarray, mask: np.ndarray, limits: np.ndarray,
     flips = (np.sign(tau[1:]) != np.sign(tau[:-1])) & big[1:] & big[:-1] & pairs[:, None]
     n = int(pairs.sum())
     return (flips.sum(axis=0) / n if n else np.zeros(tau.shape[1])), n
+
+
+PUSH_AT = ("hold", "double_support")
+
+
+def push_window(push: dict, reference, plan: dict) -> tuple:
+    """(start, end) time (s) of ``push`` on the reference's time grid.
+
+    ``at: hold``: ``delay_s`` after the end of the plan; ``at: double_support``: ``delay_s``
+    after the first planned touchdown that ends a single support (the walks' double support),
+    read from the plan's contact flags."""
+    at = str(push.get("at", "hold"))
+    delay, duration = float(push.get("delay_s", 0.0)), float(push["duration_s"])
+    if at == "hold":
+        start = float(reference.t[reference.in_plan][-1]) + delay
+    elif at == "double_support":
+        if "in_contact_left" not in plan:
+            raise ValueError("push.at = 'double_support': the plan has no contact flags")
+        flags = contact_schedule(plan, reference.t).sum(axis=1)
+        after_single = np.flatnonzero((flags[1:] == 2) & (flags[:-1] == 1))
+        if not len(after_single):
+            raise ValueError("push.at = 'double_support': the plan has no double support "
+                             "after a single support (no step)")
+        start = float(reference.t[after_single[0] + 1]) + delay
+    else:
+        raise ValueError(f"push.at = '{at}' is invalid: one of {list(PUSH_AT)}")
+    return start, start + duration
 
 
 def _obstacle_summary(mj, hits: list, t: np.ndarray, in_plan: np.ndarray) -> dict:
@@ -78,6 +105,11 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
     with a robot-box contact, plan + hold), ``in_plan_steps``, ``first_time_s`` (None: none),
     ``max_penetration_m``, steps per box (``boxes``) and the robot bodies that touched one.
     Without boxes the summary has no such key.
+
+    ``sim_cfg["push"]`` (optional, None: no push): a force of ``weight_fraction`` x the robot's
+    weight along ``direction`` (world frame, normalised) on the base body's centre of mass for
+    ``duration_s`` from :func:`push_window`; the summary then has ``push`` (``force_n``,
+    ``start_s``, ``end_s``, ``direction``, ``at``).
     """
     dt = float(sim_cfg.get("dt", 0.001))
     mj = build_model(robot, sim_cfg, boxes=boxes)
@@ -89,14 +121,27 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
     hold = float(sim_cfg.get("hold_s", 3.0))
     controls = str(sim_cfg.get("controls", "cubic"))
     reference = interpolate_plan(plan, dt=dt, hold_s=hold, controls=controls,
-                                 gains=controller_kind(controller_cfg) == "feedback")
-    controller = make_controller(robot, controller_cfg, reference)
+                                 gains=controller_kind(controller_cfg) == "feedback",
+                                 accelerations=str(controller_cfg.get("accelerations", "spline")))
+    controller = make_controller(robot, controller_cfg, reference, plan)
     controller.configure(model)
 
     xs0 = np.asarray(plan["xs"], float)[0]
     nq, nu = robot.model.nq, robot.nu
     data.qpos[:], data.qvel[:] = smap.to_mujoco(xs0[:nq], xs0[nq:])
     mujoco.mj_forward(model, data)
+
+    push = sim_cfg.get("push")
+    push_force, window = np.zeros(3), (np.inf, np.inf)
+    if push:
+        direction = np.asarray(push.get("direction", [0.0, 1.0, 0.0]), float)
+        if direction.shape != (3,) or not np.linalg.norm(direction) > 0:
+            raise ValueError(f"push.direction = {push.get('direction')}: a nonzero 3-vector")
+        direction = direction / np.linalg.norm(direction)
+        weight = robot.mass * float(np.linalg.norm(robot.model.gravity.linear))
+        push_force = float(push["weight_fraction"]) * weight * direction
+        window = push_window(push, reference, plan)
+    base_body = smap.root_body
 
     fall_cfg = sim_cfg.get("fall") or {}
     min_height = float(fall_cfg.get("min_base_height_fraction", 0.5)) * float(robot.q_nominal[2])
@@ -112,9 +157,14 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
     fallen_at = None
     next_report = progress
     wall0 = time.perf_counter()
+    controller_wall = 0.0
     for k in range(m):
         q, v = smap.to_pinocchio(data.qpos, data.qvel)
+        c0 = time.perf_counter()
         data.ctrl[:] = controller(k, q, v)
+        controller_wall += time.perf_counter() - c0
+        pushing = window[0] - 1e-9 <= reference.t[k] < window[1] - 1e-9
+        data.xfrc_applied[base_body, :3] = push_force if pushing else 0.0
         mujoco.mj_step(model, data)
         # mj_step evaluated the actuators at the state of step k: the torques applied over it
         out["q_sim"][k], out["v_sim"][k], out["tau"][k] = q[7:], v[6:], data.actuator_force
@@ -178,6 +228,7 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
                             "max_tilt_deg": float(np.rad2deg(max_tilt))},
         "real_time_factor": float(m * dt / wall) if wall > 0 else None,  # -> timing file
         "wall_time_s": float(wall),
+        "controller_us_per_step": 1e6 * controller_wall / m,  # -> timing file
         "sim_dt": dt,
         "integrator": str(sim_cfg.get("integrator", "implicitfast")),
         "duration_s": float(m * dt),
@@ -194,4 +245,10 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
     }
     if mj.box_geoms:
         summary["obstacle_contacts"] = _obstacle_summary(mj, hits, reference.t, in_plan)
+    if push:
+        summary["push"] = {"force_n": float(np.linalg.norm(push_force)),
+                           "weight_fraction": float(push["weight_fraction"]),
+                           "start_s": float(window[0]), "end_s": float(window[1]),
+                           "direction": direction.tolist(),
+                           "at": str(push.get("at", "hold"))}
     return arrays, summary
