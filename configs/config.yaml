@@ -3,8 +3,8 @@
 # description is not on this machine (RH5 without WBTO_RH5_DIR or ../shared/robots/rh5) are skipped.
 # Override on the command line, e.g. `snakemake --config robots='[talos]'`.
 robots: [talos, rh5]
-experiments: [walk_static, walk_dynamic, walk_dynamic_cop50, jump_vertical, jump_forward,
-              jump_obstacles]
+experiments: [walk_static, walk_dynamic, walk_dynamic_cop50, balance_one_leg, squats, jump_vertical,
+              jump_forward, jump_obstacles]
 solvers: [penalty, constrained]
 controllers: [pd, feedback, wbc]
 validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo

@@ -112,7 +112,8 @@ def test_bad_value_stops_snakemake_before_any_job(tmp_path):
 def test_default_configs_are_valid():
     result = validate_all(ROOT / "configs" / "config.yaml")
     assert set(result["experiments"]) == {"walk_static", "walk_dynamic", "walk_dynamic_cop50",
-                                           "jump_vertical", "jump_forward", "jump_obstacles"}
+                                           "balance_one_leg", "squats", "jump_vertical",
+                                           "jump_forward", "jump_obstacles"}
     assert set(result["solvers"]) == {"penalty", "constrained"}
     assert {"talos", "rh5"} <= set(result["robots"])
     for name in ("robots", "experiments", "solvers", "controllers"):

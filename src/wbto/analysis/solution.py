@@ -292,6 +292,34 @@ def walk_report(robot, desc: dict, arrays: dict, touchdown: list) -> dict:
             "touchdown_placement_error_max_m": max(errors) if errors else None}
 
 
+def squat_report(desc: dict, arrays: dict) -> dict:
+    """Per squat of a squat plan (``task.squats``): the CoM descent reached (m, nominal CoM
+    height minus the lowest CoM height of the squat phase), the CoM height offset at the end of
+    its hold (m) and the CoM's horizontal travel from the nominal CoM (m, largest over the
+    squat), from the saved CoM (``arrays["com"]``, (N+1, 3))."""
+    task = desc["task"]
+    com = np.asarray(arrays["com"], float)
+    c0 = np.asarray(task["com_nominal"], float)
+    out = []
+    for sq in task["squats"]:
+        first, n = int(sq["first_knot"]), int(sq["knots"])
+        part = com[first:first + n + 1]
+        down = com[first:first + int(sq["squat_knots"]) + 1]
+        out.append({"segment": sq["name"], "depth_m": float(c0[2] - down[:, 2].min()),
+                    "end_offset_m": float(part[-1, 2] - c0[2]),
+                    "horizontal_travel_m": float(np.linalg.norm(part[:, :2] - c0[:2],
+                                                                axis=1).max())})
+    return {"planned_depth_m": float(task["depth"]), "squats": out}
+
+
+SQUAT_DEPTH_RELATIVE_TOLERANCE = 0.15
+"""Squats: the CoM descent of every squat within 15 % of ``squat.depth``. The reference is
+piecewise linear (the thesis's), so its velocity jumps at the bottom and a CoM moved by finite
+forces rounds that corner: measured 90-91 % of 0.15 m on both robots (docs/validation.md)."""
+SQUAT_RETURN_TOLERANCE_M = 0.01
+"""Squats: the CoM back within 1 cm of its nominal height at the end of every hold."""
+
+
 APEX_RELATIVE_TOLERANCE = 0.20
 """Apex height of the soles: within 20 % of the requested ``jump.height``."""
 LANDING_TOLERANCE_M = 0.01
@@ -333,7 +361,10 @@ def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tupl
     :data:`FINAL_VELOCITY_TOLERANCE`). Walks (``task.kind == "walk"``): the apex of every
     step's swing sole (within :data:`APEX_RELATIVE_TOLERANCE` of ``walk.step_height``), every
     landing sole on the ground (:data:`WALK_TOUCHDOWN_HEIGHT_TOLERANCE_M`) and on its footstep
-    (:data:`WALK_PLACEMENT_TOLERANCE_M`), and the final rest. With obstacles
+    (:data:`WALK_PLACEMENT_TOLERANCE_M`), and the final rest. Squats (``task.kind ==
+    "squat"``, ``meta["squat"]`` of :func:`squat_report`): every squat's CoM descent (within
+    :data:`SQUAT_DEPTH_RELATIVE_TOLERANCE` of ``squat.depth``), the CoM back at its nominal height
+    after every hold (:data:`SQUAT_RETURN_TOLERANCE_M`) and the final rest. With obstacles
     (``meta["obstacle_clearance"]``): no foot or shank geometry inside a box. Each entry of ``task_errors``: ``measured``,
     ``requested``, ``tolerance``, ``unit``, ``ok``; a value that is missing or not finite is not
     ``ok``. ``task_achieved`` is true when every entry is ``ok``."""
@@ -390,12 +421,24 @@ def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tupl
         errors["footstep_position_error_m"] = _entry(
             place, 0.0, WALK_PLACEMENT_TOLERANCE_M,
             _within(place, 0.0, WALK_PLACEMENT_TOLERANCE_M), "m")
+    if task.get("kind") == "squat":
+        squats = (meta.get("squat") or {}).get("squats") or [None] * int(task["count"])
+        depth = float(task["depth"])
+        for i, sq in enumerate(squats):
+            reached = None if sq is None else sq["depth_m"]
+            errors[f"squat{i + 1}_depth_m"] = _entry(
+                reached, depth, SQUAT_DEPTH_RELATIVE_TOLERANCE * depth,
+                _within(reached, depth, SQUAT_DEPTH_RELATIVE_TOLERANCE * depth), "m")
+            back = None if sq is None else sq["end_offset_m"]
+            errors[f"squat{i + 1}_com_return_m"] = _entry(
+                back, 0.0, SQUAT_RETURN_TOLERANCE_M, _within(back, 0.0, SQUAT_RETURN_TOLERANCE_M),
+                "m")
     clearance = meta.get("obstacle_clearance")
     if clearance is not None:  # obstacles: no foot or shank inside a box at any knot
         d = clearance.get("min_distance_m")
         errors["obstacle_clearance_m"] = _entry(d, 0.0, None, clearance.get("passed") is True
                                                 and d is not None, "m (>= 0)")
-    if task.get("kind") in ("jump", "walk"):
+    if task.get("kind") in ("jump", "walk", "squat"):
         vmax = (meta.get("final_state") or {}).get("max_abs_velocity")
         errors["final_max_abs_velocity"] = _entry(
             vmax, 0.0, FINAL_VELOCITY_TOLERANCE,

@@ -472,6 +472,8 @@ REQUIRED_WEIGHTS = (
      ("foot_tracking", "posture", "torque", "terminal", "terminal_velocity", "touchdown_posture",
       "touchdown_placement")),
     (lambda e: e.get("motion") == "walk", ("rest_velocity", "rest_wrench")),
+    (lambda e: e.get("motion") == "squat", ("posture", "torque", "com", "terminal",
+                                             "terminal_velocity")),
     (lambda e: (e.get("walk") or {}).get("com_reference") == "stance", ("com",)),
     (lambda e: any("com" in p.get("tasks", []) for p in e.get("phases", [])), ("com",)),
     (lambda e: any("feet" in p.get("tasks", []) for p in e.get("phases", [])),
@@ -494,6 +496,9 @@ def _check_walk(exp: dict, file) -> None:
     """Timings of a walk are positive multiples of ``dt``; the feet alternate. (Whether the legs
     reach the footsteps depends on the robot: :func:`check_walk_reach`.)"""
     dt, walk = exp["dt"], exp["walk"]
+    if len(walk["footsteps"]) > 1 and "double_support" not in walk["timing"]:
+        _fail(file, "walk.timing.double_support", None,
+              "is needed with two footsteps or more (the double support between two steps)")
     knots = 0
     for key, seconds in walk["timing"].items():
         steps = seconds / dt
@@ -556,10 +561,22 @@ def _check_experiment(exp: dict, file) -> None:
         _fail(file, "phases", [p.get("name") for p in exp["phases"]],
               "a walk's phases are built from walk.footsteps and walk.timing (docs/walks.md): "
               "remove `phases`")
+    for motion in ("jump", "walk", "squat"):
+        if exp["motion"] == motion and motion not in exp:
+            _fail(file, motion, None, f"motion '{motion}' needs its `{motion}` block")
+    if exp["motion"] == "squat" and "phases" in exp:
+        _fail(file, "phases", [p.get("name") for p in exp["phases"]],
+              "a squat's phases are built from squat.timing: remove `phases`")
     if "phases" in exp:
         _check_phases(exp, file)
     if "walk" in exp:
         _check_walk(exp, file)
+    if "squat" in exp:
+        for key, seconds in exp["squat"]["timing"].items():
+            steps = seconds / exp["dt"]
+            if abs(steps - round(steps)) > 1e-6 or round(steps) < (2 if key == "squat" else 1):
+                _fail(file, f"squat.timing.{key}", seconds, f"must be a positive multiple of "
+                      f"dt = {exp['dt']} (s; the squat phase at least 2 knots)")
     _check_weights(exp, file)
     for block in ("posture_weights", "touchdown_weights", "terminal_weights"):
         for pattern in (exp.get(block) or {}).get("joint_overrides", {}):

@@ -13,7 +13,7 @@ import numpy as np
 from ..analysis.io import load_json, load_npz
 from ..analysis.solution import (final_state_report, jump_report, kinematics, limit_excess,
                                  stability_violation, stage_wrenches, task_achievement,
-                                 walk_report,
+                                 squat_report, walk_report,
                                  touchdown_report)
 from ..config import load_config
 from ..problems import build_problem, initial_guess
@@ -246,6 +246,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         meta["jump"] = jump_report(robot, desc, arrays, meta["touchdown"])
     if desc.get("task", {}).get("kind") == "walk":
         meta["walk"] = walk_report(robot, desc, arrays, meta["touchdown"])
+    if desc.get("task", {}).get("kind") == "squat":
+        meta["squat"] = squat_report(desc, arrays)
     if desc.get("sweep"):  # a sweep point (wbto.pipeline.sweep)
         meta["sweep"] = desc["sweep"]
     if getattr(result, "segments", None):  # a sequence (wbto.pipeline.sequence)

@@ -2,8 +2,11 @@
 
 A walk config (``configs/experiments/walk_*.yaml``, block ``walk``) lists its footsteps, each a
 displacement of one foot relative to that foot's previous placement, in the frame of that
-placement: ``{foot, forward, lateral, turn}`` (m, m, rad about the vertical). The timings
-(``walk.timing``, seconds, multiples of ``dt``) give the knots of each phase:
+placement: ``{foot, forward, lateral, turn}`` (m, m, rad about the vertical), optionally with
+``apex_offset: [forward, lateral]`` (m) moving the swing apex off the step's midpoint (one-leg
+balancing: a step of zero length whose foot rises outwards and comes back). The timings
+(``walk.timing``, seconds, multiples of ``dt``; ``double_support`` only with two steps or more)
+give the knots of each phase:
 
     initial (double support) | per step: single support (the other foot swings) + touchdown
     impulse + double support (between steps) | ... | final (double support) | standing
@@ -76,6 +79,7 @@ class GaitPhase:
     com: tuple | None = None
     tasks: tuple = ()
     step: int | None = None
+    apex_offset: np.ndarray | None = None  # (2,) world (x, y) offset of the swing apex
 
 
 def yaw_rotation(angle: float) -> np.ndarray:
@@ -95,6 +99,15 @@ def step_placement(M: pin.SE3, step: dict) -> pin.SE3:
     Rz = yaw_rotation(heading(M.rotation))
     shift = Rz @ np.array([float(step.get("forward", 0.0)), float(step.get("lateral", 0.0)), 0.0])
     return pin.SE3(yaw_rotation(float(step.get("turn", 0.0))) @ M.rotation, M.translation + shift)
+
+
+def apex_offset(start: pin.SE3, step: dict) -> np.ndarray:
+    """(2,) world (x, y) offset of the swing apex from the step's midpoint: the footstep's
+    ``apex_offset`` (forward, lateral) in the frame of the start placement's heading (0: none;
+    one-leg balancing lifts the foot outwards, e.g. (0, -0.05) for the right foot)."""
+    forward, lateral = (float(v) for v in step.get("apex_offset", (0.0, 0.0)))
+    Rz = yaw_rotation(heading(start.rotation))
+    return (Rz @ np.array([forward, lateral, 0.0]))[:2]
 
 
 def stance_frame(placements: dict) -> pin.SE3:
@@ -190,9 +203,14 @@ def gait_phases(robot: Robot, exp: dict) -> tuple:
     placements after each footstep (:func:`footstep_placements`)."""
     walk, dt = exp["walk"], float(exp["dt"])
     timing = walk["timing"]
-    n = {k: knots_of(timing[k], dt, f"timing.{k}") for k in TIMINGS}
     placements = footstep_placements(robot, walk)
     steps = walk["footsteps"]
+    needed = [k for k in TIMINGS if k != "double_support" or len(steps) > 1]
+    for k in needed:
+        if k not in timing:
+            raise GaitError(f"timing.{k}", None, "is needed" + (
+                " (the double support between two steps)" if k == "double_support" else ""))
+    n = {k: knots_of(timing[k], dt, f"timing.{k}") for k in needed}
     both = tuple(sorted(robot.feet))
     stance_com = walk.get("com_reference", "none") == "stance"
 
@@ -216,7 +234,8 @@ def gait_phases(robot: Robot, exp: dict) -> tuple:
         held = com_target(i)
         phases.append(GaitPhase(f"step{i + 1}_{foot}", n["single_support"], stance, swing=foot,
                                 swing_start=placements[i][foot], swing_end=placements[i + 1][foot],
-                                com=(held, held) if stance_com else None, step=i))
+                                com=(held, held) if stance_com else None, step=i,
+                                apex_offset=apex_offset(placements[i][foot], step)))
         phases.append(GaitPhase(f"touchdown{i + 1}_{foot}", 1, both, impulse=True, step=i))
         last = i == len(steps) - 1
         phases.append(GaitPhase("final" if last else f"double_support{i + 1}",
@@ -240,7 +259,7 @@ def placed_state(robot: Robot, frame: pin.SE3) -> np.ndarray:
 
 
 def swing_reference(start: pin.SE3, end: pin.SE3, height: float, s: float,
-                    profile: str = "linear") -> pin.SE3:
+                    profile: str = "linear", offset=None) -> pin.SE3:
     """Swing-sole placement at fraction ``s`` in [0, 1] of the step.
 
     ``linear`` (the thesis): the translation is piecewise linear from ``start`` through the apex
@@ -249,7 +268,9 @@ def swing_reference(start: pin.SE3, end: pin.SE3, height: float, s: float,
     linear profile, but the horizontal progress follows ``3 s^2 - 2 s^3`` (zero speed at
     lift-off and touchdown), so the sole comes down vertically and the touchdown impulse is
     normal to the ground. The rotation follows the geodesic on SO(3) with the horizontal
-    progress."""
+    progress. ``offset`` ((2,) world x, y, or None) moves the apex horizontally: added with the
+    height's tent profile ``1 - |2 s - 1|`` (``linear``) or with ``16 s^2 (1 - s)^2`` (``smooth``,
+    zero speed at both ends)."""
     if profile not in SWING_PROFILES:
         raise GaitError("swing_profile", profile, f"must be one of {list(SWING_PROFILES)}")
     a, b = start.translation, end.translation
@@ -262,6 +283,10 @@ def swing_reference(start: pin.SE3, end: pin.SE3, height: float, s: float,
         progress = s * s * (3.0 - 2.0 * s)
         p = a + (b - a) * progress
         p[2] = linear[2]
+    if offset is not None:
+        bump = 1.0 - abs(2.0 * s - 1.0) if profile == "linear" else 16.0 * s * s * (1.0 - s) ** 2
+        p = p.copy()
+        p[:2] += bump * np.asarray(offset, float)
     R = start.rotation @ pin.exp3(progress * pin.log3(start.rotation.T @ end.rotation))
     return pin.SE3(R, p)
 
@@ -314,7 +339,8 @@ def build_walk(robot: Robot, exp: dict) -> dict:
                 terms = [state_term("posture", x_ref, w_posture, weights["posture"]),
                          control_term(u_stand, weights["torque"])]
                 if ph.swing is not None:
-                    M = swing_reference(ph.swing_start, ph.swing_end, height, s, profile)
+                    M = swing_reference(ph.swing_start, ph.swing_end, height, s, profile,
+                                        ph.apex_offset)
                     terms.append(placement_term(f"foot_{ph.swing}", ph.swing,
                                                 robot.feet[ph.swing].frame, M,
                                                 weights["foot_tracking"]))
