@@ -57,6 +57,10 @@ EXPERIMENTS = list(CFG["experiments"])
 SOLVERS = list(CFG["solvers"])
 CONTROLLERS = list(CFG["controllers"])
 VALIDATION_SOLVER = config.get("validation_solver", SOLVERS[0])
+PUSH_STUDY = config.get("push_study")  # chapter 6 push bisection (None: none)
+PUSH_CONTROLLERS = (
+    list(PUSH_STUDY.get("controllers") or CONTROLLERS) if PUSH_STUDY else []
+)
 FIGURE_SOLVER = SOLVERS[0]  # figures without a solver suffix show this solver's solution
 FIG_CFG = config.get("figures", {})
 CHAPTER = {exp: f"chapter{cfg['chapter']}" for exp, cfg in CFG["experiments"].items()}

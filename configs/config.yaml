@@ -8,6 +8,16 @@ experiments: [walk_static, walk_dynamic, walk_dynamic_cop50, balance_one_leg, sq
 solvers: [penalty, constrained]
 controllers: [pd, feedback, wbc]
 validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo
+# Chapter 6: the largest push each controller survives (wbto.pipeline.push, docs/validation.md),
+# by bisection of the push's weight fraction in [0, upper] to `tolerance`: a push along
+# `direction` (world) on the base for `duration_s`, `delay_s` into the final hold (`hold`) and
+# after the first touchdown that ends a step (`double_support`: the walks and the balancing).
+# `controllers` (optional): the controllers studied (default: all). null: no push study.
+push_study:
+  push: {duration_s: 0.1, direction: [0, 1, 0], delay_s: 0.5}
+  at: [hold, double_support]
+  upper: 1.0
+  tolerance: 0.02
 # Chapter 5 system-limit study (wbto.pipeline.sweep, docs/sweeps.md): each value makes a sweep
 # point, the experiment with `key` set to it, e.g. data/solutions/rh5/jump_vertical@height=0.2/
 # {penalty,constrained}.json. `limits` are added with zero penalty weight: mode penalty solves

@@ -181,3 +181,23 @@ def test_bad_wbc_config_is_refused_naming_the_key(tmp_path, change, key):
     path.write_text(yaml.safe_dump(cfg))
     with pytest.raises(ConfigError, match=key):
         load_config(path, "controller")
+
+
+def test_push_study_stage_on_a_saved_jump(short_jump_plan):
+    from wbto.pipeline import push as push_stage
+    folder = short_jump_plan
+    study = {"push": {"duration_s": 0.1, "direction": [0, 1, 0], "delay_s": 0.3},
+             "at": ["hold", "double_support"], "upper": 1.0, "tolerance": 0.25}
+    result = push_stage.run(folder / "penalty.npz", folder / "penalty.json",
+                            CONFIGS / "robots/talos.yaml", CONFIGS / "controllers/wbc.yaml",
+                            folder / "push.json", study,
+                            sim_cfg_path=folder / "simulation.yaml",
+                            timing_json=folder / "push_timing.json")
+    hold = result["results"]["hold"]
+    assert hold["case"] in ("bracketed", "survives_upper")
+    assert hold["tries"][0] == {"weight_fraction": 0.0, "upright": True, "fallen_at_s": None}
+    assert hold["case"] != "bracketed" or hold["smallest_fallen"] - hold["largest_survived"] <= 0.25
+    assert result["results"]["double_support"]["case"] == "not_applicable"  # a jump, no step
+    import json
+    assert json.loads((folder / "push.json").read_text()) == result
+    assert "wall_s" in json.loads((folder / "push_timing.json").read_text())

@@ -20,3 +20,11 @@ figures:
   dpi: 150
 paths:
   configs: configs
+# the chapter-6 push study, reduced: the QP stabilizer only, in the hold, to 0.25 x the weight
+# (four simulations per plan instead of about eight per situation and controller)
+push_study:
+  push: {duration_s: 0.1, direction: [0, 1, 0], delay_s: 0.5}
+  at: [hold]
+  upper: 1.0
+  tolerance: 0.25
+  controllers: [wbc]

@@ -204,6 +204,14 @@ def chapter_targets(chapter):
             name=FIGURES_VALIDATION,
         )
         targets.append("thesis/generated/chapter6/validation_table.tex")
+        targets.append("thesis/generated/chapter6/difficulty_table.tex")
+        targets += expand(
+            "data/pushes/{robot}/{experiment}/{solver}/{controller}.json",
+            robot=ROBOTS,
+            experiment=EXPERIMENTS,
+            solver=VALIDATION_SOLVER,
+            controller=PUSH_CONTROLLERS,
+        )
     return targets
 
 

@@ -22,3 +22,29 @@ rule simulate:
     threads: 1
     script:
         "../scripts/simulate.py"
+
+
+rule push_study:
+    """Chapter 6: the largest push one controller survives on one plan (bisection, config.yaml
+    push_study; wbto.pipeline.push)."""
+    input:
+        npz="data/solutions/{robot}/{experiment}/{solver}.npz",
+        json="data/solutions/{robot}/{experiment}/{solver}.json",
+        robot=cfg_path("robots", "{robot}"),
+        controller=cfg_path("controllers", "{controller}"),
+        simulation=f"{CONFIGS}/simulation.yaml",
+        code=[*CODE_SIMULATE, "src/wbto/pipeline/push.py"],
+    output:
+        json="data/pushes/{robot}/{experiment}/{solver}/{controller}.json",
+    params:
+        study=PUSH_STUDY,
+        timing="logs/timings/push_study/{robot}/{experiment}/{solver}/{controller}.json",
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/push_study/{robot}/{experiment}/{solver}/{controller}.log",
+    benchmark:
+        "logs/benchmarks/push_study/{robot}/{experiment}/{solver}/{controller}.tsv"
+    threads: 1
+    script:
+        "../scripts/push_study.py"

@@ -340,3 +340,41 @@ rule table_limits_hard:
         "logs/benchmarks/tables/chapter5/limits_hard_table.tsv"
     script:
         "../scripts/tables/limits_hard_table.py"
+
+
+rule table_difficulty:
+    """Chapter 6: the difficulty of each motion (from the plans) and its execution per
+    controller (validation, largest survived push)."""
+    input:
+        problems=expand("data/problems/{robot}/{experiment}.json", robot=ROBOTS,
+                        experiment=EXPERIMENTS),
+        solutions=expand("data/solutions/{robot}/{experiment}/{solver}.{ext}", robot=ROBOTS,
+                         experiment=EXPERIMENTS, solver=VALIDATION_SOLVER, ext=["npz", "json"]),
+        validations=expand(
+            "data/validation/{robot}/{experiment}/{solver}/{controller}.json",
+            robot=ROBOTS, experiment=EXPERIMENTS, solver=VALIDATION_SOLVER,
+            controller=CONTROLLERS,
+        ),
+        pushes=expand(
+            "data/pushes/{robot}/{experiment}/{solver}/{controller}.json",
+            robot=ROBOTS, experiment=EXPERIMENTS, solver=VALIDATION_SOLVER,
+            controller=PUSH_CONTROLLERS,
+        ),
+        code=["workflow/scripts/tables/difficulty_table.py", *CODE_ANALYSIS],
+    output:
+        tex="thesis/generated/chapter6/difficulty_table.tex",
+        csv="thesis/generated/chapter6/difficulty_table.csv",
+    params:
+        robots=ROBOTS,
+        experiments=EXPERIMENTS,
+        solver=VALIDATION_SOLVER,
+        controllers=CONTROLLERS,
+        push_controllers=PUSH_CONTROLLERS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter6/difficulty_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter6/difficulty_table.tsv"
+    script:
+        "../scripts/tables/difficulty_table.py"

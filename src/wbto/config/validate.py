@@ -874,6 +874,10 @@ def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = N
                 _fail(sim, "dt", sim_dt, f"must be <= the knot step dt = {exp['dt']} of "
                       f"experiment {name}")
     out["sweeps"] = _check_sweeps(project, out["experiments"], cdir, file)
+    for i, name in enumerate((project.get("push_study") or {}).get("controllers") or []):
+        if name not in project["controllers"]:
+            _fail(file, f"push_study.controllers[{i}]", name, "must be one of controllers: "
+                  + (", ".join(project["controllers"]) or "none"))
     vs = project.get("validation_solver")
     if vs is not None and vs not in project["solvers"]:
         _fail(file, "validation_solver", vs, "must be one of solvers: " + ", ".join(project["solvers"]))

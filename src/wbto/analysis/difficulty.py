@@ -1,0 +1,64 @@
+"""How demanding a motion is (the thesis's difficulty table of its hardware chapter), from the
+saved data: the problem description (contacts, phases, impulses, steps) and the solution npz
+(CoM, soles, wrenches).
+
+Per motion: the surface contacts (fewest and most feet in contact at a running knot), the base
+motion (horizontal CoM travel from the first to the last knot and the vertical CoM range, m),
+the swing-foot motion (highest sole above the ground while the other foot or no foot is in
+contact, m; 0 when both feet stay down), the step sequence (footsteps of a walk, jumps of a
+sequence, squats), the impacts (impulse knots), the dynamic forces (peak summed vertical sole
+force over the weight, running knots) and the flight phases (count and total time, s).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def flight_phases(desc: dict) -> list:
+    """Phases of the description without contacts (not impulses)."""
+    return [p for p in desc["phases"] if not p["contacts"] and not p.get("impulse")]
+
+
+def step_sequence(desc: dict) -> tuple:
+    """(count, kind) of the motion's steps: footsteps (walk), jumps, squats, or (0, 'none')."""
+    task = desc.get("task") or {}
+    kind = task.get("kind")
+    if kind == "walk":
+        return len(task.get("footsteps") or []), "footsteps"
+    if kind == "jump":
+        return int(task.get("count", 1)), "jumps"
+    if kind == "squat":
+        return int(task.get("count", 1)), "squats"
+    return 0, "none"
+
+
+def motion_difficulty(desc: dict, arrays: dict, weight_n: float) -> dict:
+    """The characteristics of the module docstring; ``arrays``: the solution npz (``com``
+    (N+1, 3), ``foot_left``/``foot_right`` (N+1, 3), ``wrench_left``/``wrench_right`` (N, 6),
+    ``in_contact_left``/``in_contact_right`` (N,), ``knot_kind`` (N,), ``t`` (N+1,))."""
+    kinds = np.asarray(arrays["knot_kind"]).astype(str)
+    running = kinds != "impulse"
+    left = np.asarray(arrays["in_contact_left"], bool)
+    right = np.asarray(arrays["in_contact_right"], bool)
+    count = (left.astype(int) + right.astype(int))[running]
+    com = np.asarray(arrays["com"], float)
+    travel = float(np.linalg.norm(com[-1, :2] - com[0, :2]))
+    vertical = float(np.ptp(com[:, 2]))
+    swing = 0.0
+    for side, flags in (("left", left), ("right", right)):
+        lifted = ~flags & running
+        if lifted.any():
+            z = np.asarray(arrays[f"foot_{side}"], float)[:-1, 2]
+            swing = max(swing, float(z[lifted].max()))
+    fz = (np.asarray(arrays["wrench_left"], float)[:, 2]
+          + np.asarray(arrays["wrench_right"], float)[:, 2])[running]
+    flights = flight_phases(desc)
+    dt = float(desc["dt"])
+    steps, step_kind = step_sequence(desc)
+    return {"contacts_min": int(count.min()), "contacts_max": int(count.max()),
+            "com_travel_m": travel, "com_vertical_range_m": vertical,
+            "swing_height_m": swing, "steps": steps, "step_kind": step_kind,
+            "impacts": int((kinds == "impulse").sum()),
+            "peak_force_bw": float(fz.max() / weight_n) if len(fz) else 0.0,
+            "flight_phases": len(flights),
+            "flight_time_s": float(sum(p["knots"] for p in flights) * dt)}
