@@ -7,9 +7,12 @@
 #   initial: CoM over the left foot (240) | step1_right (480) | touchdown1_right |
 #   final: CoM back to the middle (240) | standing (10)
 # dt: the thesis gives knot counts only; 0.03 s as its static walk (choose), so the motion takes
-# 28.8 s. Weights, limits and the other settings as walk_static.yaml (the thesis: CoM tracking
-# x, y only 1e6, friction 1e2, joint limit penalty 1e1); the same deviations of wbto (standing
-# phase and terminal rest, torque box hard in both modes).
+# 28.8 s. Baumgarte gains (100, 35) (below). Weights, limits and the other settings as
+# walk_static.yaml (the thesis: CoM tracking x, y only 1e6, friction 1e2, joint limit penalty
+# 1e1); the same deviations of wbto (standing phase and terminal rest, torque box hard in both
+# modes). Measured: the penalty plans stretch the lifted leg's knee past its limit at the apex
+# (Talos leg_right_4_joint to -0.18 rad, RH5 LRKnee by 0.07 rad), and mode constrained, which
+# makes that limit hard, had not converged after 15 min on Talos (docs/validation.md).
 id: balance_one_leg
 chapter: 6
 motion: walk
@@ -26,7 +29,10 @@ walk:
     single_support: 14.40      # 480 knots: the right foot up and back
     final: 7.20                # 240 knots: CoM back to the middle
     standing: 0.30             # wbto: rest phase (10 knots)
-baumgarte: {alpha: 0.0, beta: 35.0}
+baumgarte: {alpha: 100.0, beta: 35.0}  # choose: a position gain, unlike the walks' (0, 35):
+                                       # with alpha 0 the stance sole drifts 1.4 mm (1 mm into
+                                       # the floor) during the 14.4 s single support (Talos),
+                                       # with 100: 0.05 mm
 restitution: 0.0
 applied_limits: [torque, joint_position, joint_velocity]
 stability: [friction]

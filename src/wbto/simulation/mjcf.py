@@ -90,8 +90,11 @@ def _mesh_is_loadable(path: Path) -> bool:
         return False
     tris = np.frombuffer(raw[84:], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)),
                                                    ("a", "<u2")]))
-    vertices = np.unique(tris["v"].reshape(-1, 3), axis=0)
-    return len(vertices) >= 4
+    vertices = tris["v"].reshape(-1, 3)
+    # four distinct vertices among the first 64 settle it; only then the full (slow) count
+    if len(np.unique(vertices[:64], axis=0)) >= 4:
+        return True
+    return len(np.unique(vertices, axis=0)) >= 4
 
 
 def prepare_urdf_text(urdf_path: Path, mesh_root: Path, meshes: bool = True) -> tuple:
@@ -416,19 +419,25 @@ def sole_contact_forces(mj: MujocoRobot, data: mujoco.MjData) -> dict:
     """World-frame contact force (3,) exerted by the floor on each sole ("left"/"right");
     contacts with obstacles are not counted (see :func:`obstacle_contacts`)."""
     out = {side: np.zeros(3) for side in mj.sole_geoms}
+    n = data.ncon
+    if not n:
+        return out
     by_geom = {gid: side for side, gid in mj.sole_geoms.items()}
+    # the contact fields as arrays (one Python object per contact is the slow part)
+    geom1, geom2 = data.contact.geom1[:n], data.contact.geom2[:n]
+    frames = data.contact.frame[:n]
     wrench = np.zeros(6)
-    for i in range(data.ncon):
-        con = data.contact[i]
-        side = by_geom.get(con.geom1, by_geom.get(con.geom2))
-        if side is None or mj.floor_geom not in (con.geom1, con.geom2):
+    for i in range(n):
+        g1, g2 = int(geom1[i]), int(geom2[i])
+        side = by_geom.get(g1, by_geom.get(g2))
+        if side is None or mj.floor_geom not in (g1, g2):
             continue
         mujoco.mj_contactForce(mj.model, data, i, wrench)
-        frame = np.asarray(con.frame).reshape(3, 3)  # rows: normal, tangent1, tangent2 (world)
+        frame = frames[i].reshape(3, 3)  # rows: normal, tangent1, tangent2 (world)
         # mj_contactForce: force in the contact frame whose normal points from geom1 to geom2;
         # a positive normal force pushes geom2 away from geom1
         force = frame.T @ wrench[:3]
-        out[side] += force if con.geom2 == mj.sole_geoms[side] else -force
+        out[side] += force if g2 == mj.sole_geoms[side] else -force
     return out
 
 
