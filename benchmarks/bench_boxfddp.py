@@ -42,16 +42,12 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_csqp import write_guess
+from bench_csqp import PEER_PYTHON, PEERS, PENALTY_CFG, THREAD_VARS, write_guess
 from machine_info import cpu_model, package_versions
 from timing import median_ms
 
 ROOT = Path(__file__).resolve().parents[1]
-PEERS = ROOT / "benchmarks" / "peers"
-PEER_PYTHON = PEERS / ".venv" / "bin" / "python"
 WORK = ROOT / "benchmarks" / "results" / "boxfddp"
-PENALTY_CFG = ROOT / "configs" / "solvers" / "penalty.yaml"
-THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 SWEEPS = ("calc", "calc_diff", "backward", "forward")
 FIELDS = (["robot", "experiment", "knots", "solver", "guess", "repeat", "status", "iterations",
            "solve_time_s", "ms_per_iteration", "cost", "stop"]

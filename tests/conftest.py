@@ -41,6 +41,20 @@ def config(kind: str, name: str) -> dict:
     return yaml.safe_load((ROOT / "configs" / kind / f"{name}.yaml").read_text())
 
 
+def one_experiment_project(tmp_path, exp):
+    """A configs/ folder with Talos and one experiment ``exp``; returns config.yaml."""
+    cfg = tmp_path / "configs"
+    for kind in ("robots", "experiments", "solvers"):
+        (cfg / kind).mkdir(parents=True, exist_ok=True)
+    (cfg / "robots/talos.yaml").write_text((ROOT / "configs/robots/talos.yaml").read_text())
+    (cfg / "solvers/penalty.yaml").write_text((ROOT / "configs/solvers/penalty.yaml").read_text())
+    (cfg / "experiments" / f"{exp['id']}.yaml").write_text(yaml.safe_dump(exp))
+    project = {"robots": ["talos"], "experiments": [exp["id"]], "solvers": ["penalty"],
+               "controllers": [], "paths": {"configs": str(cfg)}}
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(project))
+    return tmp_path / "config.yaml"
+
+
 @pytest.fixture(scope="session")
 def talos():
     return load_robot(config("robots", "talos"), "arms_free")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import ROOT, config
+from conftest import ROOT, config, one_experiment_project
 from wbto.config import ConfigError, validate_all
 from wbto.pipeline import generate, solve
 from wbto.problems.squat import SquatError, build_squat, com_profile
@@ -21,17 +21,6 @@ def talos_fixed():
     return load_robot(config("robots", "talos"), "fixed_arms")
 
 
-def _project(tmp_path, exp):
-    cfg = tmp_path / "configs"
-    for kind in ("robots", "experiments", "solvers"):
-        (cfg / kind).mkdir(parents=True, exist_ok=True)
-    (cfg / "robots/talos.yaml").write_text((ROOT / "configs/robots/talos.yaml").read_text())
-    (cfg / "solvers/penalty.yaml").write_text((ROOT / "configs/solvers/penalty.yaml").read_text())
-    (cfg / "experiments" / f"{exp['id']}.yaml").write_text(yaml.safe_dump(exp))
-    project = {"robots": ["talos"], "experiments": [exp["id"]], "solvers": ["penalty"],
-               "controllers": [], "paths": {"configs": str(cfg)}}
-    (tmp_path / "config.yaml").write_text(yaml.safe_dump(project))
-    return tmp_path / "config.yaml"
 
 
 def test_balance_phases_follow_the_thesis_knot_counts(talos_fixed):
@@ -76,7 +65,7 @@ def test_double_support_timing_is_needed_only_between_steps(talos_fixed, tmp_pat
     with pytest.raises(GaitError, match="timing.double_support"):
         gait_phases(talos_fixed, exp)
     with pytest.raises(ConfigError, match="walk.timing.double_support"):
-        validate_all(_project(tmp_path, exp))
+        validate_all(one_experiment_project(tmp_path, exp))
 
 
 def test_squat_description_is_three_problems_with_the_thesis_knots(talos_fixed):
@@ -107,14 +96,14 @@ def test_bad_squat_configs_name_the_key(talos_fixed, tmp_path, change, key):
         if key == "squat.depth":
             build_squat(talos_fixed, exp)
         else:
-            validate_all(_project(tmp_path, exp))
+            validate_all(one_experiment_project(tmp_path, exp))
 
 
 def test_squat_without_its_block_is_refused(tmp_path):
     exp = copy.deepcopy(config("experiments", "squats"))
     del exp["squat"]
     with pytest.raises(ConfigError, match="squat"):
-        validate_all(_project(tmp_path, exp))
+        validate_all(one_experiment_project(tmp_path, exp))
 
 
 def test_short_squat_solved_end_to_end_reaches_its_depth(tmp_path):

@@ -5,9 +5,8 @@ import copy
 import numpy as np
 import pinocchio as pin
 import pytest
-import yaml
 
-from conftest import ROOT, config
+from conftest import ROOT, config, one_experiment_project
 from wbto.config import ConfigError, validate_all
 from wbto.pipeline import generate
 from wbto.problems import build_problem
@@ -155,18 +154,6 @@ def test_gait_phases_reject_timing_off_the_grid(talos_free):
         gait_phases(talos_free, exp)
 
 
-def _project(tmp_path, exp):
-    """A configs/ folder with Talos and one walk experiment ``exp``; returns config.yaml."""
-    cfg = tmp_path / "configs"
-    for kind in ("robots", "experiments", "solvers"):
-        (cfg / kind).mkdir(parents=True)
-    (cfg / "robots/talos.yaml").write_text((ROOT / "configs/robots/talos.yaml").read_text())
-    (cfg / "solvers/penalty.yaml").write_text((ROOT / "configs/solvers/penalty.yaml").read_text())
-    (cfg / "experiments" / f"{exp['id']}.yaml").write_text(yaml.safe_dump(exp))
-    project = {"robots": ["talos"], "experiments": [exp["id"]], "solvers": ["penalty"],
-               "controllers": [], "paths": {"configs": str(cfg)}}
-    (tmp_path / "config.yaml").write_text(yaml.safe_dump(project))
-    return tmp_path / "config.yaml"
 
 
 @pytest.mark.parametrize("change, key, words", [
@@ -180,7 +167,7 @@ def test_config_validation_names_the_key(tmp_path, change, key, words):
     exp = copy.deepcopy(config("experiments", "walk_dynamic"))
     change(exp["walk"])
     with pytest.raises(ConfigError) as err:
-        validate_all(_project(tmp_path, exp))
+        validate_all(one_experiment_project(tmp_path, exp))
     text = str(err.value)
     assert key in text and words in text, text
 
@@ -189,7 +176,7 @@ def test_static_walk_needs_the_com_weight(tmp_path):
     exp = copy.deepcopy(config("experiments", "walk_static"))
     del exp["weights"]["com"]
     with pytest.raises(ConfigError, match="weights.com"):
-        validate_all(_project(tmp_path, exp))
+        validate_all(one_experiment_project(tmp_path, exp))
 
 
 def test_shipped_walk_configs_validate():

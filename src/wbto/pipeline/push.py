@@ -15,11 +15,9 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from wbto.config import load_config
 from wbto.provenance import provenance
-from wbto.simulation.interpolation import contact_schedule
+from wbto.simulation.interpolation import first_double_support_after_step
 from wbto.simulation.mjcf import scene_boxes
 from wbto.simulation.push import largest_push
 
@@ -27,15 +25,6 @@ from .io import atomic_write, portable_path, write_timing
 from .simulate import load_plan, plan_inputs
 
 SITUATIONS = ("hold", "double_support")
-
-
-def has_double_support_after_step(plan: dict) -> bool:
-    """True when the plan has a double support that follows a single support (a step)."""
-    if "in_contact_left" not in plan:
-        return False
-    t = np.asarray(plan["t"], float)
-    flags = contact_schedule(plan, t).sum(axis=1)
-    return bool(np.any((flags[1:] == 2) & (flags[:-1] == 1)))
 
 
 def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_json,
@@ -54,7 +43,8 @@ def run(solution_npz, solution_json, robot_cfg_path, controller_cfg_path, out_js
     for at in study["at"]:
         if at not in SITUATIONS:
             raise ValueError(f"push_study.at: '{at}' not in {list(SITUATIONS)}")
-        if at == "double_support" and not has_double_support_after_step(plan):
+        if at == "double_support" and ("in_contact_left" not in plan or
+                                       first_double_support_after_step(plan, plan["t"]) is None):
             results[at] = {"case": "not_applicable",
                            "reason": "the motion has no double support after a step"}
             continue

@@ -140,19 +140,30 @@ def knot_accelerations(t: np.ndarray, xs: np.ndarray, nq: int, kinds: list,
     return out
 
 
-def contact_schedule(plan: dict, times: np.ndarray) -> np.ndarray:
-    """(M, 2) bool: planned contact of the (left, right) foot at each sample time.
-
-    The flags of the running knot whose interval ``[t_i, t_i+1)`` holds the time (impulse
-    knots share the next knot's time and are skipped); after the last knot, the last flags.
-    """
+def running_knot_at(plan: dict, times: np.ndarray) -> np.ndarray:
+    """(M,) index of the running knot whose interval ``[t_i, t_i+1)`` holds each time (impulse
+    knots share the next knot's time and are skipped); after the last knot, the last one."""
     t = np.asarray(plan["t"], float)
     kinds = [str(k) for k in plan.get("knot_kind", ["contact"] * (len(t) - 1))]
     running = np.array([i for i, kind in enumerate(kinds) if kind != "impulse"], dtype=int)
-    flags = np.stack([np.asarray(plan["in_contact_left"], bool)[running],
-                      np.asarray(plan["in_contact_right"], bool)[running]], axis=1)
-    idx = np.searchsorted(t[running], np.asarray(times) + 1e-9, side="right") - 1
-    return flags[np.clip(idx, 0, len(running) - 1)]
+    idx = np.searchsorted(t[running], np.asarray(times) + TIME_EPS, side="right") - 1
+    return running[np.clip(idx, 0, len(running) - 1)]
+
+
+def contact_schedule(plan: dict, times: np.ndarray) -> np.ndarray:
+    """(M, 2) bool: planned contact of the (left, right) foot at each sample time (the flags of
+    :func:`running_knot_at`)."""
+    k = running_knot_at(plan, times)
+    return np.stack([np.asarray(plan["in_contact_left"], bool)[k],
+                     np.asarray(plan["in_contact_right"], bool)[k]], axis=1)
+
+
+def first_double_support_after_step(plan: dict, times: np.ndarray):
+    """Index into ``times`` of the first sample in double support that follows a sample in
+    single support (the touchdown that ends a step), or None (no step)."""
+    flags = contact_schedule(plan, times).sum(axis=1)
+    after_single = np.flatnonzero((flags[1:] == 2) & (flags[:-1] == 1))
+    return int(after_single[0]) + 1 if len(after_single) else None
 
 
 ACCELERATIONS = ("spline", "knots")

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from .controllers import controller_kind, make_controller
-from .interpolation import contact_schedule, interpolate_plan
+from .interpolation import first_double_support_after_step, interpolate_plan
 from .mapping import StateMap
 from .mjcf import build_model, obstacle_contacts, sole_contact_forces
 
@@ -57,12 +57,11 @@ def push_window(push: dict, reference, plan: dict) -> tuple:
     elif at == "double_support":
         if "in_contact_left" not in plan:
             raise ValueError("push.at = 'double_support': the plan has no contact flags")
-        flags = contact_schedule(plan, reference.t).sum(axis=1)
-        after_single = np.flatnonzero((flags[1:] == 2) & (flags[:-1] == 1))
-        if not len(after_single):
+        first = first_double_support_after_step(plan, reference.t)
+        if first is None:
             raise ValueError("push.at = 'double_support': the plan has no double support "
                              "after a single support (no step)")
-        start = float(reference.t[after_single[0] + 1]) + delay
+        start = float(reference.t[first]) + delay
     else:
         raise ValueError(f"push.at = '{at}' is invalid: one of {list(PUSH_AT)}")
     return start, start + duration

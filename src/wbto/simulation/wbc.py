@@ -46,7 +46,7 @@ import pinocchio as pin
 from wbto.solvers.qp_backend import proxqp
 
 from .controllers import Controller
-from .interpolation import contact_schedule
+from .interpolation import contact_schedule, running_knot_at
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 LOCAL = pin.ReferenceFrame.LOCAL
@@ -68,13 +68,9 @@ def _task(cfg: dict, name: str) -> tuple:
 
 def planned_wrenches(plan: dict, times: np.ndarray) -> np.ndarray:
     """(M, 2, 6) planned sole wrenches (sole frame) held over each running knot's interval."""
-    t = np.asarray(plan["t"], float)
-    kinds = [str(k) for k in plan.get("knot_kind", ["contact"] * (len(t) - 1))]
-    running = np.array([i for i, kind in enumerate(kinds) if kind != "impulse"], dtype=int)
-    w = np.stack([np.asarray(plan["wrench_left"], float)[running],
-                  np.asarray(plan["wrench_right"], float)[running]], axis=1)
-    idx = np.searchsorted(t[running], np.asarray(times) + 1e-9, side="right") - 1
-    return w[np.clip(idx, 0, len(running) - 1)]
+    k = running_knot_at(plan, times)
+    return np.stack([np.asarray(plan["wrench_left"], float)[k],
+                     np.asarray(plan["wrench_right"], float)[k]], axis=1)
 
 
 class WholeBodyQPController(Controller):
