@@ -215,3 +215,44 @@ def test_spline_reproduces_knots():
     assert not ref.in_plan[-1] and ref.in_plan[len(ref) - 11]
     zoh = interpolate_plan(plan, dt=0.001, controls="zoh")
     np.testing.assert_allclose(zoh.u[5], us[0])
+
+
+def test_base_rotation_matches_pinocchio():
+    """StateMap.base_rotation (closed form) = Pinocchio's rotation of the normalised quaternion,
+    also for a quaternion that is not of unit norm."""
+    rng = np.random.default_rng(3)
+    for scale in (1.0, 0.7, 1.3):
+        quat = pin.Quaternion(pin.SE3.Random().rotation).coeffs() * scale
+        q = np.concatenate([rng.normal(size=3), quat])
+        expected = pin.Quaternion(quat / np.linalg.norm(quat)).toRotationMatrix()
+        np.testing.assert_allclose(StateMap.base_rotation(q), expected, atol=1e-14)
+
+
+@pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
+def test_sole_force_sensors_match_contact_sum(cone):
+    """The contact sensors (floor -> sole, net force, world frame) read by sole_contact_forces
+    equal the per-contact sum of mj_contactForce (sole_contact_forces_reference) at every step
+    of an unactuated robot released in its nominal pose and pushed sideways (it collapses)."""
+    from wbto.simulation.mjcf import sole_contact_forces, sole_contact_forces_reference
+
+    robot, _ = robot_and_model("talos", "fixed_arms")
+    cfg = sim_cfg()
+    cfg["contact"] = dict(cfg["contact"], cone=cone)
+    mj = build_model(robot, cfg)
+    model, data = mj.model, mujoco.MjData(mj.model)
+    smap = StateMap(robot, model)
+    data.qpos[:] = smap.qpos(robot.q_nominal)
+    mujoco.mj_forward(model, data)
+    weight = robot.mass * 9.81
+    worst, touched, peak = 0.0, 0, 0.0
+    for k in range(400):
+        data.xfrc_applied[smap.root_body, :3] = [0.0, 0.1 * weight, 0.0] if k < 100 else 0.0
+        mujoco.mj_step(model, data)
+        fast, ref = sole_contact_forces(mj, data), sole_contact_forces_reference(mj, data)
+        assert set(fast) == set(ref) == {"left", "right"}
+        worst = max(worst, max(float(np.abs(fast[s] - ref[s]).max()) for s in fast))
+        touched += int(any(np.abs(ref[s]).sum() > 0 for s in ref))
+        peak = max(peak, float(sum(ref.values())[2]))
+    assert touched > 350  # (the first steps settle the soles onto the floor)
+    assert worst <= 1e-9 * weight
+    assert peak > 0.5 * weight  # the soles did carry the robot

@@ -10,9 +10,7 @@
 # 28.8 s. Baumgarte gains (100, 35) (below). Weights, limits and the other settings as
 # walk_static.yaml (the thesis: CoM tracking x, y only 1e6, friction 1e2, joint limit penalty
 # 1e1); the same deviations of wbto (standing phase and terminal rest, torque box hard in both
-# modes). Measured: the penalty plans stretch the lifted leg's knee past its limit at the apex
-# (Talos leg_right_4_joint to -0.18 rad, RH5 LRKnee by 0.07 rad), and mode constrained, which
-# makes that limit hard, had not converged after 15 min on Talos (docs/validation.md).
+# modes), and one more: torque regularisation 1e-3 instead of the thesis's 1e-1 (below).
 id: balance_one_leg
 chapter: 6
 motion: walk
@@ -41,7 +39,16 @@ weights:
   friction_penalty: 1.0e+2
   joint_limit_penalty: 1.0e+1
   posture: 1.0e+1
-  torque: 1.0e-1
+  torque: 1.0e-3           # choose (thesis 1e-1). With 1e-1, over the 14.4 s of single support
+                           # the torque term outweighs the posture term: measured (Talos, penalty)
+                           # the base rises 6 cm, the pelvis rolls 0.4 rad, torso_2 goes to -0.86
+                           # rad (limit -0.26) and the lifted knee to -0.18 rad (limit 0), and mode
+                           # constrained, with that knee limit hard (a straight, singular leg),
+                           # did not converge in 15 min. With 1e-3: no joint beyond its limits in
+                           # mode penalty (both robots), the lifted knee stays bent (0.56 rad),
+                           # the pelvis rolls 0.15 rad; constrained converges (Talos 71 it. /
+                           # 179 s, RH5 9 it. / 9 s). Posture 1e3 instead (the other choice) also
+                           # worked but tracks the CoM 4 mm worse (docs/validation.md)
   foot_tracking: 1.0e+6
   com: 1.0e+6                          # thesis: CoM tracking (x, y) 1e6
   touchdown_placement: 1.0e+8

@@ -205,13 +205,9 @@ def chapter_targets(chapter):
         )
         targets.append("thesis/generated/chapter6/validation_table.tex")
         targets.append("thesis/generated/chapter6/difficulty_table.tex")
-        targets += expand(
-            "data/pushes/{robot}/{experiment}/{solver}/{controller}.json",
-            robot=ROBOTS,
-            experiment=EXPERIMENTS,
-            solver=VALIDATION_SOLVER,
-            controller=PUSH_CONTROLLERS,
-        )
+        if PUSH_CONTROLLERS:  # the push study (config push_study) and its figure
+            targets.append("figures/chapter6/pushes.pdf")
+        targets.append("thesis/generated/chapter6/macros.tex")
     return targets
 
 

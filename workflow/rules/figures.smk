@@ -166,6 +166,34 @@ rule fig_base_motion:
         "../scripts/figures/base_motion.py"
 
 
+rule fig_pushes:
+    """Chapter 6: the largest lateral push each controller survives, per motion and robot."""
+    input:
+        pushes=expand(
+            "data/pushes/{robot}/{experiment}/{solver}/{controller}.json",
+            robot=ROBOTS,
+            experiment=EXPERIMENTS,
+            solver=VALIDATION_SOLVER,
+            controller=PUSH_CONTROLLERS,
+        ),
+        code=["workflow/scripts/figures/pushes.py", *CODE_ANALYSIS],
+    output:
+        pdf="figures/chapter6/pushes.pdf",
+        json="figures/chapter6/pushes.json",
+    params:
+        controllers=PUSH_CONTROLLERS,
+        situations=(PUSH_STUDY or {}).get("at", []),
+        dpi=FIG_CFG.get("dpi", 150),
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/figures/chapter6/pushes.log",
+    benchmark:
+        "logs/benchmarks/figures/chapter6/pushes.tsv"
+    script:
+        "../scripts/figures/pushes.py"
+
+
 rule fig_cop_modes:
     """Chapter 3: CoP of each foot against its CoP rectangle, penalty vs constrained."""
     input:

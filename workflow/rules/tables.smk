@@ -111,6 +111,40 @@ rule table_validation:
         "../scripts/tables/validation_table.py"
 
 
+rule macros_chapter6:
+    """Chapter 6: the validation numbers the thesis text quotes, as LaTeX macros (from the
+    validation and push-study JSONs)."""
+    input:
+        validations=expand(
+            "data/validation/{robot}/{experiment}/{solver}/{controller}.json",
+            robot=ROBOTS,
+            experiment=EXPERIMENTS,
+            solver=VALIDATION_SOLVER,
+            controller=CONTROLLERS,
+        ),
+        pushes=expand(
+            "data/pushes/{robot}/{experiment}/{solver}/{controller}.json",
+            robot=ROBOTS,
+            experiment=EXPERIMENTS,
+            solver=VALIDATION_SOLVER,
+            controller=PUSH_CONTROLLERS,
+        ),
+        code=["workflow/scripts/tables/chapter6_macros.py", *CODE_ANALYSIS],
+    output:
+        tex="thesis/generated/chapter6/macros.tex",
+        csv="thesis/generated/chapter6/macros.csv",
+    params:
+        controllers=CONTROLLERS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter6/macros.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter6/macros.tsv"
+    script:
+        "../scripts/tables/chapter6_macros.py"
+
+
 # the thesis's limit rule: a torque within LIMIT_AT_FRACTION of its limit for longer than
 # LIMIT_RESERVE_MS (ms, contiguous) is "satisfied with reserve concerns" (table_limits; the
 # chapter-5 text quotes both through macros_chapter5)

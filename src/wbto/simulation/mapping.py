@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-import pinocchio as pin
 
 from .mjcf import FREE_JOINT_NAME
 
@@ -47,8 +46,11 @@ class StateMap:
     @staticmethod
     def base_rotation(q: np.ndarray) -> np.ndarray:
         """(3, 3) world rotation of the base for a Pinocchio configuration."""
-        quat = np.asarray(q[3:7], float)
-        return pin.Quaternion(quat / np.linalg.norm(quat)).toRotationMatrix()
+        x, y, z, w = np.asarray(q[3:7], float).tolist()
+        s = 2.0 / (x * x + y * y + z * z + w * w)  # normalises the quaternion
+        return np.array([[1.0 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)],
+                         [s * (x * y + w * z), 1.0 - s * (x * x + z * z), s * (y * z - w * x)],
+                         [s * (x * z - w * y), s * (y * z + w * x), 1.0 - s * (x * x + y * y)]])
 
     def qpos(self, q: np.ndarray) -> np.ndarray:
         """MuJoCo ``qpos`` of a Pinocchio ``q``."""
@@ -77,11 +79,11 @@ class StateMap:
         out[7:] = qpos[self.qpos_adr]
         return out
 
-    def v(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """Pinocchio ``v`` of a MuJoCo ``(qpos, qvel)``."""
+    def v(self, qpos: np.ndarray, qvel: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
+        """Pinocchio ``v`` of a MuJoCo ``(qpos, qvel)`` (``q``: its Pinocchio ``q``, if known)."""
         qvel = np.asarray(qvel, float)
         out = np.zeros(self.nv)
-        out[:3] = self.base_rotation(self.q(qpos)).T @ qvel[:3]
+        out[:3] = self.base_rotation(self.q(qpos) if q is None else q).T @ qvel[:3]
         out[3:6] = qvel[3:6]
         out[6:] = qvel[self.qvel_adr]
         return out
@@ -90,7 +92,8 @@ class StateMap:
         return self.qpos(q), self.qvel(q, v)
 
     def to_pinocchio(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple:
-        return self.q(qpos), self.v(qpos, qvel)
+        q = self.q(qpos)
+        return q, self.v(qpos, qvel, q)
 
     def velocity_map(self, q: np.ndarray) -> np.ndarray:
         """(nv, nv) matrix ``A`` with ``qvel = A v``; forces map as ``tau_pin = A^T tau_mj``."""

@@ -30,6 +30,7 @@ from __future__ import annotations
 import re
 import sys
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import mujoco
@@ -46,6 +47,7 @@ OBSTACLE_PREFIX = "obstacle_"
 # geom collision bits: soles collide with the floor (and obstacles); leg geoms with obstacles only
 _SOLE_CONTYPE, _FLOOR_CONAFFINITY = 1, 1
 _LEG_CONTYPE = 2
+_NETFORCE = 3  # MuJoCo contact sensor reduction "netforce" (one world-frame net force)
 _OBSTACLE_CONAFFINITY = _SOLE_CONTYPE | _LEG_CONTYPE
 
 
@@ -62,6 +64,13 @@ class MujocoRobot:
     box_geoms: dict = field(default_factory=dict)  # obstacle name -> geom id (boxes only)
     #: "left"/"right" -> {"foot": geom ids, "shank": geom ids} (boxes only; see leg_geoms)
     leg_geoms: dict = field(default_factory=dict)
+
+    @cached_property
+    def sole_sensors(self) -> dict:
+        """"left"/"right" -> address in ``sensordata`` of the floor force on that sole (3,)."""
+        return {side: int(self.model.sensor_adr[mujoco.mj_name2id(
+            self.model, mujoco.mjtObj.mjOBJ_SENSOR, f"floor_force_{side}")])
+            for side in self.sole_geoms}
 
 
 # ------------------------------------------------------------------------------------------------
@@ -402,6 +411,14 @@ def build_model(robot, sim_cfg: dict | None = None, boxes=()) -> MujocoRobot:
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator}")
     spec.option.cone = getattr(mujoco.mjtCone, f"mjCONE_{str(contact.get('cone', 'elliptic')).upper()}")
     spec.option.impratio = float(contact.get("impratio", 1.0))
+    # the floor's force on each sole, summed over their contacts, world frame (MuJoCo's contact
+    # sensor: geom1 = floor, geom2 = sole, data force, reduce netforce, one slot), computed in
+    # mj_step / mj_forward for the state it starts from (sole_contact_forces reads it)
+    for side, name in sole_names.items():
+        spec.add_sensor(name=f"floor_force_{side}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=FLOOR_NAME,
+                        reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=name,
+                        intprm=[1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), _NETFORCE, 1])
 
     mj_model = spec.compile()
     return MujocoRobot(
@@ -416,24 +433,30 @@ def build_model(robot, sim_cfg: dict | None = None, boxes=()) -> MujocoRobot:
 
 
 def sole_contact_forces(mj: MujocoRobot, data: mujoco.MjData) -> dict:
-    """World-frame contact force (3,) exerted by the floor on each sole ("left"/"right");
-    contacts with obstacles are not counted (see :func:`obstacle_contacts`)."""
+    """World-frame contact force (3,) exerted by the floor on each sole ("left"/"right") at the
+    state of the last ``mj_step`` / ``mj_forward``; contacts with obstacles are not counted (see
+    :func:`obstacle_contacts`).
+
+    Read from the model's contact sensors (:func:`build_model`: floor -> sole, net force, world
+    frame), which MuJoCo computes inside the step; :func:`sole_contact_forces_reference` sums the
+    contacts one at a time (``mj_contactForce``), and a test checks that both agree."""
+    return {side: data.sensordata[adr:adr + 3].copy() for side, adr in mj.sole_sensors.items()}
+
+
+def sole_contact_forces_reference(mj: MujocoRobot, data: mujoco.MjData) -> dict:
+    """:func:`sole_contact_forces` one contact at a time through ``mj_contactForce`` (any cone):
+    the readable reference of the fast path."""
     out = {side: np.zeros(3) for side in mj.sole_geoms}
     n = data.ncon
-    if not n:
-        return out
     by_geom = {gid: side for side, gid in mj.sole_geoms.items()}
-    # the contact fields as arrays (one Python object per contact is the slow part)
-    geom1, geom2 = data.contact.geom1[:n], data.contact.geom2[:n]
-    frames = data.contact.frame[:n]
     wrench = np.zeros(6)
     for i in range(n):
-        g1, g2 = int(geom1[i]), int(geom2[i])
+        g1, g2 = int(data.contact.geom1[i]), int(data.contact.geom2[i])
         side = by_geom.get(g1, by_geom.get(g2))
         if side is None or mj.floor_geom not in (g1, g2):
             continue
         mujoco.mj_contactForce(mj.model, data, i, wrench)
-        frame = frames[i].reshape(3, 3)  # rows: normal, tangent1, tangent2 (world)
+        frame = data.contact.frame[i].reshape(3, 3)  # rows: normal, tangent1, tangent2 (world)
         # mj_contactForce: force in the contact frame whose normal points from geom1 to geom2;
         # a positive normal force pushes geom2 away from geom1
         force = frame.T @ wrench[:3]

@@ -1,6 +1,7 @@
 """Simulate a saved plan in MuJoCo with a tracking controller and measure the tracking."""
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -15,8 +16,9 @@ from .mjcf import build_model, obstacle_contacts, sole_contact_forces
 
 def _tilt(q: np.ndarray) -> float:
     """Angle (rad) between the base z axis and the world vertical."""
-    zz = StateMap.base_rotation(q)[2, 2]
-    return float(np.arccos(np.clip(zz, -1.0, 1.0)))
+    x, y, z, w = q[3:7].tolist()
+    zz = 1.0 - 2.0 * (x * x + y * y) / (x * x + y * y + z * z + w * w)  # R[2, 2]
+    return math.acos(min(1.0, max(-1.0, zz)))
 
 
 def flight_mask(force_left: np.ndarray, force_right: np.ndarray) -> np.ndarray:
@@ -150,6 +152,7 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
     m = len(reference)
     out = {key: np.zeros((m, nu)) for key in ("q_sim", "v_sim", "tau")}
     base_sim = np.zeros((m, 3))
+    quat_sim = np.zeros((m, 4))
     tilt = np.zeros(m)
     forces = {side: np.zeros((m, 3)) for side in mj.sole_geoms}
     hits = []
@@ -167,7 +170,7 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
         mujoco.mj_step(model, data)
         # mj_step evaluated the actuators at the state of step k: the torques applied over it
         out["q_sim"][k], out["v_sim"][k], out["tau"][k] = q[7:], v[6:], data.actuator_force
-        base_sim[k] = q[:3]
+        base_sim[k], quat_sim[k] = q[:3], q[3:7]
         tilt[k] = _tilt(q)
         # contacts of the state of step k (mj_step ran mj_forward on it)
         for side, f in sole_contact_forces(mj, data).items():
@@ -192,7 +195,8 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
     right = forces.get("right", np.zeros((m, 3)))
     arrays = {"t": reference.t, "q_ref": q_ref, "q_sim": out["q_sim"], "v_ref": v_ref,
               "v_sim": out["v_sim"], "tau": out["tau"], "base_ref": base_ref,
-              "base_sim": base_sim, "base_deviation": deviation, "tilt_deg": np.rad2deg(tilt),
+              "base_sim": base_sim, "base_quat_ref": reference.q[:, 3:7],
+              "base_quat_sim": quat_sim, "base_deviation": deviation, "tilt_deg": np.rad2deg(tilt),
               "contact_force_left": left, "contact_force_right": right,
               "in_plan": reference.in_plan}
     err = out["q_sim"] - q_ref

@@ -158,13 +158,6 @@ def boundary_values(boundary: dict) -> dict:
             "bisections": str(len(boundary.get("bisection") or []))}
 
 
-def define(lines, cells, robot, experiment, solver, table):
-    for key, value in table.items():
-        cells.append([robot, experiment, solver, key, value])
-        lines.append(f"\\expandafter\\def\\csname wbto@{robot}@{experiment}@{solver}@{key}"
-                     f"\\endcsname{{{value}}}")
-
-
 def rule_values(params) -> dict:
     """Settings that the text quotes: of the limit rule (params of ``table_limits``) and of the
     jump reports (:data:`wbto.analysis.solution.AT_TORQUE_LIMIT`)."""
@@ -183,18 +176,18 @@ def main(smk) -> None:
         meta = load_json(p)
         plans.append((robot, solver, meta))
         check = checks.get((robot, experiment, f"{solver}.json"), {})
-        define(lines, cells, robot, experiment, solver,
+        latex.define(lines, cells, robot, experiment, solver,
                {**values(meta, check), **sequence_values(meta, check)})
     for (robot, experiment, solver), table in sorted(sweep_summaries(plans).items()):
-        define(lines, cells, robot, experiment, solver, table)
+        latex.define(lines, cells, robot, experiment, solver, table)
     for path in smk.input.problems:
         p = Path(path)
-        define(lines, cells, p.parent.name, p.stem, "problem", problem_values(load_json(p)))
+        latex.define(lines, cells, p.parent.name, p.stem, "problem", problem_values(load_json(p)))
     for path in smk.input.get("boundaries", []):
         boundary = load_json(path)
-        define(lines, cells, boundary["robot"], boundary["experiment"], "boundary",
+        latex.define(lines, cells, boundary["robot"], boundary["experiment"], "boundary",
                boundary_values(boundary))
-    define(lines, cells, "all", "limits", "rule", rule_values(smk.params))
+    latex.define(lines, cells, "all", "limits", "rule", rule_values(smk.params))
     latex.write(smk.output.tex, "\n".join(lines))
     sidecar.write_csv(smk.output.csv, ["robot", "experiment", "solver", "key", "value"], cells)
 
