@@ -5,6 +5,7 @@
 #   make test        install with the test extra and run pytest
 #   make chapter3 | chapter4 | chapter5 | chapter6     one chapter's figures and tables
 #   make thesis      only the PDF (with what is built)
+#   make videos      MP4 of every MuJoCo validation (videos/; not part of `make`; needs EGL)
 #   make lint        snakemake --lint
 #   make check       CI figure checks (reduced CI profile; workflow/ci/check.sh --update after an
 #                    intended change of results)
@@ -33,7 +34,7 @@ INSTALLED := $(VENV)/.wbto-installed
 INSTALLED_TEST := $(VENV)/.wbto-installed-test
 
 .PHONY: all results thesis test check lint verify venv install latex constraints clean \
-        chapter3 chapter4 chapter5 chapter6
+        chapter3 chapter4 chapter5 chapter6 videos
 
 $(PYTHON):
 	@if command -v python3.11 >/dev/null 2>&1; then py=python3.11; \
@@ -88,7 +89,7 @@ all: $(INSTALLED) latex
 	  $(SNAKEMAKE) --cores $(CORES) results; \
 	fi
 
-results chapter3 chapter4 chapter6: $(INSTALLED)
+results chapter3 chapter4 chapter6 videos: $(INSTALLED)
 	@$(UNLOCK)
 	$(SNAKEMAKE) --cores $(CORES) $@
 
@@ -124,4 +125,4 @@ constraints: $(PYTHON)
 	$(PIP) freeze --exclude-editable | grep -iv '^wbto\b' > constraints.txt
 
 clean:
-	rm -rf figures thesis/generated thesis/build logs
+	rm -rf figures thesis/generated thesis/build logs videos

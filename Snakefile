@@ -4,6 +4,7 @@
 #   snakemake --cores 2                # everything, including the thesis PDF (needs latexmk)
 #   snakemake --cores 2 results        # every figure and table, no PDF
 #   snakemake --cores 2 chapter5       # one chapter's figures and tables
+#   snakemake --cores 2 videos         # MP4 of every MuJoCo validation (not part of all)
 #
 # The config is validated here, at parse time, so that a bad value stops the run before any
 # compute. Robots whose description is not on this machine (RH5) are skipped with one line.
@@ -93,6 +94,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/sweeps.smk"
 include: "workflow/rules/thesis.smk"
+include: "workflow/rules/videos.smk"  # `snakemake videos` (not part of all)
 
 
 localrules:

@@ -20,7 +20,9 @@ def library(*packages):
 CODE_GENERATE = library("robots", "problems", "config")
 CODE_SOLVE = library("robots", "problems", "dynamics", "residuals", "costs", "constraints",
                      "solvers", "pipeline")
-CODE_SIMULATE = library("robots", "simulation")
+# rendering (snapshot figures, videos) is not simulation: an edit to it re-runs no simulation
+CODE_RENDER = ["src/wbto/simulation/render.py", "src/wbto/simulation/video.py"]
+CODE_SIMULATE = [p for p in library("robots", "simulation") if p not in CODE_RENDER]
 
 
 def sweep_point(name):

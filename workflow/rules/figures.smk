@@ -229,7 +229,8 @@ rule fig_snapshots:
         json=solution("json"),
         robot=cfg_path("robots", "{robot}"),
         simulation=f"{CONFIGS}/simulation.yaml",
-        code=["workflow/scripts/figures/snapshots.py", *CODE_ANALYSIS, *CODE_SIMULATE],
+        code=["workflow/scripts/figures/snapshots.py", *CODE_ANALYSIS, *CODE_SIMULATE,
+              *CODE_RENDER],
     output:
         pdf="figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.pdf",
         json="figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.json",

@@ -20,7 +20,7 @@ from pathlib import Path
 import jsonschema
 import yaml
 
-KINDS = ("project", "robot", "experiment", "solver", "controller", "simulation")
+KINDS = ("project", "robot", "experiment", "solver", "controller", "simulation", "video")
 MAX_REPORTED = 10
 
 
@@ -106,6 +106,8 @@ def _allowed(error: jsonschema.ValidationError) -> str:
     if v in _COUNT_TEXT:
         noun = _COUNT_TEXT[v]
         return f"must have {noun[0]} {s} {noun[1]}{'s' if s != 1 else ''}"
+    if v == "multipleOf":
+        return f"must be a multiple of {s}"
     if v == "uniqueItems":
         return "must not repeat an item"
     if v == "pattern":

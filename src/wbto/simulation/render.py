@@ -28,6 +28,10 @@ imports ``mujoco`` before this module runs anyway. For the same reason :class:`m
 is not used (its backend is fixed when ``mujoco`` is first imported); :class:`SnapshotRenderer`
 does the same with ``MjvScene``/``MjrContext``/``mjr_render``/``mjr_readPixels``. When no
 context can be created, :class:`RenderUnavailable` says why and what to install, in one line.
+
+The videos of the validations (:mod:`.video`) use the same renderer: ``render(decorate=...)``
+adds geoms to the scene before it is drawn (the plan's ghost, force arrows; ``ghosts`` makes
+room for them) and ``overlays`` draws text over the image.
 """
 from __future__ import annotations
 
@@ -301,14 +305,16 @@ class SnapshotRenderer:
     context can be created; everything else works without GL. ``boxes``: obstacles drawn."""
 
     def __init__(self, robot, sim_cfg: dict | None = None, max_width: int = 1024,
-                 max_height: int = 1024, boxes=()):
+                 max_height: int = 1024, boxes=(), ghosts: int = 0):
         self.max_width, self.max_height = int(max_width), int(max_height)
         self.model = snapshot_model(robot, sim_cfg, self.max_width, self.max_height, boxes)
         self.data = mujoco.MjData(self.model)
         self.state_map = StateMap(robot, self.model)
         self.geoms = _robot_geoms(self.model)
         self._gl = self._context = None
-        self._scene = mujoco.MjvScene(self.model, maxgeom=max(1000, 2 * self.model.ngeom))
+        # ``ghosts``: room for that many more copies of the robot (``decorate`` of render)
+        self._scene = mujoco.MjvScene(
+            self.model, maxgeom=max(1000, 2 * self.model.ngeom) + int(ghosts) * self.model.ngeom)
         self._option = mujoco.MjvOption()
         self._option.geomgroup[SOLE_GROUP] = 0
         self._option.geomgroup[HIDDEN_GROUP] = 0
@@ -370,14 +376,28 @@ class SnapshotRenderer:
                              f"{self.max_width}x{self.max_height}")
         return camera
 
-    def render(self, q, camera: Camera) -> np.ndarray:
-        """(height, width, 3) uint8 image of configuration ``q``."""
+    @property
+    def option(self) -> mujoco.MjvOption:
+        """The visualisation options of the scene (sole boxes and hidden shapes off)."""
+        return self._option
+
+    def render(self, q, camera: Camera, decorate=None, overlays=()) -> np.ndarray:
+        """(height, width, 3) uint8 image of configuration ``q``.
+
+        ``decorate(scene)``, when given, adds geoms to the ``MjvScene`` of ``q`` before it is
+        drawn (a ghost robot, arrows: :mod:`.video`); ``overlays``: ``(mjtGridPos, text, text2)``
+        tuples drawn over the image by ``mjr_overlay``."""
         self.open()
         self.pose(q)
         rect = mujoco.MjrRect(0, 0, camera.width, camera.height)
         mujoco.mjv_updateScene(self.model, self.data, self._option, None, camera.mjv(),
                                mujoco.mjtCatBit.mjCAT_ALL.value, self._scene)
+        if decorate is not None:
+            decorate(self._scene)
         mujoco.mjr_render(rect, self._scene, self._context)
+        for gridpos, text, text2 in overlays:
+            mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, gridpos, rect, text, text2,
+                               self._context)
         image = np.empty((camera.height, camera.width, 3), dtype=np.uint8)
         mujoco.mjr_readPixels(image, None, rect, self._context)
         return np.flipud(image).copy()
