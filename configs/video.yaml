@@ -10,7 +10,9 @@ hold_shown_s: 1.0           # s of the final hold shown after the plan (the rest
 view:                       # size of each of the two views: the frame is 2 width x height
   width_px: 640             # even (H.264 4:2:0 needs even frame sizes)
   height_px: 480            # even
-  multisamples: 4           # anti-aliasing samples per pixel (0: off, a third faster, jagged)
+  multisamples: 0           # anti-aliasing samples per pixel. Measured per frame (Talos, 1280 x
+                            # 480, loaded machine, llvmpipe): 4 -> 1.91 s, 2 -> 1.80 s, 0 -> 0.96 s
+                            # (shadows off as well: 0.41 s, but no sense of height in the jumps)
 ghost:                      # the plan: reference joints q_ref, base_ref, base_quat_ref
   alpha: 0.3                # opacity of every ghost geom
   rgb: [0.35, 0.6, 1.0]     # colour of the ghost; null: the robot's own colours

@@ -201,3 +201,25 @@ def test_push_study_stage_on_a_saved_jump(short_jump_plan):
     import json
     assert json.loads((folder / "push.json").read_text()) == result
     assert "wall_s" in json.loads((folder / "push_timing.json").read_text())
+
+
+@pytest.mark.parametrize("name", ["pd", "feedback", "wbc"])
+def test_every_controller_on_the_short_jump_with_the_issue_push(short_jump_plan, name):
+    """Each controller of configs/controllers/ tracks the short jump (the feedback with the
+    solver's Riccati gains saved in the plan) and stays upright through a push of 0.1 x the
+    weight for 0.1 s along +y during the hold; the push is in the result."""
+    folder = short_jump_plan
+    sim = load(folder / "simulation.yaml")
+    sim["push"] = {"weight_fraction": 0.1, "duration_s": 0.1, "direction": [0, 1, 0],
+                   "at": "hold", "delay_s": 0.3}
+    (folder / f"push_{name}.yaml").write_text(yaml.safe_dump(sim))
+    out = simulate.run(folder / "penalty.npz", folder / "penalty.json",
+                       CONFIGS / "robots/talos.yaml", CONFIGS / "controllers" / f"{name}.yaml",
+                       folder / f"push_{name}.npz", folder / f"push_{name}.json",
+                       sim_cfg_path=folder / f"push_{name}.yaml")
+    assert out["controller"] == name and out["upright"], out["fallen_at_s"]
+    assert out["push"]["force_n"] > 0 and out["push"]["start_s"] >= out["plan_duration_s"]
+    arrays = np.load(folder / f"push_{name}.npz")
+    flight = ((arrays["contact_force_left"][:, 2] == 0) & (arrays["contact_force_right"][:, 2] == 0)
+              & arrays["in_plan"])
+    assert flight.sum() > 50  # the jump left the floor in MuJoCo
