@@ -14,6 +14,18 @@ from __future__ import annotations
 import numpy as np
 
 
+def survived_push(study: dict | None, at: str) -> tuple:
+    """(largest survived push as a fraction of the weight, case) of the situation ``at``
+    (``hold``, ``double_support``) of a push-study JSON (data/pushes/...): (None, None) when it
+    was not studied, (None, "not_applicable"), (0.0, "falls_unpushed"), else
+    (``largest_survived``, "bracketed" or "survives_upper")."""
+    result = ((study or {}).get("results") or {}).get(at) or {}
+    case = result.get("case")
+    if case in (None, "not_applicable"):
+        return None, case
+    return (0.0 if case == "falls_unpushed" else result.get("largest_survived")), case
+
+
 def flight_phases(desc: dict) -> list:
     """Phases of the description without contacts (not impulses)."""
     return [p for p in desc["phases"] if not p["contacts"] and not p.get("impulse")]

@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from wbto.analysis import plotting, sidecar
+from wbto.analysis.difficulty import survived_push
 from wbto.analysis.io import load_json, log_of, logged
 
 
@@ -25,14 +26,14 @@ def collect(paths) -> dict:
     return runs
 
 
-def bar_value(result: dict):
+def bar_value(study: dict, at: str):
     """(height, marker) of one situation: the survived fraction and how the bisection ended."""
-    case = result.get("case")
+    value, case = survived_push(study, at)
     if case == "not_applicable":
         return None, "n/a"
     if case == "falls_unpushed":
         return 0.0, "falls"
-    return float(result.get("largest_survived") or 0.0), case
+    return float(value or 0.0), case
 
 
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
@@ -55,7 +56,7 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
                 meta = by_controller.get(name)
                 if meta is None:
                     continue
-                height, marker = bar_value((meta.get("results") or {}).get(at, {}))
+                height, marker = bar_value(meta, at)
                 data.setdefault(f"{key[0]}/{key[1]}", {}).setdefault(at, {})[name] = {
                     "largest_survived": height, "case": marker}
                 if height is None:

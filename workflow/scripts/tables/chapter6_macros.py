@@ -16,6 +16,7 @@ from pathlib import Path
 from statistics import median
 
 from wbto.analysis import latex, sidecar
+from wbto.analysis.difficulty import survived_push
 from wbto.analysis.io import load_json, log_of, logged
 
 
@@ -34,19 +35,13 @@ def distinct(values) -> str:
     return f"{values.pop():g}" if len(values) == 1 else "--"
 
 
-def push_of(meta: dict, at: str):
-    """The largest survived push (fraction of the weight) of one situation; None when the
-    situation does not apply or was not studied; 0 when the robot falls unpushed."""
-    result = (meta.get("results") or {}).get(at) or {}
-    if result.get("case") in (None, "not_applicable"):
-        return None
-    return 0.0 if result["case"] == "falls_unpushed" else result.get("largest_survived")
-
-
-def push_text(value, result: dict) -> str:
+def push_text(study: dict, at: str) -> str:
+    """The largest survived push of one situation ('--': not applicable or not studied; a '+'
+    when the robot survived the largest push tried)."""
+    value, case = survived_push(study, at)
     if value is None:
         return "--"
-    return fixed(value, 2) + ("+" if result.get("case") == "survives_upper" else "")
+    return fixed(value, 2) + ("+" if case == "survives_upper" else "")
 
 
 def run_values(meta: dict, push: dict | None) -> dict:
@@ -56,8 +51,7 @@ def run_values(meta: dict, push: dict | None) -> dict:
            "rmse": fixed(plan_rmse(meta), 3), "driftmm": fixed(
                1e3 * meta["final_base_drift_m"] if meta.get("upright") else None, 1)}
     for at in ("hold", "double_support"):
-        result = ((push or {}).get("results") or {}).get(at) or {}
-        out[f"push{at.replace('_', '')}"] = push_text(push_of(push or {}, at), result)
+        out[f"push{at.replace('_', '')}"] = push_text(push, at)
     return out
 
 
@@ -66,7 +60,7 @@ def controller_values(runs: list) -> dict:
     upright = [m for m, _ in runs if m.get("upright")]
     rmse = [plan_rmse(m) for m, _ in runs if plan_rmse(m) is not None]
     drift = [m["final_base_drift_m"] for m in upright if m.get("final_base_drift_m") is not None]
-    pushes = [push_of(p, "hold") for _, p in runs if p is not None]
+    pushes = [survived_push(p, "hold")[0] for _, p in runs if p is not None]
     pushes = [v for v in pushes if v is not None]
     return {"runs": str(len(runs)), "upright": str(len(upright)),
             "fallen": str(len(runs) - len(upright)),
@@ -102,7 +96,7 @@ def main(smk) -> None:
         "fallheightpercent": distinct(settings["height"]),
         "falltiltdeg": distinct(settings["tilt"]),
         "runs": str(len(smk.input.validations))})
-    study = [m for m in pushes.values()]
+    study = list(pushes.values())
     first = [(m.get("results") or {}).get(at, {}).get("push") or {}
              for m in study for at in ("hold", "double_support")]
     latex.define(lines, cells, "all", "pushes", "settings", {

@@ -8,20 +8,17 @@ motions with steps during a double support, as fractions of the weight). No run 
 
 
 from wbto.analysis import latex, sidecar
-from wbto.analysis.difficulty import motion_difficulty
+from wbto.analysis.difficulty import motion_difficulty, survived_push
 from wbto.analysis.io import load_json, load_npz, log_of, logged
 
 
 def push_text(study: dict, at: str) -> str:
-    res = (study.get("results") or {}).get(at) or {}
-    case = res.get("case")
-    if case is None or case == "not_applicable":
+    value, case = survived_push(study, at)
+    if value is None:
         return ""
     if case == "falls_unpushed":
         return "0"
-    if case == "survives_upper":
-        return "$\\geq$" + latex.num(res["largest_survived"], 2)
-    return latex.num(res["largest_survived"], 2)
+    return ("$\\geq$" if case == "survives_upper" else "") + latex.num(value, 2)
 
 
 def result_text(validation: dict, study: dict | None) -> str:
