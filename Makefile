@@ -6,6 +6,8 @@
 #   make chapter3 | chapter4 | chapter5 | chapter6     one chapter's figures and tables
 #   make thesis      only the PDF (with what is built)
 #   make videos      MP4 of every MuJoCo validation (videos/; not part of `make`; needs EGL)
+#   make report      build what is missing, then the HTML report (snakemake --report) of every
+#                    figure and table, run times and provenance: report/report.html
 #   make lint        snakemake --lint
 #   make check       CI figure checks (reduced CI profile; workflow/ci/check.sh --update after an
 #                    intended change of results)
@@ -13,6 +15,11 @@
 #                    what to rebuild
 # An interrupted `make` is resumed by the next `make` (--rerun-incomplete, stale lock removed).
 #   make constraints regenerate constraints.txt from the current .venv
+#   make install-slurm  install with the slurm extra (snakemake-executor-plugin-slurm): run on a
+#                    cluster with --workflow-profile workflow/profiles/slurm (README "On a cluster")
+#   make slurm-test  run part of the pipeline on a one-node SLURM of this machine (as root;
+#                    installs SLURM, munge, slurmdbd, MariaDB if missing) and check it against
+#                    a local run (workflow/slurm/slurm_test.sh)
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
 .DEFAULT_GOAL := all
@@ -32,9 +39,10 @@ TEX_PACKAGES := latexmk texlive-latex-base texlive-latex-recommended poppler-uti
 EGL_PACKAGES := libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri
 INSTALLED := $(VENV)/.wbto-installed
 INSTALLED_TEST := $(VENV)/.wbto-installed-test
+INSTALLED_SLURM := $(VENV)/.wbto-installed-slurm
 
 .PHONY: all results thesis test check lint verify venv install latex constraints clean \
-        chapter3 chapter4 chapter5 chapter6 videos
+        chapter3 chapter4 chapter5 chapter6 videos report install-slurm slurm-test
 
 $(PYTHON):
 	@if command -v python3.11 >/dev/null 2>&1; then py=python3.11; \
@@ -53,7 +61,13 @@ $(INSTALLED_TEST): $(INSTALLED)
 	$(PIP) install --quiet -c constraints.txt -e '.[test]'
 	@touch $@
 
+$(INSTALLED_SLURM): $(INSTALLED)
+	$(PIP) install --quiet -c constraints.txt -e '.[slurm]'
+	@touch $@
+
 install: $(INSTALLED)
+
+install-slurm: $(INSTALLED_SLURM)
 
 # TeX Live for the PDF (and pdftoppm for the figure checks): installed only when missing and
 # we are root.
@@ -106,6 +120,14 @@ thesis: $(INSTALLED) latex
 	@$(UNLOCK)
 	$(SNAKEMAKE) --cores $(CORES) thesis
 
+# the HTML report: what it shows is built first (rule report_assets, workflow/rules/report.smk)
+REPORT ?= report/report.html
+report: $(INSTALLED) latex
+	@$(UNLOCK)
+	$(SNAKEMAKE) --cores $(CORES) report_assets
+	$(SNAKEMAKE_BIN) --cores 1 --report $(REPORT) report_assets
+	@echo "wbto: report written to $(REPORT)"
+
 test: $(INSTALLED_TEST)
 	$(VENV)/bin/pytest -q
 
@@ -118,6 +140,11 @@ lint: $(INSTALLED)
 check: $(INSTALLED) latex
 	workflow/ci/check.sh
 
+# SLURM: the workflow through the executor plugin on a one-node cluster of this machine (state
+# in build/slurm/), checked against a local run (sacct, byte-identical outputs, a failing job)
+slurm-test: $(INSTALLED_SLURM)
+	workflow/slurm/slurm_test.sh
+
 verify: $(INSTALLED)
 	$(PYTHON) -m wbto.pipeline.verify
 
@@ -125,4 +152,4 @@ constraints: $(PYTHON)
 	$(PIP) freeze --exclude-editable | grep -iv '^wbto\b' > constraints.txt
 
 clean:
-	rm -rf figures thesis/generated thesis/build logs videos
+	rm -rf figures thesis/generated thesis/build logs videos report

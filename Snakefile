@@ -36,6 +36,9 @@ except ConfigError as error:
 configfile: PROJECT_CFG
 
 
+report: "workflow/report/workflow.rst"
+
+
 try:
     CFG = validate_all(PROJECT_CFG, config=config)
 except ConfigError as error:
@@ -95,6 +98,7 @@ include: "workflow/rules/tables.smk"
 include: "workflow/rules/sweeps.smk"
 include: "workflow/rules/thesis.smk"
 include: "workflow/rules/videos.smk"  # `snakemake videos` (not part of all)
+include: "workflow/rules/report.smk"  # `make report` (not part of all)
 
 
 localrules:
@@ -104,6 +108,7 @@ localrules:
     chapter4,
     chapter5,
     chapter6,
+    report_assets,
 
 
 rule all:

@@ -48,3 +48,9 @@ figures:
   dpi: 150
 paths:                           # relative to the project root
   configs: configs               # robots/, experiments/, solvers/, controllers/, simulation.yaml
+# `wbto robot check CONFIG` (wbto.robots.check): a robot config is refused when a sole of its
+# nominal posture is not flat on the ground (height above sole_height m, or its z axis more than
+# sole_tilt rad from the vertical) or when the nominal CoM lies less than com_margin m inside
+# the support polygon (the convex hull of both sole rectangles). Measured tilts: Talos's SRDF
+# half_sitting 1.7e-3 rad, RH5's thesis posture 1.0e-5 rad, G1's solved posture < 1e-15 rad.
+robot_check: {sole_height: 1.0e-6, sole_tilt: 5.0e-3, com_margin: 0.0}

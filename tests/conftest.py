@@ -1,9 +1,16 @@
 """Shared fixtures: robots and problem descriptions from the project's own configs."""
-import copy
+import os
+
+# One BLAS thread, as every workflow job has it (Snakefile), set before numpy is imported: the
+# constrained solves differ bit-wise with OpenBLAS's default thread count (measured: the
+# certified-infeasible jump of tests/test_infeasibility_jump.py ends `diverged` with 2 threads),
+# and the solves in new processes (solve_in_new_process) inherit it.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import copy  # noqa: E402
 import hashlib
 import importlib.util
 import json
-import os
 import pickle
 import subprocess
 import sys

@@ -177,7 +177,7 @@ def test_pair_feasible_and_certified_infeasible(pair):
     table = load_script("workflow/scripts/tables/limits_hard_table.py", "wbto_hard_pair")
     assert table.point_result(pair[1.0], 1e-6)["feasible"]
     cell = table.verdict_cell(table.point_result(pair[0.1], 1e-6))
-    assert cell.startswith("infeasible: smallest violation") and "joint\\_velocity" in cell
+    assert cell.startswith("infeasible: smallest violation") and "joint_velocity" in cell
 
 
 # ------------------------------------------- the stage (boundary.run) with a fake solve stage

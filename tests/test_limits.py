@@ -161,17 +161,19 @@ def test_table_cells_of_three_points(table, tmp_path):
     plans = [("talos", sweep("jump_vertical", "jump.height", 0.2), *held),
              ("talos", sweep("jump_forward", "jump.length", 0.3), *failed),
              ("talos", sweep("jump_vertical", "jump.height", 0.05), *ok)]
-    rows = table.limit_rows(plans, reserve_ms=50.0, at_limit_fraction=0.99)
-    assert [r[1] for r in rows] == ["vertical, $h = 0.05$\\,m", "vertical, $h = 0.20$\\,m",
-                                    "forward, $l = 0.30$\\,m"]
-    assert rows[0][2:5] == ["$\\checkmark$"] * 3
-    assert rows[1][2:5] == ["1 joint", "2 joints", "($\\checkmark$)"]
-    assert rows[2][2:5] == ["$\\checkmark$$^\\dagger$", "1 joint$^\\dagger$",
-                            "$\\checkmark$$^\\dagger$"]
-    assert rows[0][5] == "converged, task met" and rows[2][5].endswith("$^\\dagger$")
-    assert "NOT met" in rows[2][5]
-    tex = table.limits_table(rows)
+    rows, uncounted = table.limit_rows(plans, reserve_ms=50.0, at_limit_fraction=0.99)
+    assert [r[1] for r in rows] == ["vertical, $h = 0.05$ m", "vertical, $h = 0.20$ m",
+                                    "forward, $l = 0.30$ m"]
+    assert rows[0][2:5] == ["satisfied"] * 3
+    assert rows[1][2:5] == [1, 2, "reserve"]
+    assert rows[2][2:5] == ["satisfied", 1, "satisfied"] and uncounted == [2]
+    assert rows[0][5] == "converged, task met" and "NOT met" in rows[2][5]
+    tex = table.limits_table(table.tables.frame(rows, table.HEADER), uncounted)
     assert "\\label{tab:jump:limits}" in tex and tex.count("\\\\") == len(rows) + 1
+    assert "vertical, $h = 0.05$ m & $\\checkmark$ & $\\checkmark$ & $\\checkmark$ &" in tex
+    assert "& 1 joint & 2 joints & ($\\checkmark$) &" in tex
+    assert ("& $\\checkmark$$^\\dagger$ & 1 joint$^\\dagger$ & $\\checkmark$$^\\dagger$ & "
+            "max. iter., task NOT met$^\\dagger$") in tex
     # the sweep block parsed from the folder name when the JSON has none
     parsed = limits.sweep_of({}, tmp_path / "jump_forward@length=0.3" / "penalty.json")
     assert parsed == {"point": "jump_forward@length=0.3", "experiment": "jump_forward",
@@ -205,15 +207,18 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
     plans.append(("rh5", sweep(0.25), meta("max_iterations", True, 0.3, "inconclusive", 0.2),
                   None))
     rows, largest = hard_table.hard_rows(plans, 1e-6)
-    assert [r[4] for r in rows][0] == "feasible"
-    assert rows[1][4] == "undecided (converged)"            # converged but 2e-6 > 1e-6
+    assert [r[5] for r in rows][0] == "feasible"
+    assert rows[1][5] == "undecided (converged)"            # converged but 2e-6 > 1e-6
     # no certificate: undecided with the status and the minimum-violation solve's outcome
-    assert rows[2][4] == "undecided (max\\_iterations; minimum-violation solve inconclusive, 0.2)"
-    assert rows[3][4].startswith("infeasible: smallest violation 0.12")
-    assert "joint\\_velocity" in rows[3][3]
+    assert rows[2][5] == "undecided (max_iterations; minimum-violation solve inconclusive, 0.2)"
+    assert rows[3][5].startswith("infeasible: smallest violation 0.12")
+    assert rows[3][3:5] == [0.4, "joint_velocity"]
+    tex = hard_table.hard_table(hard_table.tables.frame(rows, hard_table.HEADER), 1e-6)
+    assert "& 0.4 & joint\\_velocity & infeasible: smallest violation 0.12 \\\\" in tex
+    assert "& 0.3 & joint\\_velocity & undecided (max\\_iterations;" in tex
     assert largest == {("rh5", "jump_vertical"): 0.05}
     tail = hard_table.largest_rows(largest, plans)
-    assert tail[0][-1] == "0.05\\,m (grid)"
+    assert tail[0][-1] == "0.05 m (grid)"
     # with the boundary JSON: the bisected value and its bracket, the bisection rows
     b = {"robot": "rh5", "experiment": "jump_vertical", "key": "jump.height",
          "case": "bracketed", "case_text": "feasible at 0.05, infeasible at 0.2",
@@ -224,11 +229,11 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
                         "smallest_violation": 0.5, "violated_kinds": ["joint_velocity"],
                         "largest_violation": 0.9, "worst_kind": "joint_velocity"}]}
     tail = hard_table.largest_rows(largest, plans, [b])
-    assert tail[0][-1].startswith("0.069\\,m (bisected to 0.005\\,m")
+    assert tail[0][-1].startswith("0.069 m (bisected to 0.005 m")
     assert "feasible 0.069, infeasible 0.073; grid 0.05--0.20" in tail[0][-1]
     brow, = hard_table.boundary_rows([b])
-    assert brow[1] == "vertical, $h = 0.12$\\,m (bisection)"
-    assert brow[4] == "infeasible: smallest violation 0.5 (joint\\_velocity)"
+    assert brow[1] == "vertical, $h = 0.12$ m (bisection)"
+    assert brow[5] == "infeasible: smallest violation 0.5 (joint_velocity)"
     for case, cell in (("above_grid", "above the grid"), ("below_grid", "below the grid")):
         c = dict(b, case=case, largest_feasible=0.3 if case == "above_grid" else None,
                  smallest_infeasible=0.01)

@@ -99,7 +99,7 @@ def test_configs_validate():
     bad = copy.deepcopy(cfg)
     bad["rotor_inertia"] = {"source": "urdf"}
     with pytest.raises(ConfigError, match=r"rotor_inertia.source = 'urdf' is invalid: must be "
-                                          r"one of srdf, none"):
+                                          r"one of srdf, config, none"):
         check(bad, "robot", "rh5.yaml")
     bad = copy.deepcopy(cfg)
     bad["rotor_inertia"] = {"source": "srdf"}  # RH5 has no srdf key

@@ -113,4 +113,4 @@ def test_hard_table_marks_screened_points():
     rows, _ = table.hard_rows([("talos", sweep(plain), plain, None),
                                ("talos", sweep(screened_meta), screened_meta, None)], 1e-6)
     assert not rows[0][1].endswith("(screened)") and rows[1][1].endswith("(screened)")
-    assert "Screened" in table.hard_table(rows, 1e-6)
+    assert "Screened" in table.hard_table(table.tables.frame(rows, table.HEADER), 1e-6)

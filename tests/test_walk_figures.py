@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 JOINTS = ["leg_left_1_joint", "leg_left_2_joint", "leg_right_1_joint", "torso_1_joint",
           "arm_left_1_joint"]
 SOLE = {"length": 0.2, "width": 0.1}
+TALOS_GROUPS = {"left leg": "leg_left_.*", "right leg": "leg_right_.*", "torso": "torso_.*"}
 
 
 def load_script(name):
@@ -92,7 +93,7 @@ def test_task_space(tmp_path):
 def test_joint_kinematics(tmp_path):
     script = load_script("joint_kinematics")
     script.main(smk(write_solution(tmp_path), tmp_path, "joint_kinematics",
-                    joints=script.DEFAULT_JOINTS, groups=script.DEFAULT_GROUPS))
+                    joints="torso_.*|leg_.*", groups=TALOS_GROUPS))
     numbers = json.loads((tmp_path / "joint_kinematics.json").read_text())
     assert numbers["figure"] == "joint_kinematics" and numbers["plan"]["ok"] is False
     assert numbers["groups"] == {"left leg": JOINTS[:2], "right leg": [JOINTS[2]],

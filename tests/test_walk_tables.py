@@ -90,16 +90,23 @@ def arrays():
             "in_contact_right": np.ones(5, bool), "in_contact_left": np.ones(5, bool)}
 
 
-def test_gait_rows_cells_and_merged_modes(gait):
+def test_gait_rows_cells_and_merged_modes(gait, tmp_path):
     same = {("rh5", "walk_dynamic", "penalty"): solution(),
             ("rh5", "walk_dynamic", "constrained"): solution(warm=True)}
     rows = gait.gait_rows(same, ["rh5"], ["walk_dynamic"], ["penalty", "constrained"])
     assert len(rows) == 1 and len(rows[0]) == len(gait.HEADER)
     row = rows[0]
-    assert row[:3] == ["\\texttt{walk\\_dynamic}", "rh5", "both"]
-    assert row[3] == "0.400 / 0.400" and row[4] == "0.044 / 0.043"
-    assert row[5:11] == ["2.70", "1.65", "4.35", "0.091", "0.071", "1.21"]
+    assert row[:3] == ["walk_dynamic", "rh5", "both"]  # raw: pandas escapes the table
+    assert row[3] == (0.4, 0.40025) and row[4] == (0.044, 0.0434)
+    assert row[5:11] == [2.7, 1.65, 4.35, 0.09139, 0.07054, 1.2093]
     assert row[11] == "penalty: converged, task met; constrained: converged, task met"
+    df = gait.gait_frame(rows)
+    tex = gait.gait_table(df)
+    assert "\\texttt{walk\\_dynamic} & rh5 & both & 0.400 / 0.400 & 0.044 / 0.043 & 2.70 & " \
+        "1.65 & 4.35 & 0.091 & 0.071 & 1.21 &" in tex
+    gait.tables.write_csv(tmp_path / "g.csv", df)
+    cells = (tmp_path / "g.csv").read_text().splitlines()[1].split(",")
+    assert cells[:5] == ["walk_dynamic", "rh5", "both", "0.4 / 0.40025", "0.044 / 0.0434"]
 
 
 def test_gait_rows_show_a_failed_solve(gait):
@@ -107,28 +114,29 @@ def test_gait_rows_show_a_failed_solve(gait):
             ("talos", "walk_dynamic", "constrained"): solution("diverged", False, length=0.39)}
     rows = gait.gait_rows(sols, ["talos", "rh5"], ["walk_dynamic"], ["penalty", "constrained"])
     assert [r[2] for r in rows] == ["penalty", "constrained"]  # rh5 not built: no row
-    assert rows[1][3] == "0.390 / 0.400"
+    assert rows[1][3] == (0.39, 0.40025)
     assert rows[1][-1] == "diverged, task NOT met (status)"
-    tex = gait.gait_table(rows)
+    tex = gait.gait_table(gait.gait_frame(rows))
     assert "\\label{tab:walk:gait}" in tex and tex.count("\\\\") == len(rows) + 1
+    assert "0.390 / 0.400" in tex
 
 
 def test_constraint_rows_from_the_configs(constraints):
     exps = [exp_config(w) for w in WALKS]
     rows = {r[0]: r[1:] for r in constraints.constraint_rows(exps, {"talos": 0.7, "rh5": 0.7})}
     assert all(len(v) == 3 for v in rows.values())
-    assert rows["CoP rectangle"][:2] == ["--", "100\\,\\% of the sole: pen.\\ $10^{2}$ / hard"]
-    assert rows["CoP rectangle"][2].startswith("50\\,\\% of the sole")
+    assert rows["CoP rectangle"][:2] == ["--", "100 % of the sole: pen. $10^{2}$ / hard"]
+    assert rows["CoP rectangle"][2].startswith("50 % of the sole")
     exps[2] = dict(exps[2], cop_fraction=0.5, impulse_cop_fraction=1.0)
     rows = {r[0]: r[1:] for r in constraints.constraint_rows(exps, {"talos": 0.7})}
-    assert rows["CoP rectangle"][2] == ("50\\,\\% of the sole (impulses: 100\\,\\%): "
-                                        "pen.\\ $10^{2}$ / hard")
-    assert rows["friction pyramid ($\\mu = 0.7$)"] == ["pen.\\ $10^{2}$ / hard"] * 3
-    assert rows["joint velocity limits"] == ["pen.\\ $10^{1}$ / hard"] * 3
+    assert rows["CoP rectangle"][2] == ("50 % of the sole (impulses: 100 %): "
+                                        "pen. $10^{2}$ / hard")
+    assert rows["friction pyramid ($\\mu = 0.7$)"] == ["pen. $10^{2}$ / hard"] * 3
+    assert rows["joint velocity limits"] == ["pen. $10^{1}$ / hard"] * 3
     assert rows["torque limits"] == ["hard box (both)"] * 3
     assert rows["CoM reference"][0].startswith("over the stance sole")
     assert rows["CoM reference"][1:] == ["none", "none"]
-    assert rows["touchdown placement"] == ["pen.\\ $10^{8}$ / equality"] * 3
+    assert rows["touchdown placement"] == ["pen. $10^{8}$ / equality"] * 3
     assert rows["footsteps (forward, m)"] == ["right 0.10, left 0.10"] + \
         ["right 0.40, left 0.40"] * 2
     assert rows["model reduction"] == ["fixed arms", "arms free", "arms free"]
@@ -140,13 +148,15 @@ def test_measured_violations(constraints):
     rows = constraints.measured_rows(sols, ["rh5"], ["walk_static"], ["penalty", "constrained"])
     assert len(rows) == 2 and all(len(r) == len(constraints.MEASURED_HEADER) for r in rows)
     cop, dist, fric, q, qd, tau, td, vel = rows[0][4:]
-    assert (cop, dist) == ("--", "--")  # not applied by the walk
-    assert (fric, q, qd, tau) == ("0.17", "0.0726", "0", "0")
-    assert td == "0.027" and vel == "$7.30 \\times 10^{-4}$"
-    assert rows[1][3] == "max.\\ iter., task NOT met"
-    assert rows[1][5] == "0.0115"  # CoP distance in mm
-    tex = constraints.constraints_table(["walk_static"], [["a", "b"]], rows)
+    assert (cop, dist) == (None, None)  # not applied by the walk
+    assert (fric, q, qd, tau) == (0.17, 0.0726, 0.0, 0.0)
+    assert td == pytest.approx(0.027) and vel == 7.3e-4
+    assert rows[1][3] == "max. iter., task NOT met"
+    assert rows[1][5] == pytest.approx(0.0115)  # CoP distance in mm
+    tex = constraints.constraints_table(constraints.frames(["walk_static"], [["a", "b"]], rows))
     assert "\\label{tab:walk:constraints}" in tex and "\\label{tab:walk:violations}" in tex
+    assert "& -- & -- & 0.17 & 0.0726 & 0 & 0 & 0.027 & $7.30 \\times 10^{-4}$ \\\\" in tex
+    assert "max. iter., task NOT met & 0.0204 & 0.0115 &" in tex
 
 
 def test_macro_names(chapter4):

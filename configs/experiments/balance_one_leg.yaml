@@ -61,7 +61,7 @@ posture_weights:
   base_position: 0.0
   base_orientation: 10.0
   joint_position: 0.01
-  joint_overrides: {"torso_.*|Body.*": 10.0}
+  group_overrides: {torso: 10.0}
   base_velocity: 10.0
   joint_velocity: 10.0
 touchdown_weights:

@@ -12,7 +12,11 @@
 # - the torque box of the other jumps stays applied (the thesis: no limits in this motion):
 #   MuJoCo clips the torques at the limits, so a plan beyond them could not be tracked; the
 #   limit study reads the torque reserve (time at the limit) instead of an excess;
-# - each jump ends at rest (`standing`, terminal rest), so that the next one starts standing.
+# - each jump ends at rest (`standing`, terminal rest), so that the next one starts standing;
+# - the joint position limits are applied too (the thesis: torques only): without them the plans
+#   leave the joint range (Talos torso_2_joint 0.35 rad below its lower limit through each
+#   take-off and flight, RH5 LLKnee 0.59 rad past straight in the third take-off), which MuJoCo
+#   enforces, and both sequences fell with every controller (docs/validation.md).
 id: jump_obstacles
 chapter: 5
 motion: jump
@@ -34,12 +38,13 @@ phases:              # in order; `contacts`: feet in contact; `impulse`: touchdo
   - {name: standing, duration: 0.30, contacts: [left, right], tasks: [com, feet, joint_posture, rest]}
 baumgarte: {alpha: 0.0, beta: 100.0}   # thesis (grid search): position gain 0, velocity gain 100
 restitution: 0.0
-applied_limits: [torque]               # thesis: torques only in the jumps (hard box on u)
+applied_limits: [torque, joint_position]   # thesis: torques only; wbto adds the joint range (above)
 stability: [cop, friction]             # penalised in mode `penalty`, hard in mode `constrained`
-cop_fraction: 1.0                      # CoP rectangle = the whole 0.20 x 0.08 m (RH5) sole
+cop_fraction: 0.9                      # wbto: CoP rectangle = 90 % of the sole (thesis 1.0), the wbc cop_margin
 min_normal_force: 0.0                  # (N) unilaterality f_z >= this
 weights:                               # Crocoddyl weights: w * 0.5 |W r|^2 (thesis values)
   friction_penalty: 1.0e+2             # friction pyramid, 4 facets (mu of the robot config)
+  joint_limit_penalty: 1.0e+6          # wbto: quadratic barrier on the joint position range
   cop_penalty: 1.0e+3                  # CoP rectangle
   posture: 1.0e+1                      # state regularisation towards the nominal state
   torque: 1.0e-1                       # control regularisation
@@ -57,7 +62,7 @@ posture_weights:                       # activation weights of the posture resid
   base_position: 0.0
   base_orientation: 10.0
   joint_position: 0.01
-  joint_overrides: {"torso_.*|Body.*": 50.0}   # torso joints (Talos torso_*, RH5 Body*)
+  group_overrides: {torso: 50.0}   # the robot config's joint_groups.torso
   base_velocity: 10.0
   joint_velocity: 10.0
 touchdown_weights:                     # activation weights at the impulse knot (thesis)

@@ -50,7 +50,7 @@ posture_weights:                       # activation weights of the posture resid
   base_position: 0.0
   base_orientation: 10.0
   joint_position: 0.01
-  joint_overrides: {"torso_.*|Body.*": 50.0}   # torso joints (Talos torso_*, RH5 Body*)
+  group_overrides: {torso: 50.0}   # the robot config's joint_groups.torso
   base_velocity: 10.0
   joint_velocity: 10.0
 touchdown_weights:                     # activation weights at the impulse knot (thesis)

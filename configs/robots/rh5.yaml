@@ -54,6 +54,10 @@ joint_limits:
   LRKnee:       {position: [-0.026, 1.43],          velocity: 4.642,  torque: 325}
   LRAnkleRoll:  {position: [-0.99483767, 0.99483767], velocity: 6,    torque: 200}
   LRAnklePitch: {position: [-0.89884456, 0.78539816], velocity: 6,    torque: 200}
+joint_groups:                       # named joint sets (regex): the experiments' group_overrides
+  left leg: "LL.*"                  # and the columns of the walks' joint_kinematics figure
+  right leg: "LR.*"
+  torso: "Body.*"
 reductions:
   fixed_arms: [BodyPitch, BodyRoll, BodyYaw, LLHip1, LLHip2, LLHip3, LLKnee, LLAnkleRoll,
                LLAnklePitch, LRHip1, LRHip2, LRHip3, LRKnee, LRAnkleRoll, LRAnklePitch]

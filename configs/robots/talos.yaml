@@ -13,6 +13,10 @@ sole: {length: 0.20, width: 0.10}   # choose: rectangle of each sole (m), centre
 friction_coefficient: 0.7           # choose
 rotor_inertia: {source: srdf}       # <rotor_params> of the SRDF (rotor inertia 1e-5 kg m^2, gear
                                     # ratio 100 per joint): armature = inertia x ratio^2 = 0.1 kg m^2
+joint_groups:                       # named joint sets (regex): the experiments' group_overrides
+  left leg: "leg_left_.*"           # and the columns of the walks' joint_kinematics figure
+  right leg: "leg_right_.*"
+  torso: "torso_.*"
 reductions:                         # joints kept free; all others are locked at the nominal posture
   fixed_arms: [leg_left_1_joint, leg_left_2_joint, leg_left_3_joint, leg_left_4_joint,
                leg_left_5_joint, leg_left_6_joint, leg_right_1_joint, leg_right_2_joint,

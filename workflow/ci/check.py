@@ -19,7 +19,9 @@ this machine (everything; thesis checked again). Then:
    ``tests/baselines/`` by RMS (``matplotlib.testing.compare.compare_images``); a failure leaves
    ``*-failed-diff.png`` in ``build/ci/png/``;
 4. thesis: no undefined reference, no missing file, no skipped figure/table beyond the allowed
-   ones, at most ``overfull_budget`` overfull boxes; with and without RH5.
+   ones, at most ``overfull_budget`` overfull boxes; with and without RH5;
+5. report: ``make report`` on the build (``build/ci/report.html``) holds every figure PDF,
+   every table page, the run-time and provenance pages and the thesis PDF.
 
 The report is printed and written to ``build/ci/report.json``.
 """
@@ -418,6 +420,35 @@ def snakemake(work: Path, rh5: str, cores: int, log: Path) -> float:
     return elapsed
 
 
+def check_report(work: Path, rh5: str, cores: int, out: Path) -> tuple:
+    """`make report` on the CI build: the report pages, then snakemake --report. Every figure
+    PDF of the build, every table page, the run-time and provenance pages and the thesis PDF
+    must be in it. Returns (failures, summary)."""
+    env = dict(os.environ, WBTO_RH5_DIR=rh5, OPENBLAS_NUM_THREADS="1",
+               PYTHONPATH=str(work / "src") + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    exe = Path(sys.executable).with_name("snakemake")
+    base = [str(exe if exe.exists() else "snakemake"), "--configfile", PROFILE]
+    html = out / "report.html"
+    log = out / "report.log"
+    with open(log, "w") as f:
+        for cmd in (base + ["--cores", str(cores), "--rerun-incomplete", "report_assets"],
+                    base + ["--cores", "1", "--report", str(html), "report_assets"]):
+            if subprocess.run(cmd, cwd=work, env=env, stdout=f, stderr=subprocess.STDOUT).returncode:
+                return [f"report: `{' '.join(cmd[1:])}` failed (see {log})"], {}
+    added = re.findall(r"^Adding (\S+) \(", log.read_text(), flags=re.M)
+    expected = ([p.name for p in (work / "figures").rglob("*.pdf")]
+                + [p.name for p in (work / "report" / "tables").rglob("*.html")]
+                + ["runtimes.html", "provenance.html"]
+                + (["thesis.pdf"] if shutil.which("latexmk") else []))
+    missing = sorted(set(expected) - set(added))
+    counts = {"added": len(added), "expected": len(expected), "bytes": html.stat().st_size}
+    failures = []
+    if missing or len(added) != len(expected):
+        failures.append(f"report: {len(added)} items in {html}, {len(expected)} expected; "
+                        f"missing {missing[:10]}")
+    return failures, counts
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--update", action="store_true",
@@ -453,6 +484,11 @@ def main(argv=None) -> int:
             print("wbto check: RH5 is not on this machine (WBTO_RH5_DIR, ../shared/robots/rh5):"
                   " its plans, numbers and images are not checked", file=sys.stderr)
     skip = () if rh5 else ("rh5",)
+    if not args.no_build:
+        start_report = time.monotonic()
+        report_failures, report["report"] = check_report(work, rh5 or NO_RH5, args.cores, out)
+        failures += report_failures
+        report["timings_s"]["report"] = round(time.monotonic() - start_report, 1)
 
     sys.path.insert(0, str(work / "src"))
     plan_failures, plans = check_plans(work, cfg.get("plans") or {}, skip)

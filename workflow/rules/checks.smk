@@ -14,6 +14,9 @@ rule check_physics:
         "logs/check_physics/{robot}/{experiment}/{solver}.log",
     benchmark:
         "logs/benchmarks/check_physics/{robot}/{experiment}/{solver}.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=10,  # min (largest run: 4 s)
+        mem_mb=1000,  # MB (peak RSS: 195 MB)
     threads: 1
     script:
         "../scripts/check_physics.py"

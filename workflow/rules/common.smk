@@ -1,3 +1,4 @@
+import shutil
 from pathlib import Path
 
 # Helpers shared by the rules: config paths and the target lists of each chapter.
@@ -240,3 +241,33 @@ def validations(ext):
         )
 
     return inner
+
+
+def report_tables():
+    """HTML pages of every table and macro CSV of the chapter targets."""
+    return [
+        t.replace("thesis/generated/", "report/tables/").replace(".tex", ".html")
+        for chapter in (3, 4, 5, 6)
+        for t in chapter_targets(chapter)
+        if t.startswith("thesis/generated/") and t.endswith(".tex")
+    ]
+
+
+def latexmk_available():
+    """Whether the thesis PDF can be built here (latexmk on PATH)."""
+    return shutil.which("latexmk") is not None
+
+
+def benchmark_rules():
+    """{rule: regular expression of its benchmark file} (the run-time page of the report
+    assigns each benchmark file to its rule with them)."""
+    return {r.name: r.benchmark.regex().pattern for r in workflow.rules if r.benchmark}
+
+
+def kinematics_of(robot):
+    """(joint regex, {column label: regex}) of the joint_kinematics figure of ``robot``: its
+    config's ``joint_groups``, else config.yaml's ``figures.kinematics_*`` (figures.smk)."""
+    groups = CFG["robots"][robot].get("joint_groups")
+    if not groups:
+        return KINEMATICS_JOINTS, KINEMATICS_GROUPS
+    return "|".join(f"(?:{regex})" for regex in groups.values()), dict(groups)

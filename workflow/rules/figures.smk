@@ -16,7 +16,13 @@ rule fig_cop_region:
         robot=cfg_path("robots", "{robot}"),
         code=["workflow/scripts/figures/cop_region.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/chapter3/{robot}/contact_stability/cop_region.pdf",
+        pdf=report(
+            "figures/chapter3/{robot}/contact_stability/cop_region.pdf",
+            caption="../report/figures/fig_cop_region.rst",
+            category="chapter3",
+            subcategory="{robot}",
+            labels={"figure": "cop_region"},
+        ),
         json="figures/chapter3/{robot}/contact_stability/cop_region.json",
     params:
         fractions=[1.0, 0.5],
@@ -38,7 +44,13 @@ rule fig_joint_states:
         json=solution("json"),
         code=["workflow/scripts/figures/joint_states.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.pdf",
+        pdf=report(
+            "figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.pdf",
+            caption="../report/figures/fig_joint_states.rst",
+            category="{chapter}",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "joint_states{suffix}"},
+        ),
         json="figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.json",
     params:
         dpi=FIG_CFG.get("dpi", 150),
@@ -59,7 +71,13 @@ rule fig_joint_torques:
         json=solution("json"),
         code=["workflow/scripts/figures/joint_torques.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.pdf",
+        pdf=report(
+            "figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.pdf",
+            caption="../report/figures/fig_joint_torques.rst",
+            category="{chapter}",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "joint_torques{suffix}"},
+        ),
         json="figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.json",
     params:
         dpi=FIG_CFG.get("dpi", 150),
@@ -80,7 +98,13 @@ rule fig_contact_wrenches:
         json=solution("json"),
         code=["workflow/scripts/figures/contact_wrenches.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.pdf",
+        pdf=report(
+            "figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.pdf",
+            caption="../report/figures/fig_contact_wrenches.rst",
+            category="{chapter}",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "contact_wrenches{suffix}"},
+        ),
         json="figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.json",
     params:
         dpi=FIG_CFG.get("dpi", 150),
@@ -101,7 +125,13 @@ rule fig_stability:
         json=solution("json"),
         code=["workflow/scripts/figures/stability.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/{chapter}/{robot}/{experiment}/stability{suffix}.pdf",
+        pdf=report(
+            "figures/{chapter}/{robot}/{experiment}/stability{suffix}.pdf",
+            caption="../report/figures/fig_stability.rst",
+            category="{chapter}",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "stability{suffix}"},
+        ),
         json="figures/{chapter}/{robot}/{experiment}/stability{suffix}.json",
     params:
         sole=lambda wildcards: CFG["robots"][wildcards.robot]["sole"],
@@ -127,7 +157,13 @@ rule fig_mujoco_tracking:
         solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
         code=["workflow/scripts/figures/mujoco_tracking.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/chapter6/{robot}/{experiment}/mujoco_tracking.pdf",
+        pdf=report(
+            "figures/chapter6/{robot}/{experiment}/mujoco_tracking.pdf",
+            caption="../report/figures/fig_mujoco_tracking.rst",
+            category="chapter6",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "mujoco_tracking"},
+        ),
         json="figures/chapter6/{robot}/{experiment}/mujoco_tracking.json",
     params:
         controllers=CONTROLLERS,
@@ -151,7 +187,13 @@ rule fig_base_motion:
         solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
         code=["workflow/scripts/figures/base_motion.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/chapter6/{robot}/{experiment}/base_motion.pdf",
+        pdf=report(
+            "figures/chapter6/{robot}/{experiment}/base_motion.pdf",
+            caption="../report/figures/fig_base_motion.rst",
+            category="chapter6",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "base_motion"},
+        ),
         json="figures/chapter6/{robot}/{experiment}/base_motion.json",
     params:
         controllers=CONTROLLERS,
@@ -178,7 +220,13 @@ rule fig_pushes:
         ),
         code=["workflow/scripts/figures/pushes.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/chapter6/pushes.pdf",
+        pdf=report(
+            "figures/chapter6/pushes.pdf",
+            caption="../report/figures/fig_pushes.rst",
+            category="chapter6",
+            subcategory="all robots",
+            labels={"figure": "pushes"},
+        ),
         json="figures/chapter6/pushes.json",
     params:
         controllers=PUSH_CONTROLLERS,
@@ -206,7 +254,13 @@ rule fig_cop_modes:
         ),
         code=["workflow/scripts/figures/cop_modes.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/chapter3/{robot}/{experiment}/cop_modes.pdf",
+        pdf=report(
+            "figures/chapter3/{robot}/{experiment}/cop_modes.pdf",
+            caption="../report/figures/fig_cop_modes.rst",
+            category="chapter3",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "cop_modes"},
+        ),
         json="figures/chapter3/{robot}/{experiment}/cop_modes.json",
     params:
         solvers=SOLVERS,
@@ -232,7 +286,13 @@ rule fig_snapshots:
         code=["workflow/scripts/figures/snapshots.py", *CODE_ANALYSIS, *CODE_SIMULATE,
               *CODE_RENDER],
     output:
-        pdf="figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.pdf",
+        pdf=report(
+            "figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.pdf",
+            caption="../report/figures/fig_snapshots.rst",
+            category="{chapter}",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "snapshots{suffix}"},
+        ),
         json="figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.json",
     params:
         frames=FIG_CFG.get("snapshot_frames", 6),
@@ -245,17 +305,18 @@ rule fig_snapshots:
         "logs/figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.log",
     benchmark:
         "logs/benchmarks/figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=10,  # min (largest run: 19 s)
+        mem_mb=1500,  # MB (peak RSS: 663 MB)
     script:
         "../scripts/figures/snapshots.py"
 
 
 # --- chapter 4: the walks ---------------------------------------------------------------------
-# regex of the joints in joint_kinematics.pdf (torso and legs of Talos and RH5) and its columns
-KINEMATICS_JOINTS = FIG_CFG.get("kinematics_joints", "torso_.*|leg_.*|Body.*|LL.*|LR.*")
-KINEMATICS_GROUPS = FIG_CFG.get(
-    "kinematics_groups",
-    {"left leg": "leg_left_.*|LL.*", "right leg": "leg_right_.*|LR.*", "torso": "torso_.*|Body.*"},
-)
+# the columns of joint_kinematics.pdf are the robot config's `joint_groups` (common.smk
+# kinematics_of); a robot without them shows every actuated joint in one column
+KINEMATICS_JOINTS = FIG_CFG.get("kinematics_joints", ".*")
+KINEMATICS_GROUPS = FIG_CFG.get("kinematics_groups", {"joints": ".*"})
 # cop_compare.pdf: (panel label, experiment), the first one names the figure's folder
 COP_COMPARE = [("CoP100", "walk_dynamic"), ("CoP50", "walk_dynamic_cop50")]
 
@@ -267,7 +328,13 @@ rule fig_task_space:
         json=solution("json"),
         code=["workflow/scripts/figures/task_space.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/chapter4/{robot}/{experiment}/task_space{suffix}.pdf",
+        pdf=report(
+            "figures/chapter4/{robot}/{experiment}/task_space{suffix}.pdf",
+            caption="../report/figures/fig_task_space.rst",
+            category="chapter4",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "task_space{suffix}"},
+        ),
         json="figures/chapter4/{robot}/{experiment}/task_space{suffix}.json",
     params:
         dpi=FIG_CFG.get("dpi", 150),
@@ -288,11 +355,17 @@ rule fig_joint_kinematics:
         json=solution("json"),
         code=["workflow/scripts/figures/joint_kinematics.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/chapter4/{robot}/{experiment}/joint_kinematics{suffix}.pdf",
+        pdf=report(
+            "figures/chapter4/{robot}/{experiment}/joint_kinematics{suffix}.pdf",
+            caption="../report/figures/fig_joint_kinematics.rst",
+            category="chapter4",
+            subcategory="{robot}",
+            labels={"experiment": "{experiment}", "figure": "joint_kinematics{suffix}"},
+        ),
         json="figures/chapter4/{robot}/{experiment}/joint_kinematics{suffix}.json",
     params:
-        joints=KINEMATICS_JOINTS,
-        groups=KINEMATICS_GROUPS,
+        joints=lambda wildcards: kinematics_of(wildcards.robot)[0],
+        groups=lambda wildcards: kinematics_of(wildcards.robot)[1],
         dpi=FIG_CFG.get("dpi", 150),
     conda:
         "../envs/wbto.yaml"
@@ -319,7 +392,13 @@ rule fig_cop_compare:
         robot=cfg_path("robots", "{robot}"),
         code=["workflow/scripts/figures/cop_compare.py", *CODE_ANALYSIS],
     output:
-        pdf=f"figures/chapter4/{{robot}}/{COP_COMPARE[0][1]}/cop_compare{{suffix}}.pdf",
+        pdf=report(
+            f"figures/chapter4/{{robot}}/{COP_COMPARE[0][1]}/cop_compare{{suffix}}.pdf",
+            caption="../report/figures/fig_cop_compare.rst",
+            category="chapter4",
+            subcategory="{{robot}}",
+            labels={"figure": f"cop_compare{{suffix}}"},
+        ),
         json=f"figures/chapter4/{{robot}}/{COP_COMPARE[0][1]}/cop_compare{{suffix}}.json",
     params:
         labels=[label for label, _ in COP_COMPARE],
@@ -352,7 +431,13 @@ rule fig_limit_sweep:
         ),
         code=["workflow/scripts/figures/limit_sweep.py", *CODE_ANALYSIS],
     output:
-        pdf="figures/chapter5/{robot}/limit_sweep/limit_sweep.pdf",
+        pdf=report(
+            "figures/chapter5/{robot}/limit_sweep/limit_sweep.pdf",
+            caption="../report/figures/fig_limit_sweep.rst",
+            category="chapter5",
+            subcategory="{robot}",
+            labels={"figure": "limit_sweep"},
+        ),
         json="figures/chapter5/{robot}/limit_sweep/limit_sweep.json",
     params:
         top=3,  # joints per experiment and kind

@@ -17,6 +17,9 @@ rule generate:
         "logs/generate/{robot}/{experiment}.log",
     benchmark:
         "logs/benchmarks/generate/{robot}/{experiment}.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=5,  # min (largest run: 2 s)
+        mem_mb=1000,  # MB (peak RSS: 157 MB)
     script:
         "../scripts/generate.py"
 
@@ -43,5 +46,8 @@ rule generate_point:
         "logs/generate/{robot}/{experiment}@{leaf}={value}.log",
     benchmark:
         "logs/benchmarks/generate/{robot}/{experiment}@{leaf}={value}.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=5,  # min (largest run: as generate)
+        mem_mb=1000,  # MB (peak RSS: as generate)
     script:
         "../scripts/generate.py"

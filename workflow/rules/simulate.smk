@@ -19,6 +19,9 @@ rule simulate:
         "logs/simulate/{robot}/{experiment}/{solver}/{controller}.log",
     benchmark:
         "logs/benchmarks/simulate/{robot}/{experiment}/{solver}/{controller}.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=10,  # min (largest run: about 25 s, the balancing)
+        mem_mb=1500,  # MB (peak RSS: 476 MB)
     threads: 1
     script:
         "../scripts/simulate.py"
@@ -45,6 +48,9 @@ rule push_study:
         "logs/push_study/{robot}/{experiment}/{solver}/{controller}.log",
     benchmark:
         "logs/benchmarks/push_study/{robot}/{experiment}/{solver}/{controller}.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=15,  # min (largest run: 6 min, wbc on the balancing)
+        mem_mb=1500,  # MB (peak RSS: 414 MB)
     threads: 1
     script:
         "../scripts/push_study.py"

@@ -25,6 +25,9 @@ rule solve:
         "logs/solve/{robot}/{experiment}/{solver}.log",
     benchmark:
         "logs/benchmarks/solve/{robot}/{experiment}/{solver}.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=90,  # min (largest run: 2284 s, a constrained sweep point)
+        mem_mb=8000,  # MB (peak RSS: 4000 MB, balance_one_leg constrained)
     threads: 1
     script:
         "../scripts/solve.py"

@@ -36,6 +36,9 @@ rule sweep_boundary:
         "logs/sweeps/{robot}/{experiment}_boundary.log",
     benchmark:
         "logs/benchmarks/sweeps/{robot}/{experiment}_boundary.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=240,  # min (largest run: 4 bisection solves x 25 min)
+        mem_mb=3000,  # MB (peak RSS: as solve)
     threads: 1
     script:
         "../scripts/boundary.py"

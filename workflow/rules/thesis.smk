@@ -17,7 +17,12 @@ rule thesis:
             chapter_targets(6),
         ],
     output:
-        pdf="thesis/build/thesis.pdf",
+        pdf=report(
+            "thesis/build/thesis.pdf",
+            caption="../report/thesis.rst",
+            category="thesis",
+            labels={"document": "thesis.pdf"},
+        ),
     params:
         latexmk="latexmk -pdf -interaction=nonstopmode -halt-on-error -file-line-error",
         outdir="build",
@@ -27,6 +32,9 @@ rule thesis:
         "logs/thesis/thesis.log",
     benchmark:
         "logs/benchmarks/thesis/thesis.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=10,  # min (largest run: latexmk, under a minute)
+        mem_mb=1000,  # MB (peak RSS: 59 MB)
     shell:
         """
         if ! command -v latexmk >/dev/null 2>&1; then

@@ -31,6 +31,9 @@ rule video:
         "logs/videos/{robot}/{experiment}/{solver}/{controller}.log",
     benchmark:
         "logs/benchmarks/videos/{robot}/{experiment}/{solver}/{controller}.tsv"
+    resources:  # SLURM; sized in workflow/profiles/slurm/config.yaml
+        runtime=60,  # min (largest run: about 25 min, a balancing video)
+        mem_mb=2000,  # MB (peak RSS: EGL as fig_snapshots)
     threads: 1
     script:
         "../scripts/video.py"

@@ -62,6 +62,14 @@ def load_yaml(path) -> dict:
     return yaml.safe_load(Path(path).read_text())
 
 
+def load_robot_config(path) -> dict:
+    """A robot config, validated, with its sole rectangle resolved (``sole: {from:
+    collision}`` -> ``length``, ``width`` from the URDF's collision geometry)."""
+    from wbto.config import load_config
+
+    return load_config(path, "robot")
+
+
 def load_solution(npz_path, json_path) -> tuple:
     """(arrays, metadata) of a solution ``{solver}.npz`` + ``{solver}.json``."""
     return load_npz(npz_path), load_json(json_path)

@@ -187,13 +187,15 @@ def sweep_of(meta: dict, path=None) -> dict:
 
 
 def point_label(sweep: dict) -> str:
-    """'vertical, $h = 0.20$\\,m' of a sweep block (experiment without the 'jump_' prefix, the
-    symbol of the swept leaf, the value in m)."""
+    """'vertical, $h = 0.20$ m' of a sweep block (experiment without the 'jump_' prefix, the
+    symbol of the swept leaf, the value in m): plain text with its math, a table cell that
+    pandas escapes as ``latex-math`` (which leaves the math alone: a leaf without a symbol is
+    escaped here, inside its ``\\text{}``)."""
     motion = str(sweep["experiment"])
     motion = motion[len("jump_"):] if motion.startswith("jump_") else motion
     leaf = str(sweep["key"]).rsplit(".", 1)[-1]
     symbol = SYMBOLS.get(leaf, "\\text{" + latex.escape(leaf) + "}")
-    return f"{latex.escape(motion)}, ${symbol} = {float(sweep['value']):.2f}$\\,m"
+    return f"{motion}, ${symbol} = {float(sweep['value']):.2f}$ m"
 
 
 def load_plans(json_paths, npz_paths=()) -> list:

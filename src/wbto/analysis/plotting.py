@@ -120,7 +120,7 @@ def save(fig, path, dpi: int = 150) -> None:
 
 
 def run_label(meta: dict) -> str:
-    """'talos (arms_free) jump_vertical' from a solution or validation JSON."""
+    """'<robot> (arms_free) jump_vertical' from a solution or validation JSON."""
     robot = meta.get("robot", "")
     if isinstance(robot, dict):
         robot = f"{robot.get('name', '')} ({robot.get('reduction', '')})"

@@ -128,7 +128,8 @@ def crossings(values, lower=None, upper=None, tol: float = 1e-9) -> int:
 # --- tables -----------------------------------------------------------------------------------
 
 def write_csv(path, header: list, rows: list) -> None:
-    """The cells of a table as CSV (LaTeX markup kept as in the cell; ``\\n`` line ends)."""
+    """The cells of a table as CSV (``\\n`` line ends): the raw cells of a table's DataFrame
+    (wbto.analysis.tables.write_csv), or the LaTeX values of the macros."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buffer = io.StringIO()

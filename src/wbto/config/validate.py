@@ -346,8 +346,20 @@ def stop_message(error: ConfigError, merged_file=None) -> str:
 
 
 def load_config(path, kind: str) -> dict:
-    """Read the YAML config at ``path`` and validate it against the schema of ``kind``."""
-    return check(read_yaml(path), kind, path)
+    """Read the YAML config at ``path`` and validate it against the schema of ``kind``. A robot
+    config's ``sole: {from: collision}`` is resolved to its length and width here (from the
+    URDF; left as it is when the robot's description is absent from this machine)."""
+    cfg = check(read_yaml(path), kind, path)
+    if kind == "robot" and (cfg.get("sole") or {}).get("from"):
+        from wbto.robots.loader import RobotUnavailable, SoleError, resolve_sole
+
+        try:
+            cfg = resolve_sole(cfg)
+        except RobotUnavailable:
+            pass
+        except SoleError as exc:
+            _fail(path, exc.key, exc.value, exc.allowed)
+    return cfg
 
 
 def _fail(file, key, value, allowed):
@@ -586,6 +598,21 @@ def _check_experiment(exp: dict, file) -> None:
 
 
 def _check_robot(cfg: dict, file) -> None:
+    for label, pattern in (cfg.get("joint_groups") or {}).items():
+        _check_regex(file, f"joint_groups.{label}", pattern)
+    sole = cfg.get("sole") or {}
+    if "from" not in sole:
+        for key in ("length", "width"):
+            if key not in sole:
+                _fail(file, f"sole.{key}", None, "missing required key: give it (m, > 0), or "
+                      "sole.from: collision (the rectangle of the feet's collision boxes and "
+                      "spheres)")
+    standing = (cfg.get("nominal") or {}).get("standing")
+    if standing is not None and ("base_height" in standing) == ("knee_bend" in standing):
+        _fail(file, "nominal.standing", sorted(k for k in ("base_height", "knee_bend")
+                                               if k in standing),
+              "exactly one of base_height (m, the base height kept) or knee_bend ({joints, "
+              "angle}: those joints kept, the base height solved)")
     for joint, spec in (cfg.get("joint_limits") or {}).items():
         pos = spec.get("position")
         if pos is not None and pos[0] > pos[1]:
@@ -713,6 +740,28 @@ def _check_joint(file, key, name, joints) -> None:
               f"{', '.join(joints[:8])}{', ...' if len(joints) > 8 else ''})")
 
 
+def _check_selection(file, key, selection, model, joints) -> None:
+    """A joint selection (list of names, or names / regex / glob) names only joints of the
+    URDF and every pattern selects at least one."""
+    from wbto.robots.loader import match_joints
+
+    as_list = isinstance(selection, list)
+    for i, name in enumerate(selection if as_list else selection.get("names") or []):
+        _check_joint(file, f"{key}[{i}]" if as_list else f"{key}.names[{i}]", name, joints)
+    if as_list:
+        return
+    for kind in ("regex", "glob"):
+        for i, pattern in enumerate(selection.get(kind) or []):
+            if kind == "regex":
+                _check_regex(file, f"{key}.regex[{i}]", pattern)
+            try:
+                match_joints(model, {kind: [pattern]}, key)
+            except ValueError:
+                how = "re.fullmatch" if kind == "regex" else "fnmatch"
+                _fail(file, f"{key}.{kind}[{i}]", pattern, f"a pattern that matches a joint "
+                      f"({how}; joints: {', '.join(joints[:6])}, ...)")
+
+
 def check_robot_model(cfg: dict, file):
     """Check the robot config against its URDF/SRDF: files exist and load, sole frames and
     joint names exist, the SRDF configuration exists. Returns the full Pinocchio model, or None
@@ -730,21 +779,46 @@ def check_robot_model(cfg: dict, file):
     urdf = root / cfg["urdf"]
     if not urdf.is_file():
         _fail(file, "urdf", cfg["urdf"], f"no such file {urdf}")
+    import pinocchio as pin
+
     model = _urdf_model(urdf, file, "urdf")
     joints = _one_dof_joints(model)
     frames = [f.name for f in model.frames]
+    links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
     for side, spec in cfg["feet"].items():
-        if not model.existFrame(spec["frame"]):
+        if "link" in spec:
+            if spec["link"] not in links:
+                hint = _did_you_mean(spec["link"], links)
+                _fail(file, f"feet.{side}.link", spec["link"],
+                      f"not a link of {urdf.name} ({hint}links: {', '.join(links[:6])}, ...)")
+            if spec["frame"] in frames:
+                _fail(file, f"feet.{side}.frame", spec["frame"],
+                      f"a new frame name (a sole frame defined by feet.{side}.link); "
+                      f"{urdf.name} already has a frame of this name")
+        elif not model.existFrame(spec["frame"]):
             hint = _did_you_mean(spec["frame"], frames)
             _fail(file, f"feet.{side}.frame", spec["frame"],
-                  f"not a frame of {urdf.name} ({hint}e.g. the link names)")
+                  f"not a frame of {urdf.name} ({hint}e.g. the link names, or define it by "
+                  f"feet.{side}.link, translation and rpy)")
     for name in (cfg["nominal"].get("joints") or {}):
         _check_joint(file, f"nominal.joints.{name}", name, joints)
     for name in (cfg.get("joint_limits") or {}):
         _check_joint(file, f"joint_limits.{name}", name, joints)
-    for reduction, names in cfg["reductions"].items():
-        for i, name in enumerate(names):
-            _check_joint(file, f"reductions.{reduction}[{i}]", name, joints)
+    selections = [(f"reductions.{r}", sel) for r, sel in cfg["reductions"].items()]
+    standing = cfg["nominal"].get("standing")
+    if standing is not None:
+        selections.append(("nominal.standing.joints", standing["joints"]))
+        if "knee_bend" in standing:
+            selections.append(("nominal.standing.knee_bend.joints",
+                               standing["knee_bend"]["joints"]))
+    rotor = cfg.get("rotor_inertia") or {}
+    if rotor.get("source") == "config" and "armature" not in rotor:
+        _fail(file, "rotor_inertia.armature", None, "required with source: config (a list of "
+              "{joints, value}: armature kg m^2 per joint selection)")
+    for i, entry in enumerate(rotor.get("armature") or []):
+        selections.append((f"rotor_inertia.armature[{i}].joints", entry["joints"]))
+    for key, selection in selections:
+        _check_selection(file, key, selection, model, joints)
     need_rotor = (cfg.get("rotor_inertia") or {}).get("source") == "srdf"
     if "srdf" in cfg:
         srdf = root / cfg["srdf"]
@@ -845,6 +919,14 @@ def validate_all(project_cfg_path="configs/config.yaml", config: dict | None = N
             if exp["reduction"] not in rcfg["reductions"]:
                 _fail(path, "reduction", exp["reduction"],
                       f"robot '{robot}' has reductions {', '.join(sorted(rcfg['reductions']))}")
+            for block in ("posture_weights", "touchdown_weights", "terminal_weights"):
+                groups = rcfg.get("joint_groups") or {}
+                for group in (exp.get(block) or {}).get("group_overrides") or {}:
+                    if group not in groups:
+                        _fail(path, f"{block}.group_overrides.{group}", group,
+                              f"a joint group of every robot; robot '{robot}' has "
+                              f"joint_groups {sorted(groups) or 'none'} (configs/robots/"
+                              f"{robot}.yaml)")
             if "walk" in exp and out["available"][robot]:
                 check_walk_reach(exp, rcfg, path)
         out["experiments"][name] = exp

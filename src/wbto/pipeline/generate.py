@@ -23,7 +23,10 @@ def describe(robot_cfg: dict, exp_cfg: dict) -> dict:
     head = {"experiment": exp_cfg["id"], "chapter": exp_cfg["chapter"],
             "motion": exp_cfg["motion"],
             "robot": {"name": robot.name, "reduction": robot.reduction, "config": robot_cfg,
-                      "actuated_joints": list(robot.actuated_joints), "mass": robot.mass},
+                      "actuated_joints": list(robot.actuated_joints), "mass": robot.mass,
+                      # the nominal posture as the loader resolved it (SRDF, joint angles or
+                      # the standing-posture solve), base placement first
+                      "q_nominal": [float(x) for x in robot.q_nominal]},
             "experiment_config": exp_cfg}
     return {**head, **desc}
 

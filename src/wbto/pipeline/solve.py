@@ -143,6 +143,13 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
     if mode not in MODES:
         raise ValueError(f"solver.name: '{mode}' is not available (allowed: {list(MODES)})")
     robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
+    saved = desc["robot"].get("q_nominal")
+    if saved is not None and not np.array_equal(np.asarray(saved, float), robot.q_nominal):
+        raise ValueError(f"robot.q_nominal of the problem description differs from the nominal "
+                         f"posture that {desc['robot']['name']}'s config gives on this machine "
+                         f"(largest difference "
+                         f"{np.max(np.abs(np.asarray(saved, float) - robot.q_nominal)):.3g}); "
+                         f"regenerate the problem (rule generate)")
     penalised = build_problem(desc, robot, roles=("cost", "penalty"))
     penalty_cfg = penalty_cfg or load_config(PENALTY_CONFIG, "solver")
     start = (solver_cfg if mode == "penalty" else penalty_cfg).get("initial_guess", "rollout")

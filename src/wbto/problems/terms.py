@@ -19,12 +19,21 @@ from ..robots import Robot
 def state_weights(robot: Robot, w: dict) -> np.ndarray:
     """(ndx,) per-component weights of a state residual from a ``*_weights`` config block.
 
-    ``joint_overrides`` maps regular expressions (``re.fullmatch`` on the joint name) to the
-    joint-position weight of the matching joints (first match wins), e.g. the torso's."""
+    ``group_overrides`` maps names of the robot config's ``joint_groups`` (e.g. ``torso``) to the
+    joint-position weight of their joints, so an experiment need not know joint names;
+    ``joint_overrides`` maps regular expressions (``re.fullmatch`` on the joint name) to it. The
+    first match wins, ``joint_overrides`` before ``group_overrides``. Raises ValueError for a
+    group the robot does not define."""
     nu = robot.nu
+    patterns = list((w.get("joint_overrides") or {}).items())
+    for group, value in (w.get("group_overrides") or {}).items():
+        if group not in robot.joint_groups:
+            raise ValueError(f"group_overrides.{group}: robot '{robot.name}' has no joint group "
+                             f"'{group}' (joint_groups: {sorted(robot.joint_groups) or 'none'})")
+        patterns.append((robot.joint_groups[group], value))
     joints = np.full(nu, float(w["joint_position"]))
     for i, name in enumerate(robot.actuated_joints):
-        for pattern, value in (w.get("joint_overrides") or {}).items():
+        for pattern, value in patterns:
             if re.fullmatch(pattern, name):
                 joints[i] = float(value)
                 break

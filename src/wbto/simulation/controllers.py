@@ -16,8 +16,9 @@ torque limit by its forcerange (the thesis clips the total torque; with
   ``ctrl = u_ff + Kp q_ref + Kd v_ref``, so MuJoCo evaluates the PD law itself and the
   ``implicitfast`` integrator treats ``-Kd qdot`` implicitly. Computing the damping outside
   MuJoCo (explicit Euler in the damping) is unstable when ``Kd dt / I_eff > 2`` for a joint's
-  effective inertia ``I_eff``: RH5's ankle roll in flight has ``Kd dt / I_eff = 2.9`` and its
-  torque then flips between the limits at almost every 1 ms step.
+  effective inertia ``I_eff``: measured, the thesis robot's ankle roll in flight has
+  ``Kd dt / I_eff = 2.9`` and its torque then flips between the limits at almost every 1 ms
+  step.
 * ``explicit`` (the former scheme, kept to reproduce it): biasprm = 0 and ``ctrl = tau`` computed
   from the measured state at the start of the step (zero-order hold over the step).
 

@@ -10,7 +10,9 @@ absolute). Then, on the :class:`mujoco.MjSpec`:
 * joint damping / dry friction of the URDF are zeroed (the planner does not model them) and the
   armature is set from ``robot.model.armature``;
 * all URDF geoms become visual only (no collisions); each foot gets a thin sole box (length x
-  width of the sole rectangle, bottom face on the sole frame plane) and a ground plane is added:
+  width of the sole rectangle, bottom face on the sole frame plane; the sole frame is a URDF
+  frame or one that the robot config defines by a link and an offset, placed in the body of
+  its link either way: :func:`_sole_placement`) and a ground plane is added:
   without obstacles the only contacts are sole-vs-floor;
 * obstacles (``boxes``: the ``scene.boxes`` of a problem description, axis-aligned world boxes
   ``{"name", "center" (3,) m, "size" (3,) full edge lengths m}``) become static world box geoms
@@ -333,7 +335,7 @@ def build_model(robot, sim_cfg: dict | None = None, boxes=()) -> MujocoRobot:
         joint.armature = float(model.armature[jmodel.idx_v])
         if not cfg.get("joint_limits", True):
             joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-        else:  # the robot's limits, with its config's overrides (e.g. RH5: the thesis's)
+        else:  # the robot's limits, with its config's overrides (joint_limits)
             joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
             joint.range = [float(model.lowerPositionLimit[jmodel.idx_q]),
                            float(model.upperPositionLimit[jmodel.idx_q])]
@@ -451,16 +453,16 @@ def sole_contact_forces_reference(mj: MujocoRobot, data: mujoco.MjData) -> dict:
     by_geom = {gid: side for side, gid in mj.sole_geoms.items()}
     wrench = np.zeros(6)
     for i in range(n):
-        g1, g2 = int(data.contact.geom1[i]), int(data.contact.geom2[i])
-        side = by_geom.get(g1, by_geom.get(g2))
-        if side is None or mj.floor_geom not in (g1, g2):
+        geom_a, geom_b = int(data.contact.geom1[i]), int(data.contact.geom2[i])
+        side = by_geom.get(geom_a, by_geom.get(geom_b))
+        if side is None or mj.floor_geom not in (geom_a, geom_b):
             continue
         mujoco.mj_contactForce(mj.model, data, i, wrench)
         frame = data.contact.frame[i].reshape(3, 3)  # rows: normal, tangent1, tangent2 (world)
         # mj_contactForce: force in the contact frame whose normal points from geom1 to geom2;
         # a positive normal force pushes geom2 away from geom1
         force = frame.T @ wrench[:3]
-        out[side] += force if g2 == mj.sole_geoms[side] else -force
+        out[side] += force if geom_b == mj.sole_geoms[side] else -force
     return out
 
 

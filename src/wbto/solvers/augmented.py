@@ -226,7 +226,7 @@ def augmented_lagrangian_phase(problem: ShootingProblem, settings, xs, us, log=N
             # a row that started below al_penalty_initial (no weight in the penalty
             # formulation, e.g. the touchdown orientation of a cold start) and is violated gets
             # al_penalty_initial: growing from 1e-12 by al_penalty_factor per stalled outer
-            # iteration took longer than the stall test allows (measured: the cold Talos walk
+            # iteration took longer than the stall test allows (measured: a cold walk of the thesis
             # stalled at 7.8e-3 on those rows)
             mult.rho[i] = np.where(viol[i] > vtol, np.maximum(mult.rho[i], s.al_penalty_initial),
                                    mult.rho[i])

@@ -2,7 +2,7 @@
 
 ``import proxsuite`` picks the AVX-512 or AVX2 build when the CPU has it. Measured (proxsuite
 0.8.0, 2-vCPU Xeon with AVX-512): those builds return results that differ in the last bits
-from call to call on the *same* QP data (3 of 60 stage QPs of a short Talos jump gave 2
+from call to call on the *same* QP data (3 of 60 stage QPs of a short jump gave 2
 distinct solutions over 10 identical solves; the input alignment is not the cause, so most
 likely the alignment of ProxQP's own heap buffers changes the SIMD reductions); the
 differences grow to 1e-13 in ``xs`` and 1e-7 in ``K`` over a constrained solve, so two runs of

@@ -6,10 +6,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from wbto.analysis import plotting, sidecar
-from wbto.analysis.io import load_yaml, log_of, logged
+from wbto.analysis.io import load_robot_config, log_of, logged
 
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
-    robot = load_yaml(snakemake.input.robot)
+    robot = load_robot_config(snakemake.input.robot)
     length, width = robot["sole"]["length"], robot["sole"]["width"]
     mu = float(robot["friction_coefficient"])
     plotting.use_style()

@@ -2,9 +2,9 @@
 of each joint group (columns: left leg, right leg, torso), position / velocity limits as dashed
 lines in the joint's colour, the gait phases shaded and the touchdowns as vertical lines.
 
-The joints shown are the actuated joints whose names match ``params.joints`` (a regex, default
-Talos ``torso_.*|leg_.*`` and RH5 ``Body.*|LL.*|LR.*``); ``params.groups`` (label -> regex) puts
-them into columns (joints of no group: "other"). qdd = (v_{k+1} - v_k) / dt over the running knots
+The joints shown are the actuated joints whose names match ``params.joints`` (a regex; the
+workflow passes the union of the robot config's ``joint_groups``); ``params.groups`` (label ->
+regex, the robot's ``joint_groups``) puts them into columns (joints of no group: "other"). qdd = (v_{k+1} - v_k) / dt over the running knots
 (the integrator's acceleration; the impulse knots' velocity jumps excluded). The joint torques
 are in the joint_torques figure. The sidecar holds per joint the extrema of q, qd, qdd, the
 samples beyond the limits and the smallest distance to the position / velocity limits (negative:
@@ -20,9 +20,8 @@ from wbto.analysis import plotting, sidecar, zmp
 from wbto.analysis.io import (actuated_joint_names, joint_positions, joint_velocities,
                               load_solution, log_of, logged)
 
-DEFAULT_JOINTS = "torso_.*|leg_.*|Body.*|LL.*|LR.*"
-DEFAULT_GROUPS = {"left leg": "leg_left_.*|LL.*", "right leg": "leg_right_.*|LR.*",
-                  "torso": "torso_.*|Body.*"}
+DEFAULT_JOINTS = ".*"  # every actuated joint, in one column, for a robot without joint_groups
+DEFAULT_GROUPS = {"joints": ".*"}
 PHASE_COLORS = {"left": plotting.FOOT_COLORS["left"], "right": plotting.FOOT_COLORS["right"],
                 "double": "0.5"}
 PHASE_LABELS = {"left": "single support, left stance", "right": "single support, right stance",

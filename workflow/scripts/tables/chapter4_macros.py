@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from wbto.analysis import latex, sidecar
-from wbto.analysis.io import load_json, load_npz, load_yaml, log_of, logged
+from wbto.analysis.io import load_json, load_npz, load_robot_config, load_yaml, log_of, logged
 
 ONES = ["zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
         "eleven", "twelve", "thirteen", "fourteen", "fifteen", "sixteen", "seventeen",
@@ -59,22 +59,8 @@ def fixed(value, digits: int) -> str:
     return "$-$" + text[1:] if text.startswith("-") else text
 
 
-def sig(value) -> str:
-    """Three significant digits (scientific below 1e-3)."""
-    if value is None:
-        return "--"
-    value = float(value)
-    if value and 1e-3 <= abs(value) < 1e5:
-        return f"{value:.3g}"
-    return latex.num(value, 3)
-
-
-def power(value) -> str:
-    """A weight as $10^{k}$ (or $a \\times 10^{k}$)."""
-    mantissa, exponent = f"{float(value):.1e}".split("e")
-    mantissa = mantissa.rstrip("0").rstrip(".")
-    p = f"10^{{{int(exponent)}}}"
-    return f"${p}$" if mantissa == "1" else f"${mantissa} \\times {p}$"
+sig = latex.sig      # three significant digits (scientific below 1e-3)
+power = latex.power  # a weight as $10^{k}$ (or $a \times 10^{k}$)
 
 
 def touchdown_impulses(arrays: dict, meta: dict) -> dict:
@@ -359,7 +345,7 @@ def main(smk) -> None:
                                                                     load_npz(npz_path))
         configs = {name: load_yaml(path)
                    for name, path in zip(smk.params.experiments, smk.input.experiments)}
-        robots = {Path(p).stem: load_yaml(p) for p in smk.input.robots}
+        robots = {Path(p).stem: load_robot_config(p) for p in smk.input.robots}
         rows = macros(plans, configs, robots, dict(smk.params.linear_profile))
         latex.write(smk.output.tex, macros_tex(rows))
         sidecar.write_csv(smk.output.csv, ["macro", "robot", "experiment", "solver", "key",

@@ -15,11 +15,13 @@ import json
 import logging
 from pathlib import Path
 
-from wbto.analysis import latex, limits, sidecar
+from wbto.analysis import latex, limits, tables
 from wbto.analysis.io import log_of, logged
 from wbto.analysis.limits import load_plans, point_label
 
-HEADER = ["robot", "motion", "plan", "largest violation", "verdict"]
+HEADER = ["robot", "motion", "plan", "largest violation", "kind", "verdict"]
+#: the text columns, plain text with their math ($...$) kept by pandas' latex-math escaping
+MATH_COLUMNS = ["motion", "verdict"]
 #: the constraint kinds of a constrained jump, as in the solution's ``max_violation``
 KINDS = limits.HARD_KINDS
 log = logging.getLogger("wbto.tables.limits_hard")
@@ -37,17 +39,18 @@ def point_result(meta: dict, tolerance: float) -> dict:
 
 
 def verdict_cell(r: dict) -> str:
+    """The verdict of one plan as plain text (numbers as :func:`latex.num`, math in $...$)."""
     if r["verdict"] == "feasible":
         return "feasible"
     if r["verdict"] == "infeasible":
-        kinds = ", ".join(latex.escape(k) for k in r["kinds"])
+        kinds = ", ".join(r["kinds"])
         return (f"infeasible: smallest violation {latex.num(r['minimum'])}"
                 + (f" ({kinds})" if kinds else ""))
-    text = f"undecided ({latex.escape(str(r['status']))}"
+    text = f"undecided ({r['status']}"
     if r.get("plan_within_limits"):
         return text + "; a plan within every limit, not converged)"
     if r["mv_verdict"]:
-        text += f"; minimum-violation solve {latex.escape(r['mv_verdict'])}"
+        text += f"; minimum-violation solve {r['mv_verdict']}"
         if r["minimum"] is not None:
             text += f", {latex.num(r['minimum'])}"
     return text + ")"
@@ -59,15 +62,14 @@ def hard_rows(plans: list, tolerance: float) -> tuple:
     rows, largest = [], {}
     for robot, sweep, meta, _ in order:
         r = point_result(meta, tolerance)
-        worst = ("--" if r["worst"] is None else
-                 f"{latex.num(r['worst'])} ({latex.escape(r['worst_kind'])})")
         if r["feasible"]:
             key = (robot, sweep["experiment"])
             largest[key] = max(largest.get(key, float("-inf")), float(sweep["value"]))
         label = point_label(sweep) + (" (bisection)" if sweep.get("bisection") else "")
         if (meta.get("warm_start") or {}).get("screening"):  # above a certified infeasible point
             label += " (screened)"
-        rows.append([latex.escape(robot), label, latex.status(meta), worst, verdict_cell(r)])
+        rows.append([robot, label, latex.status(meta), r["worst"],
+                     None if r["worst"] is None else r["worst_kind"], verdict_cell(r)])
         log.info("%s %s: %s", robot, sweep.get("point"), r)
     return rows, largest
 
@@ -83,33 +85,33 @@ def boundary_rows(boundaries: list) -> list:
                  s["smallest_violation"], "kinds": s["violated_kinds"],
                  "mv_verdict": s.get("minimum_violation_verdict"),
                  "plan_within_limits": s.get("plan_within_limits")}
-            worst = ("--" if s.get("largest_violation") is None else
-                     f"{latex.num(s['largest_violation'])} ({latex.escape(s['worst_kind'])})")
-            rows.append([latex.escape(b["robot"]), point_label(sweep) + " (bisection)",
-                         latex.escape(str(s["status"])), worst, verdict_cell(r)])
+            worst = s.get("largest_violation")
+            rows.append([b["robot"], point_label(sweep) + " (bisection)", str(s["status"]),
+                         worst, None if worst is None else s["worst_kind"], verdict_cell(r)])
         log.info("%s %s boundary (%s): %s", b["robot"], b["experiment"], leaf, b["case_text"])
     return rows
 
 
 def largest_cell(value, b: dict | None) -> str:
-    """The 'largest feasible value' cell: from the boundary JSON ``b`` when given."""
+    """The 'largest feasible value' cell (plain text, math in $...$): from the boundary JSON
+    ``b`` when given."""
     if b is None:
-        return "--" if value is None else f"{value:.2f}\\,m (grid)"
+        return "--" if value is None else f"{value:.2f} m (grid)"
     lo, hi = b.get("largest_feasible"), b.get("smallest_infeasible")
     case = b["case"]
     if case == "bracketed":
         g = b["bracket_grid"]
-        text = (f"{lo:.3f}\\,m (bisected to {latex.num(b['interval_width'])}\\,m: "
+        text = (f"{lo:.3f} m (bisected to {latex.num(b['interval_width'])} m: "
                 f"feasible {lo:.3f}, infeasible {hi:.3f}; grid {g['feasible']:.2f}--"
                 f"{g['infeasible']:.2f})")
         if not b.get("resolved"):
-            text += f", stopped: {latex.escape(b['bisection_stopped'])}"
+            text += f", stopped: {b['bisection_stopped']}"
         return text
     if case == "above_grid":
-        return f"$\\ge$ {lo:.2f}\\,m (every grid point feasible: above the grid)"
+        return f"$\\ge$ {lo:.2f} m (every grid point feasible: above the grid)"
     if case == "below_grid":
-        return f"$<$ {hi:.2f}\\,m (no grid point feasible: below the grid)"
-    return ("--" if lo is None else f"{lo:.2f}\\,m (grid)") + " (undecided above)"
+        return f"$<$ {hi:.2f} m (no grid point feasible: below the grid)"
+    return ("--" if lo is None else f"{lo:.2f} m (grid)") + " (undecided above)"
 
 
 def largest_rows(largest: dict, plans: list, boundaries: list = ()) -> list:
@@ -123,26 +125,28 @@ def largest_rows(largest: dict, plans: list, boundaries: list = ()) -> list:
             continue
         seen.append(key)
         leaf = str(sweep["key"]).rsplit(".", 1)[-1]
-        out.append([latex.escape(robot), latex.escape(f"{sweep['experiment']}: largest {leaf}"),
-                    "", "", largest_cell(largest.get(key), by_key.get(key))])
+        out.append([robot, f"{sweep['experiment']}: largest {leaf}", "", "", "",
+                    largest_cell(largest.get(key), by_key.get(key))])
     return out
 
 
-def hard_table(rows: list, tolerance: float) -> str:
-    body = latex.tabular("lllll", HEADER, rows)
+def hard_table(df, tolerance: float) -> str:
+    """The LaTeX table of the frame ``df`` (rows of :func:`hard_rows`, :func:`boundary_rows`,
+    :func:`largest_rows`)."""
     caption = ("Jumps within every limit (mode constrained: joint position, velocity and torque "
                "limits, friction and CoP as hard constraints), per sweep point: the plan's "
-               "status, its largest violation (SI units; CoP in N\\,m) and whether it is "
-               f"feasible (converged, task met, every violation $\\le$ {latex.num(tolerance)}"
+               "status, its largest violation (SI units; CoP in N\\,m) and its kind, and "
+               "whether it is feasible (converged, task met, every violation $\\le$ "
+               f"{latex.num(tolerance)}"
                "); infeasible: certified by the minimum-violation solve (smallest violation "
                "reached, kinds); undecided: neither, with the status the solve ended with. "
                "Screened: a point above a certified infeasible one of its sweep, solved with "
                "smaller iteration budgets. "
                "Last rows: the largest feasible value, bisected between the grid points where "
                "the grid brackets it.")
-    return "\n".join(["\\begin{table}[htbp]", "\\centering", "\\small", body,
-                      f"\\caption{{{caption}}}", "\\label{tab:jump:limits-hard}",
-                      "\\end{table}"])
+    return tables.latex_table(df, "lp{0.17\\linewidth}p{0.12\\linewidth}rlp{0.25\\linewidth}",
+                              caption, "tab:jump:limits-hard", {"largest violation": latex.num},
+                              math_columns=MATH_COLUMNS)
 
 
 def load_boundaries(smk) -> list:
@@ -164,8 +168,8 @@ def main(smk) -> None:
         rows, largest = hard_rows(plans, tolerance)
         rows += boundary_rows(boundaries)
         rows += largest_rows(largest, plans, boundaries)
-        latex.write(smk.output.tex, hard_table(rows, tolerance))
-        sidecar.write_csv(smk.output.csv, HEADER, rows)
+        df = tables.frame(rows, HEADER)
+        tables.write(smk.output.tex, smk.output.csv, hard_table(df, tolerance), df)
 
 
 if "snakemake" in globals():

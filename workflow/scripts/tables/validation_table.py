@@ -1,22 +1,19 @@
 """Table (chapter 6): MuJoCo tracking of the planned motions, per robot, experiment, controller.
 
 Reads the validation JSONs only. Per run: whether the robot stayed upright through the plan and
-the hold after it ("yes" or "fell at <t> s"), the joint RMSE over the planned motion and the
-drift of the floating base from the held reference at the end of the hold. No run times (they
-would make the table differ between builds).
+the hold after it ("yes", else the time of the fall in the column "fell at (s)"), the joint RMSE
+over the planned motion and the drift of the floating base from the held reference at the end of
+the hold. No run times (they would make the table differ between builds).
 """
 from pathlib import Path
 
-from wbto.analysis import latex, sidecar
+from wbto.analysis import latex, tables
 from wbto.analysis.io import load_json, log_of, logged
 
-
-def outcome(meta) -> str:
-    """'yes' when upright at the end of the hold, else 'fell at <t> s'."""
-    if meta.get("upright"):
-        return "yes"
-    fallen = meta.get("fallen_at_s")
-    return "no" if fallen is None else f"fell at {float(fallen):.2f}\\,s"
+COLUMNS = ["robot", "experiment", "controller", "upright", "fell at (s)", "joint RMSE (rad)",
+           "base drift (m)"]
+FORMATS = {"upright": latex.yes_no, "fell at (s)": "{:.2f}", "joint RMSE (rad)": latex.num,
+           "base drift (m)": latex.num}
 
 
 def plan_rmse(meta):
@@ -32,38 +29,36 @@ def seconds(values) -> str:
     return " / ".join(latex.num(v) for v in distinct) + "\\,s" if distinct else "an unknown time"
 
 
+def run_row(path) -> tuple:
+    """(row, hold, fall thresholds) of one validation JSON."""
+    p = Path(path)
+    meta = load_json(p)
+    fallen = meta.get("fallen_at_s")
+    upright = bool(meta.get("upright"))
+    row = [p.parents[2].name, p.parents[1].name, meta.get("controller", p.stem), upright,
+           None if upright or fallen is None else float(fallen), plan_rmse(meta),
+           meta.get("final_base_drift_m")]
+    return row, meta.get("hold_s"), meta.get("fall_thresholds") or {}
+
+
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
-    header = ["robot", "experiment", "controller", "upright", "joint RMSE (rad)",
-              "base drift (m)"]
-    rows, holds, tilts, fractions = [], [], [], []
-    for path in snakemake.input.validations:
-        p = Path(path)
-        meta = load_json(p)
-        robot, experiment = p.parents[2].name, p.parents[1].name
-        holds.append(meta.get("hold_s"))
-        thresholds = meta.get("fall_thresholds") or {}
-        tilts.append(thresholds.get("max_tilt_deg"))
-        fractions.append(thresholds.get("min_base_height_fraction"))
-        rows.append([latex.escape(robot), latex.escape(experiment),
-                     latex.escape(meta.get("controller", p.stem)), outcome(meta),
-                     latex.num(plan_rmse(meta)), latex.num(meta.get("final_base_drift_m"))])
-    tilt = sorted({float(v) for v in tilts if v is not None})
-    fraction = sorted({float(v) for v in fractions if v is not None})
+    runs = [run_row(p) for p in snakemake.input.validations]  # noqa: F821
+    df = tables.frame([r for r, _, _ in runs], COLUMNS)
+    tilt = sorted({float(t["max_tilt_deg"]) for _, _, t in runs if "max_tilt_deg" in t})
+    fraction = sorted({float(t["min_base_height_fraction"]) for _, _, t in runs
+                       if "min_base_height_fraction" in t})
     fall_text = ""
     if len(tilt) == 1 and len(fraction) == 1:
         fall_text = (f" It has fallen once the base tilts more than {latex.num(tilt[0])}$^\\circ$ "
                      f"from the vertical or drops below {latex.num(fraction[0])} of its nominal "
                      "height.")
-    solver = latex.escape(snakemake.params.solver)
-    text = "\n".join([
-        "\\begin{table}[htbp]", "\\centering", "\\small",
-        latex.tabular("llllrr", header, rows),
-        f"\\caption{{Tracking of the planned motions (solver mode \\texttt{{{solver}}}) in MuJoCo "
-        f"at 1\\,kHz; after the plan the last reference is held for {seconds(holds)}. "
-        "\\emph{upright}: whether the robot stayed up through the plan and the hold, else the "
-        f"time of the fall (from the start of the plan).{fall_text} Joint RMSE over all joints "
-        "during the planned motion; base drift: distance of the floating base from the held "
-        "reference at the end of the hold.}",
-        "\\label{tab:validation}", "\\end{table}"])
-    latex.write(snakemake.output.tex, text)
-    sidecar.write_csv(snakemake.output.csv, header, rows)
+    solver = latex.escape(snakemake.params.solver)  # noqa: F821
+    caption = (f"Tracking of the planned motions (solver mode \\texttt{{{solver}}}) in MuJoCo "
+               f"at 1\\,kHz; after the plan the last reference is held for "
+               f"{seconds([h for _, h, _ in runs])}. \\emph{{upright}}: whether the robot stayed "
+               "up through the plan and the hold; \\emph{fell at}: else the time of the fall "
+               f"(from the start of the plan).{fall_text} Joint RMSE over all joints during the "
+               "planned motion; base drift: distance of the floating base from the held "
+               "reference at the end of the hold.")
+    text = tables.latex_table(df, "lllcrrr", caption, "tab:validation", FORMATS)
+    tables.write(snakemake.output.tex, snakemake.output.csv, text, df)  # noqa: F821

@@ -11,34 +11,32 @@ largest velocity of the last state (the equality constraints of mode constrained
 """
 from pathlib import Path
 
-from wbto.analysis import latex, sidecar
+from wbto.analysis import latex, tables
 from wbto.analysis.io import load_json, load_yaml, log_of, logged
 
 # (key in max_violation, column header)
-KINDS = [("cop", "CoP (N\\,m)"), ("cop_distance", "CoP dist.\\ (mm)"),
+KINDS = [("cop", "CoP (N$\\,$m)"), ("cop_distance", "CoP dist. (mm)"),
          ("friction", "friction (N)"), ("joint_position", "$q$ (rad)"),
-         ("joint_velocity", "$\\dot q$ (rad/s)"), ("torque", "$\\tau$ (N\\,m)")]
+         ("joint_velocity", "$\\dot q$ (rad/s)"), ("torque", "$\\tau$ (N$\\,$m)")]
 SCALE = {"cop_distance": 1e3}
+MM = 1e3  # m -> mm
 MEASURED_HEADER = (["walk", "robot", "mode", "status"] + [h for _, h in KINDS]
                    + ["touchdown (mm)", "final $\\max|v|$"])
+MEASURED_FORMATS = {"walk": lambda name: f"\\texttt{{{name}}}",
+                    **{h: latex.sig for h in MEASURED_HEADER[4:]}}
 
 
-def weight(value) -> str:
-    """A weight as $10^{k}$ (or $a \\times 10^{k}$)."""
-    mantissa, exponent = f"{float(value):.1e}".split("e")
-    mantissa = mantissa.rstrip("0").rstrip(".")
-    power = f"10^{{{int(exponent)}}}"
-    return f"${power}$" if mantissa == "1" else f"${mantissa} \\times {power}$"
+weight = latex.power  # a weight as $10^{k}$ (or $a \times 10^{k}$)
 
 
 def treated(exp: dict, key: str, hard: str = "hard") -> str:
     """'penalty w / hard': a penalised term in mode penalty (weight ``weights[key]``) that mode
     constrained makes a constraint."""
-    return f"pen.\\ {weight(exp['weights'][key])} / {hard}"
+    return f"pen. {weight(exp['weights'][key])} / {hard}"
 
 
 def percent(fraction) -> str:
-    return f"{float(fraction):.0%}".replace("%", "\\,\\%")
+    return f"{float(fraction):.0%}".replace("%", " %")
 
 
 def seconds(value) -> str:
@@ -46,7 +44,8 @@ def seconds(value) -> str:
 
 
 def constraint_rows(exps: list, mu: dict) -> list:
-    """[quantity, cell per walk] rows of the constraint set; ``mu``: {robot: friction coeff.}."""
+    """[quantity, cell per walk] rows of the constraint set (plain text, math in $...$);
+    ``mu``: {robot: friction coeff.}."""
     mus = sorted(set(mu.values()))
     mu_text = (f"{mus[0]:g}" if len(mus) == 1
                else ", ".join(f"{r}: {m:g}" for r, m in sorted(mu.items()))) if mus else "--"
@@ -86,13 +85,13 @@ def constraint_rows(exps: list, mu: dict) -> list:
         return f"over the stance sole, $(x, y)$: cost {weight(e['weights']['com'])} (both)"
 
     return [
-        row("model reduction", lambda e: latex.escape(e["reduction"]).replace("\\_", " ")),
+        row("model reduction", lambda e: e["reduction"].replace("_", " ")),
         row("time step (s)", lambda e: f"{float(e['dt']):g}"),
         row("footsteps (forward, m)", lambda e: ", ".join(
             f"{s['foot']} {float(s.get('forward', 0.0)):.2f}" for s in e["walk"]["footsteps"])),
         row("step height (m)", lambda e: f"{float(e['walk']['step_height']):.2f}"),
         row("phases (s)", timing),
-        row("swing profile", lambda e: latex.escape(e["walk"].get("swing_profile", "smooth"))),
+        row("swing profile", lambda e: e["walk"].get("swing_profile", "smooth")),
         row("swing-sole tracking", lambda e: f"cost {weight(e['weights']['foot_tracking'])} (both)"),
         row("CoM reference", com),
         row("torque limits", limit("torque", None)),
@@ -100,7 +99,7 @@ def constraint_rows(exps: list, mu: dict) -> list:
         row("joint velocity limits", limit("joint_velocity", "joint_limit_penalty")),
         row(f"friction pyramid ($\\mu = {mu_text}$)", stability("friction", "friction_penalty")),
         row("CoP rectangle", stability("cop", "cop_penalty")),
-        row("min.\\ normal force (N)", lambda e: f"{float(e.get('min_normal_force', 0.0)):g}"),
+        row("min. normal force (N)", lambda e: f"{float(e.get('min_normal_force', 0.0)):g}"),
         row("touchdown placement", lambda e: treated(e, "touchdown_placement", "equality")),
         row("terminal rest", lambda e: treated(e, "terminal_velocity", "equality")),
         row("Baumgarte $(\\alpha, \\beta)$", lambda e: (f"({float(e['baumgarte']['alpha']):g}, "
@@ -109,24 +108,17 @@ def constraint_rows(exps: list, mu: dict) -> list:
     ]
 
 
-def sig(value) -> str:
-    """Three significant digits (scientific below 1e-3, as latex.num)."""
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and value and \
-            1e-3 <= abs(value) < 1e5:
-        return f"{value:.3g}"
-    return latex.num(value)
-
-
 def measured_row(experiment: str, robot: str, solver: str, meta: dict) -> list:
+    """Raw cells (as MEASURED_HEADER) of one plan: largest violation per kind (None: not
+    applied), largest touchdown error (mm) and largest final velocity."""
     viol = meta.get("max_violation") or {}
     walk = meta.get("walk") or {}
-    cells = [sig(viol[k] * SCALE.get(k, 1.0)) if viol.get(k) is not None else "--"
+    cells = [viol[k] * SCALE.get(k, 1.0) if viol.get(k) is not None else None
              for k, _ in KINDS]
     err = walk.get("touchdown_placement_error_max_m")
-    return ([f"\\texttt{{{latex.escape(experiment)}}}", latex.escape(robot),
-             latex.escape(solver), latex.status(meta)] + cells
-            + [sig(1e3 * err) if err is not None else "--",
-               sig((meta.get("final_state") or {}).get("max_abs_velocity"))])
+    return ([experiment, robot, solver, latex.status(meta)] + cells
+            + [MM * err if err is not None else None,
+               (meta.get("final_state") or {}).get("max_abs_velocity")])
 
 
 def measured_rows(solutions: dict, robots, experiments, solvers) -> list:
@@ -134,30 +126,37 @@ def measured_rows(solutions: dict, robots, experiments, solvers) -> list:
             for e in experiments for r in robots for s in solvers if (r, e, s) in solutions]
 
 
-def constraints_table(names: list, rows: list, measured: list) -> str:
-    header = ["term"] + [f"\\texttt{{{latex.escape(n)}}}" for n in names]
-    width = f"{0.63 / max(len(names), 1):.2f}"
-    settings = latex.tabular("p{0.2\\linewidth}" + f"p{{{width}\\linewidth}}" * len(names),
-                             header, rows)
-    results = latex.tabular("llll" + "r" * (len(KINDS) + 2), MEASURED_HEADER, measured)
-    return "\n".join([
-        "\\begin{table}[htbp]", "\\centering", "\\footnotesize", settings,
-        "\\caption{Constraint set of the walks. A term written `pen.\\ $w$ / hard' is a cost of "
-        "weight $w$ (quadratic outside its bounds) in mode penalty and a hard constraint in "
-        "mode constrained; `equality': an equality constraint in mode constrained; `(both)': "
-        "the same in both modes; `--': not applied. Phases: initial double support, per step "
-        "single support and the touchdown impulse, double support between the steps, final "
-        "double support and the standing phase (rest).}",
-        "\\label{tab:walk:constraints}", "\\end{table}", "",
-        "\\begin{table}[htbp]", "\\centering", "\\small", "\\resizebox{\\linewidth}{!}{%",
-        results + "}",
-        "\\caption{Largest violation of each constraint kind measured on the saved plans of the "
-        "walks, per mode (CoP: the four linear rows $A\\,w \\ge 0$ and the distance of the CoP "
-        "outside its rectangle; friction: the pyramid and unilaterality rows, impulses in "
-        "N\\,s at the touchdowns; joint and torque limits: largest excess; `--': not applied), "
-        "the largest 3D position error of a landing sole at its touchdown and the largest "
-        "velocity of the last state (m/s, rad/s).}",
-        "\\label{tab:walk:violations}", "\\end{table}"])
+def frames(names: list, rows: list, measured: list) -> dict:
+    """{part: frame} of the two tables: the constraint set (a term per row, a walk per
+    column) and the violations measured on the plans."""
+    return {"constraints": tables.frame(rows, ["term"] + list(names)),
+            "violations": tables.frame(measured, MEASURED_HEADER)}
+
+
+def constraints_table(parts: dict) -> str:
+    """The LaTeX of the two tables of ``parts`` (:func:`frames`)."""
+    settings = parts["constraints"]
+    walks = len(settings.columns) - 1
+    width = f"{0.63 / max(walks, 1):.2f}"
+    return "\n\n".join([
+        tables.latex_table(
+            settings, "p{0.2\\linewidth}" + f"p{{{width}\\linewidth}}" * walks,
+            "Constraint set of the walks. A term written `pen.\\ $w$ / hard' is a cost of "
+            "weight $w$ (quadratic outside its bounds) in mode penalty and a hard constraint in "
+            "mode constrained; `equality': an equality constraint in mode constrained; `(both)': "
+            "the same in both modes; `--': not applied. Phases: initial double support, per step "
+            "single support and the touchdown impulse, double support between the steps, final "
+            "double support and the standing phase (rest).",
+            "tab:walk:constraints", math_columns=list(settings.columns), size="\\footnotesize"),
+        tables.latex_table(
+            parts["violations"], "llll" + "r" * (len(KINDS) + 2),
+            "Largest violation of each constraint kind measured on the saved plans of the "
+            "walks, per mode (CoP: the four linear rows $A\\,w \\ge 0$ and the distance of the "
+            "CoP outside its rectangle; friction: the pyramid and unilaterality rows, impulses "
+            "in N\\,s at the touchdowns; joint and torque limits: largest excess; `--': not "
+            "applied), the largest 3D position error of a landing sole at its touchdown and the "
+            "largest velocity of the last state (m/s, rad/s).",
+            "tab:walk:violations", MEASURED_FORMATS, resize="\\linewidth")])
 
 
 def main(smk) -> None:
@@ -173,12 +172,8 @@ def main(smk) -> None:
         rows = constraint_rows(exps, mu)
         measured = measured_rows(solutions, list(smk.params.robots), names,
                                  list(smk.params.solvers))
-        latex.write(smk.output.tex, constraints_table(names, rows, measured))
-        header = ["term"] + names
-        sidecar.write_csv(smk.output.csv, ["table", "cells"],
-                          [["constraints"] + header] + [["constraints"] + r for r in rows]
-                          + [["violations"] + MEASURED_HEADER]
-                          + [["violations"] + r for r in measured])
+        parts = frames(names, rows, measured)
+        tables.write(smk.output.tex, smk.output.csv, constraints_table(parts), parts)
 
 
 if "snakemake" in globals():
