@@ -28,8 +28,10 @@ VENV ?= .venv
 PYTHON := $(VENV)/bin/python
 PIP := $(PYTHON) -m pip
 SNAKEMAKE_BIN := $(VENV)/bin/snakemake
-# an interrupted run leaves incomplete outputs: rebuild them instead of stopping
-SNAKEMAKE := $(SNAKEMAKE_BIN) --rerun-incomplete
+# an interrupted run leaves incomplete outputs: rebuild them instead of stopping; the greedy
+# scheduler instead of the default ILP one (docs/workflow.md: the ILP selection was most of the
+# main process's CPU time per job)
+SNAKEMAKE := $(SNAKEMAKE_BIN) --rerun-incomplete --scheduler greedy
 # a lock that no running Snakemake owns is removed first (workflow/tools/stale_lock.py)
 UNLOCK = $(PYTHON) workflow/tools/stale_lock.py $(SNAKEMAKE_BIN)
 CORES ?= 2
@@ -53,16 +55,30 @@ $(PYTHON):
 
 venv: $(PYTHON)
 
-$(INSTALLED): $(PYTHON) pyproject.toml constraints.txt
-	$(PIP) install --quiet -c constraints.txt -e .
+# The compiled core (wbto._native: CMakeLists.txt, src/native/) is built against the venv's own
+# pin wheel: its build requirements (pyproject.toml [build-system], pinned in constraints.txt)
+# are installed first and the project is built without build isolation. The CMake tree stays in
+# build/native/, so a change of a C++ file recompiles only that file. The compile time is
+# written to build/native/compile_seconds.txt.
+NATIVE_SOURCES := CMakeLists.txt $(wildcard src/native/*.cpp src/native/*.hpp)
+BUILD_REQUIREMENTS := scikit-build-core nanobind cmeel-eigen cmeel-urdfdom-headers pin proxsuite \
+                      cmake ninja
+PIP_PROJECT := $(PIP) install --quiet --no-build-isolation -c constraints.txt
+$(INSTALLED): $(PYTHON) pyproject.toml constraints.txt $(NATIVE_SOURCES)
+	$(PIP) install --quiet -c constraints.txt $(BUILD_REQUIREMENTS)
+	@mkdir -p build/native; start=$$(date +%s); \
+	echo "wbto: building the project and its compiled core (a few minutes the first time)"; \
+	$(PIP_PROJECT) -e .; \
+	echo "$$(( $$(date +%s) - start ))" > build/native/compile_seconds.txt; \
+	echo "wbto: install with the compiled core took $$(cat build/native/compile_seconds.txt) s"
 	@touch $@
 
 $(INSTALLED_TEST): $(INSTALLED)
-	$(PIP) install --quiet -c constraints.txt -e '.[test]'
+	$(PIP_PROJECT) -e '.[test]'
 	@touch $@
 
 $(INSTALLED_SLURM): $(INSTALLED)
-	$(PIP) install --quiet -c constraints.txt -e '.[slurm]'
+	$(PIP_PROJECT) -e '.[slurm]'
 	@touch $@
 
 install: $(INSTALLED)
@@ -152,4 +168,4 @@ constraints: $(PYTHON)
 	$(PIP) freeze --exclude-editable | grep -iv '^wbto\b' > constraints.txt
 
 clean:
-	rm -rf figures thesis/generated thesis/build logs videos report
+	rm -rf figures thesis/generated thesis/build logs videos report build/native

@@ -50,7 +50,8 @@ ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "benchmarks" / "results" / "boxfddp"
 SWEEPS = ("calc", "calc_diff", "backward", "forward")
 FIELDS = (["robot", "experiment", "knots", "solver", "guess", "repeat", "status", "iterations",
-           "solve_time_s", "ms_per_iteration", "cost", "stop"]
+           "solve_time_s", "ms_per_iteration", "cost", "stop", "same_test_iterations",
+           "same_test_time_s", "within_1e-6_iterations", "within_1e-6_time_s"]
           + [f"sweep_{k}_ms" for k in SWEEPS]
           + ["floor_ms", "cpu_time_s", "peak_rss_mb", "loadavg_1min", "message"])
 
@@ -123,7 +124,9 @@ def floor_ms(problem, xs, us, repeats: int) -> float:
     return median_ms(sweep, repeats)
 
 
-def wbto_worker(desc_path: str, guess_path: str, sweeps: int) -> dict:
+def wbto_worker(desc_path: str, guess_path: str, sweeps: int, backend: str = "python") -> dict:
+    """One wbto solve in this process: ``backend`` python (wbto.solvers.fddp) or native
+    (the compiled core, wbto.solvers.native_fddp), then one timed sweep of each part."""
     import resource
 
     from wbto.config import load_config
@@ -138,38 +141,69 @@ def wbto_worker(desc_path: str, guess_path: str, sweeps: int) -> dict:
     us0 = [np.array(u, float) if st.nu else np.zeros(0)
            for u, st in zip(init["us"], problem.stages)]
     settings = SolverSettings.from_config(dict(load_config(PENALTY_CFG, "solver"),
-                                               verbose=False))
-    solver = BoxFDDP(problem, settings)
+                                               verbose=False, backend=backend))
+    if backend == "native":
+        from wbto.problems.native import native_problem
+        from wbto.solvers.native_fddp import NativeBoxFDDP
+        solver = NativeBoxFDDP(native_problem(problem), settings)
+    else:
+        solver = BoxFDDP(problem, settings)
+    times = []
     ru0 = resource.getrusage(resource.RUSAGE_SELF)
-    res = solver.solve(xs0, us0)
+    t0 = time.perf_counter()
+    res = solver.solve(xs0, us0, callback=lambda entry: times.append(time.perf_counter() - t0))
     ru1 = resource.getrusage(resource.RUSAGE_SELF)
     xs, us = res.xs, res.us
-    fs = [np.zeros(problem.state.ndx) for _ in range(problem.horizon + 1)]
-    out = {"sweep_calc_ms": median_ms(lambda: solver._calc(xs, us, solver.datas,
-                                                             solver.terminal_data), sweeps),
-           "sweep_calc_diff_ms": median_ms(lambda: solver._calc_diff(xs, us), sweeps)}
-    solver._calc_diff(xs, us)
-    back = solver._backward(us, fs, settings.reg_min, True)
-    out["sweep_backward_ms"] = median_ms(lambda: solver._backward(us, fs, settings.reg_min,
-                                                                   True), sweeps)
-    out["sweep_forward_ms"] = median_ms(lambda: solver._forward(xs, us, fs, back[2], back[3],
-                                                                 1.0), sweeps)
+    if backend == "native":
+        runs = [solver.time_sweeps(xs, us, settings.reg_min) for _ in range(sweeps)]
+        out = {f"sweep_{k}_ms": 1e3 * statistics.median(r[k] for r in runs) for k in SWEEPS}
+    else:
+        fs = [np.zeros(problem.state.ndx) for _ in range(problem.horizon + 1)]
+        out = {"sweep_calc_ms": median_ms(lambda: solver._calc(xs, us, solver.datas,
+                                                                 solver.terminal_data), sweeps),
+               "sweep_calc_diff_ms": median_ms(lambda: solver._calc_diff(xs, us), sweeps)}
+        solver._calc_diff(xs, us)
+        back = solver._backward(us, fs, settings.reg_min, True)
+        out["sweep_backward_ms"] = median_ms(lambda: solver._backward(us, fs, settings.reg_min,
+                                                                       True), sweeps)
+        out["sweep_forward_ms"] = median_ms(lambda: solver._forward(xs, us, fs, back[2],
+                                                                     back[3], 1.0), sweeps)
     out["floor_ms"] = floor_ms(problem, xs, us, sweeps)
     return dict(out, status=res.status, iterations=res.iterations,
                 solve_time_s=res.timings["total"], cost=res.cost, stop=res.stop,
                 knots=problem.horizon, message=res.message,
+                # wbto's own test is the same test: its iterations and time
+                wbto_test=({"iterations": res.iterations, "time_s": res.timings["total"]}
+                           if res.status == "converged" else None),
+                cost_history=[h["cost"] for h in res.history], time_history=times,
                 cpu_time_s=(ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime),
                 peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+
+
+def within_optimum(group, tol: float = 1e-6) -> None:
+    """Per run of one problem: the first iteration (and its time) whose cost is within ``tol``
+    (relative) of the common optimum, the smallest final cost of the converged runs."""
+    finals = [float(r["cost"]) for r in group if r.get("status") == "converged"]
+    if not finals:
+        return
+    best = min(finals)
+    for r in group:
+        costs, times = r.pop("cost_history", []), r.pop("time_history", [])
+        for i, c in enumerate(costs):
+            if c - best <= tol * abs(best):
+                r["within_1e-6_iterations"] = i + 1
+                r["within_1e-6_time_s"] = times[i] if i < len(times) else ""
+                break
 
 
 def run_one(solver: str, desc: Path, guess: Path, sweeps: int, max_seconds: float) -> dict:
     env = dict(os.environ, **{v: "1" for v in THREAD_VARS})
     if solver == "crocoddyl":
         cmd = [str(PEER_PYTHON), str(PEERS / "solve_boxfddp.py"), "--description", str(desc),
-               "--init-npz", str(guess), "--sweeps", str(sweeps)]
-    else:
+               "--init-npz", str(guess), "--sweeps", str(sweeps), "--same-test"]
+    else:  # wbto (the NumPy reference) or wbto_native (the compiled core)
         cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(desc), str(guess),
-               str(sweeps)]
+               str(sweeps), "native" if solver == "wbto_native" else "python"]
     load = os.getloadavg()[0]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=max_seconds,
@@ -184,6 +218,9 @@ def run_one(solver: str, desc: Path, guess: Path, sweeps: int, max_seconds: floa
     for k, v in out.pop("sweep_ms", {}).items():
         out[f"sweep_{k}_ms"] = v
     out["ms_per_iteration"] = 1e3 * out["solve_time_s"] / max(int(out["iterations"]), 1)
+    met = out.pop("wbto_test", None)
+    if met:
+        out["same_test_iterations"], out["same_test_time_s"] = met["iterations"], met["time_s"]
     out["loadavg_1min"] = load
     return out
 
@@ -203,18 +240,21 @@ def summary(rows) -> str:
     head = ("| robot | experiment | N | solver | runs | status | iterations | solve (s) | "
             "ms / it. | calc_diff / backward / forward / calc (ms) | floor (ms) | cost |")
     out = [head, "|" + "---|" * 12]
-    ratios = ["", "| robot | experiment | N | ms / it. wbto / Crocoddyl | time to solution "
-              "wbto / Crocoddyl | calc_diff / floor (wbto) | cost wbto / Crocoddyl |",
-              "|---|---|---|---|---|---|---|"]
+    ratios = ["", "| robot | experiment | N | solver | ms / it. / Crocoddyl's | time to solution "
+              "at wbto's test / Crocoddyl's | iterations at wbto's test (solver, Crocoddyl) | "
+              "time within 1e-6 of the optimum / Crocoddyl's | calc_diff / floor | "
+              "cost / Crocoddyl's |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for (robot, exp, n), by in sorted(groups.items()):
         med = {}
-        for solver in ("wbto", "crocoddyl"):
+        for solver in ("wbto", "wbto_native", "crocoddyl"):
             rs = [r for r in by.get(solver, []) if r.get("status") not in ("error", "timeout")]
             if not rs:
                 continue
             m = {"converged": all(r["status"] == "converged" for r in rs)}
             m.update({k: _med(r.get(k) for r in rs) for k in
-                 ["iterations", "solve_time_s", "ms_per_iteration", "cost", "floor_ms"]
+                 ["iterations", "solve_time_s", "ms_per_iteration", "cost", "floor_ms",
+                  "same_test_iterations", "same_test_time_s", "within_1e-6_time_s"]
                  + [f"sweep_{s}_ms" for s in SWEEPS]})
             med[solver] = m
             statuses = sorted({r["status"] for r in rs})
@@ -223,21 +263,27 @@ def summary(rows) -> str:
                        f"{m['ms_per_iteration']:.1f} | {m['sweep_calc_diff_ms']:.1f} / "
                        f"{m['sweep_backward_ms']:.1f} / {m['sweep_forward_ms']:.1f} / "
                        f"{m['sweep_calc_ms']:.1f} | "
-                       f"{'' if solver != 'wbto' else format(m['floor_ms'], '.1f')} | "
+                       f"{'' if solver == 'crocoddyl' else format(m['floor_ms'], '.1f')} | "
                        f"{m['cost']:.6f} |")
-        if len(med) == 2:
-            w, c = med["wbto"], med["crocoddyl"]
-            # time to solution only where both converged (else the ratio compares a solution
-            # with a budget)
-            tts = (f"{w['solve_time_s'] / c['solve_time_s']:.2f}" if w["converged"] and
-                   c["converged"] else "– (not both converged)")
-            ratios.append(f"| {robot} | {exp} | {n} | "
+        c = med.get("crocoddyl")
+        for solver in ("wbto", "wbto_native"):
+            w = med.get(solver)
+            if w is None or c is None:
+                continue
+            tts = (f"{w['same_test_time_s'] / c['same_test_time_s']:.2f}"
+                   if np.isfinite(w["same_test_time_s"]) and np.isfinite(c["same_test_time_s"])
+                   else "– (not both met it)")
+            opt = (f"{w['within_1e-6_time_s'] / c['within_1e-6_time_s']:.2f}"
+                   if np.isfinite(w["within_1e-6_time_s"]) and
+                   np.isfinite(c["within_1e-6_time_s"]) else "–")
+            ratios.append(f"| {robot} | {exp} | {n} | {solver} | "
                           f"{w['ms_per_iteration'] / c['ms_per_iteration']:.2f} | {tts} | "
-                          f"{w['sweep_calc_diff_ms'] / w['floor_ms']:.2f} | "
+                          f"{w['same_test_iterations']:.0f}, {c['same_test_iterations']:.0f} | "
+                          f"{opt} | {w['sweep_calc_diff_ms'] / w['floor_ms']:.2f} | "
                           f"{w['cost'] / c['cost']:.8f} |")
     out += ratios
     slopes = []
-    for solver in ("wbto", "crocoddyl"):
+    for solver in ("wbto", "wbto_native", "crocoddyl"):
         pts = sorted((int(r["knots"]), float(r["ms_per_iteration"])) for r in rows
                      if r["solver"] == solver and r["experiment"] == "jump_forward"
                      and r["robot"] == "talos" and r.get("ms_per_iteration") not in ("", None))
@@ -256,7 +302,7 @@ def figure(rows, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(5, 3.2), dpi=120)
-    for solver, style in (("wbto", "o-"), ("crocoddyl", "s--")):
+    for solver, style in (("wbto", "o-"), ("wbto_native", "^-"), ("crocoddyl", "s--")):
         pts = {}
         for r in rows:
             if (r["solver"] == solver and r["robot"] == "talos" and r["experiment"] ==
@@ -291,15 +337,17 @@ def main(argv=None) -> int:
     ap.add_argument("--problems", nargs="*", help="robot/experiment at its own horizon "
                     "(default: the jumps and the dynamic walk of Talos, and RH5's with "
                     "WBTO_RH5_DIR)")
-    ap.add_argument("--solvers", nargs="*", default=["wbto", "crocoddyl"])
+    ap.add_argument("--solvers", nargs="*", default=["wbto_native", "crocoddyl", "wbto"],
+                    help="wbto_native (compiled core), wbto (NumPy reference), crocoddyl")
     ap.add_argument("--guess", choices=("ballistic", "nominal", "rollout"),
                     help="initial guess of both sides (default: configs/solvers/penalty.yaml)")
     ap.add_argument("--max-run-seconds", type=float, default=600.0)
     ap.add_argument("--summary-only", action="store_true")
-    ap.add_argument("--worker", nargs=3, help=argparse.SUPPRESS)
+    ap.add_argument("--worker", nargs="+", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.worker:
-        print(json.dumps(wbto_worker(a.worker[0], a.worker[1], int(a.worker[2]))), flush=True)
+        print(json.dumps(wbto_worker(a.worker[0], a.worker[1], int(a.worker[2]),
+                                     *(a.worker[3:4] or ["python"]))), flush=True)
         return 0
     out = Path(a.out)
     if a.summary_only:
@@ -319,19 +367,24 @@ def main(argv=None) -> int:
         writer.writeheader()
         for repeat in range(a.repeats):
             for p in probs:
+                group = []
                 for solver in a.solvers:
                     row = {"robot": p[0], "experiment": p[1], "solver": solver,
                            "guess": files[p][1].stem.split(".guess_")[-1], "repeat": repeat}
                     row.update(run_one(solver, *files[p], a.sweeps, a.max_run_seconds))
                     row.setdefault("knots", p[2] or "")
-                    rows.append(row)
-                    writer.writerow(row)
-                    f.flush()
+                    group.append(row)
                     print(f"[bench] {p[0]}/{p[1]} N={row.get('knots')} {solver} #{repeat}: "
                           f"{row['status']} {row.get('iterations', '')} it., "
                           f"{float(row.get('solve_time_s', 'nan')):.2f} s, "
-                          f"{float(row.get('ms_per_iteration', 'nan')):.1f} ms/it.",
-                          flush=True)
+                          f"{float(row.get('ms_per_iteration', 'nan')):.1f} ms/it., "
+                          f"wbto's test met after {row.get('same_test_iterations', '-')} it. / "
+                          f"{row.get('same_test_time_s', '-')} s", flush=True)
+                within_optimum(group)
+                for row in group:
+                    rows.append(row)
+                    writer.writerow(row)
+                f.flush()
     meta = {"nproc": os.cpu_count(), "cpu_model": cpu_model(), "versions": package_versions(),
             "command": " ".join(sys.argv), "started": started,
             "ended": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "loadavg_end": os.getloadavg()}

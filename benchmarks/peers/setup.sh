@@ -34,13 +34,16 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 echo "[peers] installing ${PINS[*]}"
 "$VENV/bin/python" -m pip install --quiet "${PINS[@]}"
-# wbto itself, without its dependencies (they would pull pin 4.1.0): the peer scripts import
-# wbto's problem builders; the model is then built by pin 4.0.0
-echo "[peers] installing wbto (editable, --no-deps) from $ROOT"
-"$VENV/bin/python" -m pip install --quiet --no-deps -e "$ROOT"
+# wbto itself, its Python sources only, by a path file: the peer scripts import wbto's problem
+# builders (the model is then built by pin 4.0.0). Not `pip install -e`: that would build wbto's
+# compiled core, whose Pinocchio must be the one that runs it (never pin 4.0.0 here), and its
+# dependencies would pull pin 4.1.0.
+echo "[peers] making wbto's sources importable (src/ on the path, no compiled core) from $ROOT"
+SITE="$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
+echo "$ROOT/src" > "$SITE/wbto-src.pth"
 echo "[peers] installed:"
 "$VENV/bin/python" -m pip list --format=freeze 2>/dev/null \
-    | grep -iE '^(pin|libpinocchio|crocoddyl|mim-solvers|mim_solvers|example-robot-data|example_robot_data|proxsuite|numpy|scipy|pyyaml|jsonschema|eigenpy|coal|libcoal|wbto)[=@ ]' || true
+    | grep -iE '^(pin|libpinocchio|crocoddyl|mim-solvers|mim_solvers|example-robot-data|example_robot_data|proxsuite|numpy|scipy|pyyaml|jsonschema|eigenpy|coal|libcoal)[=@ ]' || true
 "$VENV/bin/python" - <<'PY'
 import pinocchio, crocoddyl, mim_solvers
 print(f"[peers] import check: pinocchio {pinocchio.__version__}, crocoddyl "

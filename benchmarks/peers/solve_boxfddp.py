@@ -40,6 +40,8 @@ def main(argv=None) -> int:
     ap.add_argument("--description", required=True)
     ap.add_argument("--init-npz", required=True, help="xs, us of the start (wbto's guess)")
     ap.add_argument("--sweeps", type=int, default=5)
+    ap.add_argument("--same-test", action="store_true",
+                    help="evaluate wbto's stopping test on every iterate (callback, timed)")
     a = ap.parse_args(argv)
     desc = croc_problem.load_description(a.description)
     problem, robot, _ = croc_problem.build(desc, "penalty")
@@ -49,8 +51,42 @@ def main(argv=None) -> int:
            for u, m in zip(init["us"], problem.runningModels)]
     solver = crocoddyl.SolverBoxFDDP(problem)
     solver.th_stop = STOP
+    # wbto's stopping test evaluated on Crocoddyl's iterates (issue 26: compare at the same
+    # test): Qu of iteration k is computed at the iterate that iteration k-1 accepted
+    lower = [np.asarray(m.u_lb) for m in problem.runningModels]
+    upper = [np.asarray(m.u_ub) for m in problem.runningModels]
+    trace = {"t0": None, "prev": None, "met": None, "costs": [], "times": []}
+
+    def wbto_stop(qus, us):
+        total = 0.0
+        for qu, u, lo, hi in zip(qus, us, lower, upper):
+            qu, u = np.asarray(qu), np.asarray(u)
+            if not qu.size:
+                continue
+            at_lo, at_hi = u <= lo + 1e-10, u >= hi - 1e-10
+            g = np.where((at_lo & (qu > 0)) | (at_hi & (qu < 0)), 0.0, qu)
+            total += float(g @ g)
+        return total
+
+    class SameTest(crocoddyl.CallbackAbstract):
+        def __call__(self, s):
+            now = time.perf_counter() - trace["t0"]
+            prev = trace["prev"]
+            if prev is not None and trace["met"] is None and prev["feasible"]:
+                value = wbto_stop(s.Qu, prev["us"])
+                if value < STOP:
+                    trace["met"] = {"iterations": prev["iter"], "time_s": prev["time"],
+                                    "stop": value}
+            trace["prev"] = {"iter": int(s.iter) + 1, "time": now, "feasible": bool(s.isFeasible),
+                             "us": [np.array(u) for u in s.us]}
+            trace["costs"].append(float(s.cost))
+            trace["times"].append(now)
+
+    if a.same_test:
+        solver.setCallbacks([SameTest()])
     ru0 = resource.getrusage(resource.RUSAGE_SELF)
     start = time.perf_counter()
+    trace["t0"] = start
     error = ""
     try:
         done = solver.solve(xs0, us0, MAX_ITERATIONS, False, REG_INITIAL)
@@ -79,6 +115,8 @@ def main(argv=None) -> int:
            "cost": float(solver.cost), "stop": float(solver.stop), "knots": int(problem.T),
            "feasible": bool(solver.isFeasible), "message": error,
            "sweep_ms": sweeps,
+           "wbto_test": trace["met"], "cost_history": trace["costs"],
+           "time_history": trace["times"],
            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
     print(json.dumps(row), flush=True)
     return 0

@@ -9,6 +9,7 @@
 # start costs 387 s against 552 s. The default stays `penalty`; `none` when only mode constrained
 # is wanted.
 name: constrained
+backend: native               # of its penalty warm start (Box-FDDP): native | python (NumPy reference)
 warm_start: penalty           # penalty | none
 max_iterations: 100
 stop_tolerance: 1.0e-9        # sum_k |Qu + C'z + z_box|^2 (dual infeasibility squared)

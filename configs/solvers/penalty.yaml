@@ -5,6 +5,7 @@
 # flight knots on the free-fall arc of the nominal posture (no gaps in flight): same optima,
 # Talos vertical jump 38 instead of 369-449 iterations (docs/solver.md, "Initial guess").
 name: penalty
+backend: native               # native (compiled core, src/native/) | python (the NumPy reference)
 initial_guess: ballistic      # ballistic | nominal (thesis) | rollout (of the torques)
 max_iterations: 500
 stop_tolerance: 1.0e-7        # stop when the squared norm of the (free) control gradient < this

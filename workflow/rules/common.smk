@@ -1,4 +1,7 @@
+import hashlib
+import os
 import shutil
+import sys
 from pathlib import Path
 
 # Helpers shared by the rules: config paths and the target lists of each chapter.
@@ -13,17 +16,82 @@ COP_MODES_EXPERIMENTS = [e for e in EXPERIMENTS if e == "jump_forward"]
 
 
 # Library code each stage runs: a change re-runs that stage (and what depends on it), while a
-# change in plotting or table code re-runs only figures and tables.
+# change in plotting or table code re-runs only figures and tables. Each group of source files
+# is one small "code stamp" file (code_stamp), and a rule takes the stamps of its groups as
+# input `code` instead of the dozens of files themselves: Snakemake then checks, prints and
+# records one file per group and job instead of each source file (docs/workflow.md).
+CODE_STAMPS = ".snakemake/wbto/code"  # kept by `make clean`, like the metadata of the results
+
+
 def library(*packages):
+    """The sources of wbto packages: src/wbto/{package}/*.py, sorted."""
     return sorted(str(p) for pkg in packages for p in Path("src/wbto", pkg).glob("*.py"))
 
 
-CODE_GENERATE = library("robots", "problems", "config")
-CODE_SOLVE = library("robots", "problems", "dynamics", "residuals", "costs", "constraints",
-                     "solvers", "pipeline")
+def native_sources():
+    """The C++ extension's sources once they exist: src/native/**/*.cpp, *.hpp (and *.h,
+    *.cc), every CMakeLists.txt under src/native and the project's CMakeLists.txt; not what a
+    build tree inside src/native holds (build*/, _deps/, CMakeFiles/, hidden folders)."""
+    root = Path("src/native")
+
+    def in_build_tree(path):
+        return any(part.startswith(("build", "cmake-build", "_deps", "CMakeFiles", "."))
+                   for part in path.relative_to(root).parts[:-1])
+
+    files = [p for pattern in ("*.cpp", "*.hpp", "*.h", "*.cc", "CMakeLists.txt")
+             for p in root.rglob(pattern) if p.is_file() and not in_build_tree(p)]
+    files += [p for p in [Path("CMakeLists.txt")] if p.is_file()]
+    return sorted({str(p) for p in files})
+
+
+def code_stamp(name, files):
+    """The stamp of one code group: CODE_STAMPS/{name}.sha256 lists the SHA-256 of each file
+    of ``files`` (path order). It is written at parse time, and only when that list differs
+    from the one it holds, so its mtime moves exactly when a file of the group changes,
+    appears or disappears, and a rule that takes it as input is then out of date; a touch or a
+    checkout that leaves the bytes as they were re-runs nothing. The first stamp of a group
+    takes the mtime of the newest of its files, so that outputs built before the stamps
+    existed stay up to date exactly when they were newer than every file of the group. Where
+    the stamp cannot be written (a read-only folder), the files themselves are the inputs."""
+    files = sorted({str(f) for f in files})
+    lines = []
+    for f in files:
+        with open(f, "rb") as handle:
+            lines.append(f"{hashlib.file_digest(handle, 'sha256').hexdigest()}  {f}")
+    text = "".join(f"{line}\n" for line in lines)
+    digest = hashlib.sha256(text.encode()).hexdigest()
+    text = f"# wbto code group {name}: {len(files)} files, sha256 {digest}\n{text}"
+    path = Path(CODE_STAMPS) / f"{name}.sha256"
+    try:
+        if path.is_file() and path.read_text() == text:
+            return str(path)
+        first = not path.exists()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(text)
+        if first and files:
+            newest = max(os.stat(f).st_mtime_ns for f in files)
+            os.utime(tmp, ns=(newest, newest))
+        os.replace(tmp, path)
+    except OSError as error:
+        print(f"wbto: cannot write the code stamp {path} ({error}); the rules take the "
+              f"{len(files)} files of code group {name} as inputs instead.", file=sys.stderr)
+        return files
+    return str(path)
+
+
+CODE_GENERATE = code_stamp("generate", library("robots", "problems", "config"))
+CODE_SOLVE = code_stamp("solve", library("robots", "problems", "dynamics", "residuals", "costs",
+                                         "constraints", "solvers", "pipeline", "native")
+                        + native_sources())
 # rendering (snapshot figures, videos) is not simulation: an edit to it re-runs no simulation
-CODE_RENDER = ["src/wbto/simulation/render.py", "src/wbto/simulation/video.py"]
-CODE_SIMULATE = [p for p in library("robots", "simulation") if p not in CODE_RENDER]
+RENDER_FILES = ["src/wbto/simulation/render.py", "src/wbto/simulation/video.py"]
+CODE_RENDER = code_stamp("render", RENDER_FILES)
+CODE_SIMULATE = code_stamp("simulate", [p for p in library("robots", "simulation", "native")
+                                        if p not in RENDER_FILES] + native_sources())
+# a change of a figure's or table's script (its own input) or of the analysis library re-runs
+# the figure or table
+CODE_ANALYSIS = code_stamp("analysis", library("analysis"))
 
 
 def sweep_point(name):

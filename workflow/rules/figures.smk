@@ -6,15 +6,14 @@
 # A figure of a plan that did not converge or whose task was not achieved says so in its title.
 
 
-# a change of a figure's script or of the analysis library re-runs the figure (input `code`)
-CODE_ANALYSIS = library("analysis")
+# input `code`: the rule's script and the analysis library's stamp (CODE_ANALYSIS, common.smk)
 
 
 rule fig_cop_region:
     """Chapter 3: admissible CoP region of each sole and the friction pyramid."""
     input:
         robot=cfg_path("robots", "{robot}"),
-        code=["workflow/scripts/figures/cop_region.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/cop_region.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/chapter3/{robot}/contact_stability/cop_region.pdf",
@@ -42,7 +41,7 @@ rule fig_joint_states:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=["workflow/scripts/figures/joint_states.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/joint_states.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/{chapter}/{robot}/{experiment}/joint_states{suffix}.pdf",
@@ -69,7 +68,7 @@ rule fig_joint_torques:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=["workflow/scripts/figures/joint_torques.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/joint_torques.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/{chapter}/{robot}/{experiment}/joint_torques{suffix}.pdf",
@@ -96,7 +95,7 @@ rule fig_contact_wrenches:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=["workflow/scripts/figures/contact_wrenches.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/contact_wrenches.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/{chapter}/{robot}/{experiment}/contact_wrenches{suffix}.pdf",
@@ -123,7 +122,7 @@ rule fig_stability:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=["workflow/scripts/figures/stability.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/stability.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/{chapter}/{robot}/{experiment}/stability{suffix}.pdf",
@@ -155,7 +154,7 @@ rule fig_mujoco_tracking:
         npz=validations("npz"),
         json=validations("json"),
         solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
-        code=["workflow/scripts/figures/mujoco_tracking.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/mujoco_tracking.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/chapter6/{robot}/{experiment}/mujoco_tracking.pdf",
@@ -185,7 +184,7 @@ rule fig_base_motion:
         npz=validations("npz"),
         json=validations("json"),
         solution=f"data/solutions/{{robot}}/{{experiment}}/{VALIDATION_SOLVER}.json",
-        code=["workflow/scripts/figures/base_motion.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/base_motion.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/chapter6/{robot}/{experiment}/base_motion.pdf",
@@ -218,7 +217,7 @@ rule fig_pushes:
             solver=VALIDATION_SOLVER,
             controller=PUSH_CONTROLLERS,
         ),
-        code=["workflow/scripts/figures/pushes.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/pushes.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/chapter6/pushes.pdf",
@@ -252,7 +251,7 @@ rule fig_cop_modes:
         json=expand(
             "data/solutions/{{robot}}/{{experiment}}/{solver}.json", solver=SOLVERS
         ),
-        code=["workflow/scripts/figures/cop_modes.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/cop_modes.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/chapter3/{robot}/{experiment}/cop_modes.pdf",
@@ -283,8 +282,8 @@ rule fig_snapshots:
         json=solution("json"),
         robot=cfg_path("robots", "{robot}"),
         simulation=f"{CONFIGS}/simulation.yaml",
-        code=["workflow/scripts/figures/snapshots.py", *CODE_ANALYSIS, *CODE_SIMULATE,
-              *CODE_RENDER],
+        code=["workflow/scripts/figures/snapshots.py", CODE_ANALYSIS, CODE_SIMULATE,
+              CODE_RENDER],
     output:
         pdf=report(
             "figures/{chapter}/{robot}/{experiment}/snapshots{suffix}.pdf",
@@ -326,7 +325,7 @@ rule fig_task_space:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=["workflow/scripts/figures/task_space.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/task_space.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/chapter4/{robot}/{experiment}/task_space{suffix}.pdf",
@@ -353,7 +352,7 @@ rule fig_joint_kinematics:
     input:
         npz=solution("npz"),
         json=solution("json"),
-        code=["workflow/scripts/figures/joint_kinematics.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/joint_kinematics.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/chapter4/{robot}/{experiment}/joint_kinematics{suffix}.pdf",
@@ -390,7 +389,7 @@ rule fig_cop_compare:
             for _, exp in COP_COMPARE
         ],
         robot=cfg_path("robots", "{robot}"),
-        code=["workflow/scripts/figures/cop_compare.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/cop_compare.py", CODE_ANALYSIS],
     output:
         pdf=report(
             f"figures/chapter4/{{robot}}/{COP_COMPARE[0][1]}/cop_compare{{suffix}}.pdf",
@@ -429,7 +428,7 @@ rule fig_limit_sweep:
             robot=w.robot if "constrained" in SWEEP_SOLVERS else [],
             experiment=SWEEP_BOUNDARY_EXPERIMENTS,
         ),
-        code=["workflow/scripts/figures/limit_sweep.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/figures/limit_sweep.py", CODE_ANALYSIS],
     output:
         pdf=report(
             "figures/chapter5/{robot}/limit_sweep/limit_sweep.pdf",

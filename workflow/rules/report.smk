@@ -7,7 +7,7 @@ rule report_table:
     """A thesis table's CSV (the rows of its LaTeX table) as an HTML page of the report."""
     input:
         csv="thesis/generated/{chapter}/{name}.csv",
-        code=["workflow/scripts/report/table_page.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/report/table_page.py", CODE_ANALYSIS],
     output:
         html=report(
             "report/tables/{chapter}/{name}.html",
@@ -32,7 +32,7 @@ rule report_runtimes:
         # after every result, so that their benchmark files exist
         results=[chapter_targets(c) for c in (3, 4, 5, 6)],
         tables=report_tables(),
-        code=["workflow/scripts/report/runtimes.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/report/runtimes.py", CODE_ANALYSIS],
     output:
         html=report(
             "report/runtimes.html",
@@ -57,7 +57,7 @@ rule report_provenance:
     """Git revision, package versions, config hashes and per-solution provenance."""
     input:
         results=[chapter_targets(c) for c in (3, 4, 5, 6)],
-        code=["workflow/scripts/report/provenance.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/report/provenance.py", CODE_ANALYSIS],
     output:
         html=report(
             "report/provenance.html",

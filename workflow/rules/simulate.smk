@@ -36,7 +36,7 @@ rule push_study:
         robot=cfg_path("robots", "{robot}"),
         controller=cfg_path("controllers", "{controller}"),
         simulation=f"{CONFIGS}/simulation.yaml",
-        code=[*CODE_SIMULATE, "src/wbto/pipeline/push.py"],
+        code=[CODE_SIMULATE, "src/wbto/pipeline/push.py"],
     output:
         json="data/pushes/{robot}/{experiment}/{solver}/{controller}.json",
     params:

@@ -3,15 +3,14 @@
 # run times, so a rebuild writes the same bytes (solve times: logs/timings/solve/).
 
 
-# a change of a table's script or of the analysis library re-runs the table (input `code`)
-CODE_ANALYSIS = library("analysis")
+# input `code`: the rule's script and the analysis library's stamp (CODE_ANALYSIS, common.smk)
 
 
 rule table_contact_stability:
     """Chapter 3: sole, CoP rectangle and friction of each robot."""
     input:
         robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
-        code=["workflow/scripts/tables/contact_stability_table.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/contact_stability_table.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter3/contact_stability_table.tex",
         csv="thesis/generated/chapter3/contact_stability_table.csv",
@@ -36,7 +35,7 @@ rule table_modes:
             experiment=MODES_EXPERIMENTS,
             solver=SOLVERS,
         ),
-        code=["workflow/scripts/tables/modes_table.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/modes_table.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter3/modes_table.tex",
         csv="thesis/generated/chapter3/modes_table.csv",
@@ -65,7 +64,7 @@ rule table_jump:
         checks=expand(
             "data/checks/{robot}/{{experiment}}/{solver}.json", robot=ROBOTS, solver=SOLVERS
         ),
-        code=["workflow/scripts/tables/jump_table.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/jump_table.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter5/{experiment}_table.tex",
         csv="thesis/generated/chapter5/{experiment}_table.csv",
@@ -92,7 +91,7 @@ rule table_validation:
             solver=VALIDATION_SOLVER,
             controller=CONTROLLERS,
         ),
-        code=["workflow/scripts/tables/validation_table.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/validation_table.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter6/validation_table.tex",
         csv="thesis/generated/chapter6/validation_table.csv",
@@ -129,7 +128,7 @@ rule macros_chapter6:
             solver=VALIDATION_SOLVER,
             controller=PUSH_CONTROLLERS,
         ),
-        code=["workflow/scripts/tables/chapter6_macros.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/chapter6_macros.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter6/macros.tex",
         csv="thesis/generated/chapter6/macros.csv",
@@ -181,7 +180,7 @@ rule macros_chapter5:
             robot=ROBOTS if "constrained" in SWEEP_SOLVERS else [],
             experiment=SWEEP_BOUNDARY_EXPERIMENTS,
         ),
-        code=["workflow/scripts/tables/chapter5_macros.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/chapter5_macros.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter5/macros.tex",
         csv="thesis/generated/chapter5/macros.csv",
@@ -214,7 +213,7 @@ rule table_gait:
             experiment=WALKS,
             solver=SOLVERS,
         ),
-        code=["workflow/scripts/tables/gait_table.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/gait_table.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter4/gait_table.tex",
         csv="thesis/generated/chapter4/gait_table.csv",
@@ -244,7 +243,7 @@ rule table_walk_constraints:
             experiment=WALKS,
             solver=SOLVERS,
         ),
-        code=["workflow/scripts/tables/walk_constraints_table.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/walk_constraints_table.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter4/walk_constraints_table.tex",
         csv="thesis/generated/chapter4/walk_constraints_table.csv",
@@ -279,7 +278,7 @@ rule macros_chapter4:
         ),
         experiments=[cfg_path("experiments", e) for e in WALKS],
         robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
-        code=["workflow/scripts/tables/chapter4_macros.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/chapter4_macros.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter4/macros.tex",
         csv="thesis/generated/chapter4/macros.csv",
@@ -327,7 +326,7 @@ rule table_limits:
     input:
         solutions=lambda w: sweep_solutions("penalty"),
         arrays=lambda w: sweep_solutions("penalty", "npz"),
-        code=["workflow/scripts/tables/limits_table.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/limits_table.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter5/limits_table.tex",
         csv="thesis/generated/chapter5/limits_table.csv",
@@ -358,7 +357,7 @@ rule table_limits_hard:
         ),
         code=[
             "workflow/scripts/tables/limits_hard_table.py",
-            *CODE_ANALYSIS,
+            CODE_ANALYSIS,
         ],
     output:
         tex="thesis/generated/chapter5/limits_hard_table.tex",
@@ -394,7 +393,7 @@ rule table_difficulty:
             robot=ROBOTS, experiment=EXPERIMENTS, solver=VALIDATION_SOLVER,
             controller=PUSH_CONTROLLERS,
         ),
-        code=["workflow/scripts/tables/difficulty_table.py", *CODE_ANALYSIS],
+        code=["workflow/scripts/tables/difficulty_table.py", CODE_ANALYSIS],
     output:
         tex="thesis/generated/chapter6/difficulty_table.tex",
         csv="thesis/generated/chapter6/difficulty_table.csv",

@@ -19,7 +19,7 @@ rule video:
         robot=cfg_path("robots", "{robot}"),
         simulation=f"{CONFIGS}/simulation.yaml",
         video=VIDEO_CONFIG,
-        code=["workflow/scripts/video.py", *CODE_SIMULATE, *CODE_RENDER],
+        code=["workflow/scripts/video.py", CODE_SIMULATE, CODE_RENDER],
     output:
         mp4="videos/{robot}/{experiment}/{solver}/{controller}.mp4",
     params:

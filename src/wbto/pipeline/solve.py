@@ -19,7 +19,10 @@ from ..config import load_config
 from ..problems import build_problem, initial_guess
 from ..provenance import provenance
 from ..robots import load_robot
+from ..native import BACKENDS
+from ..problems.native import native_problem
 from ..solvers import BoxFDDP, SolverSettings
+from ..solvers.native_fddp import NativeBoxFDDP
 from ..simulation.clearance import obstacle_clearance
 from ..simulation.physics_check import newton_euler_residual
 from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
@@ -30,6 +33,17 @@ from .sequence import solve_sequence
 
 MODES = ("penalty", "constrained")
 PENALTY_CONFIG = Path(__file__).resolve().parents[3] / "configs" / "solvers" / "penalty.yaml"
+
+
+def box_fddp(problem, settings: SolverSettings):
+    """Box-FDDP of ``problem`` in the backend of ``settings``: ``native`` (the compiled core,
+    the default) or ``python`` (the NumPy reference); both give the same iterates
+    (tests/test_native_agreement.py)."""
+    if settings.backend == "native":
+        return NativeBoxFDDP(native_problem(problem), settings)
+    if settings.backend == "python":
+        return BoxFDDP(problem, settings)
+    raise ValueError(f"backend: '{settings.backend}' is not available (allowed: {list(BACKENDS)})")
 
 
 def load_warm_start(npz_path, json_path, desc: dict) -> dict:
@@ -156,7 +170,7 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
     xs, us = initial_guess(desc, penalised, start)
     if mode == "penalty":
         settings = SolverSettings.from_config(solver_cfg)
-        return robot, penalised, BoxFDDP(penalised, settings).solve(xs, us)
+        return robot, penalised, box_fddp(penalised, settings).solve(xs, us)
     problem = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
     if solver_cfg.get("warm_start", "penalty") == "none":
         # cold start from the penalty config's initial guess; a saved penalty solution is not
@@ -179,7 +193,7 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
             info["screening"] = warm_start["screening"]
     else:
         penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
-        warm = BoxFDDP(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
+        warm = box_fddp(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
         xs0, us0 = warm.xs, warm.us
         info = {"from": "penalty", "solver": "penalty", "status": warm.status,
                 "iterations": warm.iterations, "solve_time_s": warm.timings["total"],
@@ -243,6 +257,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         "actuated_joints": desc["robot"]["actuated_joints"],
         "robot": {"name": desc["robot"]["name"], "reduction": desc["robot"]["reduction"]},
         "experiment": desc["experiment"], "chapter": desc["chapter"], "solver": solver_cfg["name"],
+        # the Box-FDDP backend (mode penalty, and the warm start of mode constrained)
+        "backend": solver_cfg.get("backend", SolverSettings.backend),
         "dt": desc["dt"], "knots": N,
         "dual_infeasibility": getattr(result, "dual_infeasibility", float(np.sqrt(result.stop))),
         "touchdown": touchdown_report(robot, desc, xs),

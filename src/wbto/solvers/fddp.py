@@ -68,6 +68,9 @@ class SolverSettings:
     step_increase_reg: float = 0.01  # steps at or below this raise the regularisation
     step_decrease_reg: float = 0.5  # steps at or above this lower it
     verbose: bool = True
+    # native: the compiled twin (wbto.solvers.native_fddp, src/native/fddp.cpp); python: this
+    # module. Chosen by the caller that builds the problem (wbto.pipeline.solve.box_fddp).
+    backend: str = "native"
 
     @classmethod
     def from_config(cls, cfg: dict) -> "SolverSettings":
@@ -86,7 +89,8 @@ class SolverSettings:
             min_step=float(ls.get("min_step", cls.min_step)),
             accept_step=float(ls.get("armijo", [cls.accept_step, cls.accept_neg_step])[0]),
             accept_neg_step=float(ls.get("armijo", [cls.accept_step, cls.accept_neg_step])[1]),
-            verbose=bool(cfg.get("verbose", True)))
+            verbose=bool(cfg.get("verbose", True)),
+            backend=str(cfg.get("backend", cls.backend)))
 
 
 @dataclass
