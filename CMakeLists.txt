@@ -48,7 +48,9 @@ nanobind_add_module(
   src/native/robot_knots.cpp
   src/native/dynamics_contact.cpp
   src/native/dynamics_free.cpp
-  src/native/dynamics_impulse.cpp)
+  src/native/dynamics_impulse.cpp
+  src/native/wbc.cpp
+  src/native/wbc_bindings.cpp)
 target_include_directories(_native PRIVATE src/native "${WBTO_PROXSUITE_INCLUDE}")
 target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
 target_compile_definitions(_native PRIVATE WBTO_PINOCCHIO_VERSION="${pinocchio_VERSION}"

@@ -6,6 +6,7 @@
 # 2 sqrt(kp), critical damping). Values: choose (tuned on the jumps, see docs/validation.md).
 name: wbc
 kind: wbc
+backend: native               # the step in the compiled core (wbto._native) or the Python reference (python)
 damping: explicit             # the QP computes the whole torque (no actuator-side PD)
 clip_to_torque_limits: true   # MuJoCo clips too (the QP already keeps the limits)
 friction_margin: 0.9          # mu' = margin mu / sqrt(2): pyramid inside the Coulomb cone

@@ -18,6 +18,8 @@ namespace nb = nanobind;
 using namespace nb::literals;
 using namespace wbto;
 
+void bind_wbc(nb::module_& m);  // wbc_bindings.cpp
+
 namespace {
 
 template <typename T>
@@ -288,4 +290,6 @@ NB_MODULE(_native, m) {
         return nb::make_tuple(r.du, r.free, r.iterations);
       },
       "H"_a, "g"_a, "lb"_a, "ub"_a);
+
+  bind_wbc(m);
 }

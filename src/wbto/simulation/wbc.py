@@ -37,12 +37,21 @@ construction. Contact schedule: a foot is in contact when the plan has it in con
 current knot *and* its measured sole is within ``touchdown_height`` of the floor (a late
 touchdown stays a swing until the foot arrives). A QP that ProxQP does not solve falls back to
 the torques of the previous step (counted in :meth:`gains_summary`, ``qp_failures``).
+
+Backends (``backend`` in the config): ``native`` (the default) runs the step in the compiled
+core (``wbto._native.WbcStep``, src/native/wbc.cpp: the same QP, statement by statement, with
+ProxQP's dense C++ API); ``python`` runs :meth:`WholeBodyQPController._python_step`, the
+readable reference below. The references of :meth:`_references` are computed here for both.
+Without the compiled core, ``native`` raises :class:`wbto.native.NativeUnavailable` naming the
+setting (no silent fallback). tests/test_native_wbc.py checks that the two agree.
 """
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
 
+from wbto import native
+from wbto.native import BACKENDS
 from wbto.solvers.qp_backend import proxqp
 
 from .controllers import Controller
@@ -104,6 +113,7 @@ class WholeBodyQPController(Controller):
         self.sole = [(robot.feet[s].length, robot.feet[s].width) for s in self.sides]
         self.schedule = contact_schedule(plan, reference.t)
         self.w_ref = planned_wrenches(plan, reference.t)
+        self._native = None
         self._references()
         self._qps = {}
         self._last_tau = np.array(reference.u[0], float)
@@ -111,6 +121,86 @@ class WholeBodyQPController(Controller):
         self.last = None
         self.steps = 0
         self.max_qp_iterations = 0
+        self.backend = str(cfg.get("backend", "native"))
+        if self.backend not in BACKENDS:
+            raise ValueError(f"controller '{self.name}': backend '{self.backend}' not in "
+                             f"{list(BACKENDS)}")
+        self._native = self._native_step() if self.backend == "native" else None
+
+    # ------------------------------------------------------------------ the native step
+    def _native_step(self):
+        """The compiled twin of :meth:`_python_step` (``wbto._native.WbcStep``) with this
+        controller's settings and references."""
+        try:
+            module = native.load()
+        except native.NativeUnavailable as err:
+            raise native.NativeUnavailable(
+                f"controller '{self.name}' has backend: native (configs/controllers/"
+                f"{self.name}.yaml), but {err}") from None
+        tasks = dict(self.tasks)
+        settings = {"tasks": tasks, "mu": self.mu, "cop_margin": self.cop_margin,
+                    "fz_min": self.fz_min, "kd_contact": self.kd_contact,
+                    "touchdown_height": self.touchdown_height, "anchor": self.anchor,
+                    "qp_eps": float(self.cfg.get("qp_tolerance", 1e-8)),
+                    "qp_max_iter": int(self.cfg.get("qp_max_iterations", 1000))}
+        ref = self.reference
+        feet = [{"translation": np.array([p.translation for p in self.foot_pose[j]]),
+                 "rotation": np.array([p.rotation.reshape(9) for p in self.foot_pose[j]]),
+                 "velocity": self.foot_vel[j], "acceleration": self.foot_acc[j]}
+                for j in range(2)]
+        reference = {"q": ref.q, "v": ref.v, "a": ref.a, "com": self.com_ref.reshape(len(ref), 9),
+                     "schedule": self.schedule.astype(float),
+                     "wrench": self.w_ref.reshape(len(ref), 12), "feet": feet}
+        feet_geometry = [(int(fid), float(length), float(width))
+                         for fid, (length, width) in zip(self.frames, self.sole)]
+        return module.WbcStep(self.model.saveToString(), feet_geometry,
+                              np.asarray(self.limits, float), settings, reference,
+                              self._last_tau)
+
+    # counters and the last solved step: the native step's own with backend native
+    @property
+    def steps(self) -> int:
+        return self._native.steps if self._native is not None else self._steps
+
+    @steps.setter
+    def steps(self, value: int) -> None:
+        self._steps = value
+
+    @property
+    def qp_failures(self) -> int:
+        return self._native.qp_failures if self._native is not None else self._qp_failures
+
+    @qp_failures.setter
+    def qp_failures(self, value: int) -> None:
+        self._qp_failures = value
+
+    @property
+    def max_qp_iterations(self) -> int:
+        if self._native is not None:
+            return self._native.max_qp_iterations
+        return self._max_qp_iterations
+
+    @max_qp_iterations.setter
+    def max_qp_iterations(self, value: int) -> None:
+        self._max_qp_iterations = value
+
+    @property
+    def last(self):
+        """The last solved step: accelerations (nv,), sole wrenches {side: (6,)} (sole
+        frame), torques (nu,); None before the first."""
+        step = self._native
+        if step is None:
+            return self._last
+        if not step.has_last:
+            return None
+        w = step.last_wrenches
+        return {"a": step.last_a, "tau": step.tau,
+                "wrenches": {self.sides[j]: w[6 * i:6 * i + 6]
+                             for i, j in enumerate(step.last_contact)}}
+
+    @last.setter
+    def last(self, value) -> None:
+        self._last = value
 
     # ------------------------------------------------------------------ references
     def _references(self) -> None:
@@ -164,6 +254,12 @@ class WholeBodyQPController(Controller):
         return np.array(rows), upper
 
     def __call__(self, k, q, v):
+        if self._native is not None:
+            return self._native.step(k, q, v)
+        return self._python_step(k, q, v)
+
+    def _python_step(self, k, q, v):
+        """The reference implementation of the step (``backend: python``)."""
         model, data, ref = self.model, self.data, self.reference
         nv, nu = model.nv, self.robot.nu
         zero = np.zeros(nv)
@@ -286,7 +382,7 @@ class WholeBodyQPController(Controller):
         return tau
 
     def gains_summary(self) -> dict:
-        return {"kp": None, "kd": None, "damping": self.damping,
+        return {"kp": None, "kd": None, "damping": self.damping, "backend": self.backend,
                 "tasks": {name: dict(zip(("weight", "kp", "kd"), vals))
                           for name, vals in self.tasks.items()},
                 "qp_steps": self.steps, "qp_failures": self.qp_failures,
