@@ -4,6 +4,7 @@
 #include "wbc.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <stdexcept>
 
 #include <pinocchio/algorithm/center-of-mass.hpp>
@@ -17,6 +18,10 @@
 namespace wbto {
 
 namespace {
+using Clock = std::chrono::steady_clock;
+double seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 using RowMat3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
@@ -110,21 +115,27 @@ void WbcStep::contact_rows(const WbcFoot& foot, Eigen::Ref<RowMat> C,
   upper(r) = -s_.fz_min;
 }
 
-const Vec& WbcStep::step(int k, const Vec& q, const Vec& v) {
+const Vec& WbcStep::step(int k, const VecIn& q, const VecIn& v) {
   const pinocchio::Model& model = *model_;
   pinocchio::Data& data = data_;
   const int nv = nv_, nu = nu_;
   if (k < 0 || k >= ref_.q.rows()) throw std::out_of_range("WbcStep.step: sample out of range");
   if (q.size() != model.nq || v.size() != nv)
     throw std::invalid_argument("WbcStep.step: q or v has the wrong size");
-  pinocchio::computeJointJacobians(model, data, q);
-  pinocchio::centerOfMass(model, data, q, v, zero_);  // kinematics with a = 0: the drifts
-  pinocchio::updateFramePlacements(model, data);
+  const auto t0 = Clock::now();
+  // Python: computeJointJacobians(q), centerOfMass(q, v, 0), updateFramePlacements, crba,
+  // nonLinearEffects, jacobianCenterOfMass(q, false). The same values with the forward
+  // kinematics done once (each of those passes recomputes the same oMi from the same q) and
+  // only the feet's frames placed (the only frames read)
+  pinocchio::forwardKinematics(model, data, q, v, zero_);  // a = 0: the drifts
+  pinocchio::computeJointJacobians(model, data);
+  pinocchio::centerOfMass(model, data, pinocchio::ACCELERATION, true);
+  for (const WbcFoot& foot : feet_) pinocchio::updateFramePlacement(model, data, foot.frame_id);
   pinocchio::crba(model, data, q);
   M_ = data.M;
   M_.triangularView<Eigen::StrictlyLower>() = M_.transpose();
   h_ = pinocchio::nonLinearEffects(model, data, q, v);
-  const auto& Jcom = pinocchio::jacobianCenterOfMass(model, data, q, false);
+  const auto& Jcom = pinocchio::jacobianCenterOfMass(model, data, false);
   const Vec3 com = data.com[0], vcom = data.vcom[0], acom_drift = data.acom[0];
 
   std::array<int, 2> contact{};
@@ -236,14 +247,21 @@ const Vec& WbcStep::step(int k, const Vec& q, const Vec& v) {
     contact_rows(feet_[j], C.block(r0, c0, 11, 6), hi.segment(r0, 11));
   }
   auto& qp = *sl.qp;
+  const auto t1 = Clock::now();
   if (sl.ready) {
     qp.update(H, g, A, b, C, lo, hi);
   } else {
     qp.init(H, g, A, b, C, lo, hi);
     sl.ready = true;
   }
+  const auto t2 = Clock::now();
   qp.solve();
+  const auto t3 = Clock::now();
+  time_model += seconds(t0, t1);
+  time_qp_setup += seconds(t1, t2);
+  time_qp_solve += seconds(t2, t3);
   ++steps;
+  qp_iterations += static_cast<int>(qp.results.info.iter);
   max_qp_iterations = std::max(max_qp_iterations, static_cast<int>(qp.results.info.iter));
   if (qp.results.info.status != proxsuite::proxqp::QPSolverOutput::PROXQP_SOLVED) {
     ++qp_failures;

@@ -54,9 +54,12 @@ class WbcStep {
           const Vec& tau_max, const WbcSettings& settings, WbcReference reference,
           const Vec& tau0);
   // the torques (nu) for sample k and the measured Pinocchio state
-  const Vec& step(int k, const Vec& q, const Vec& v);
+  using VecIn = Eigen::Ref<const Vec>;
+  const Vec& step(int k, const VecIn& q, const VecIn& v);
 
-  int steps = 0, qp_failures = 0, max_qp_iterations = 0;
+  int steps = 0, qp_failures = 0, max_qp_iterations = 0, qp_iterations = 0;
+  // seconds spent in the step: Pinocchio + building the QP, ProxQP's update/init, its solve
+  double time_model = 0.0, time_qp_setup = 0.0, time_qp_solve = 0.0;
   // the last solved step (has_last): accelerations (nv), the feet in contact (0 left, 1 right)
   // and their sole wrenches (6 per foot, sole frame); its torques are tau() then
   bool has_last = false;

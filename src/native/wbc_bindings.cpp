@@ -81,9 +81,20 @@ void bind_wbc(nb::module_& m) {
       .def("step", &WbcStep::step, "k"_a, "q"_a, "v"_a,
            "The torques (nu) for sample k and the measured (q, v); a copy.",
            nb::rv_policy::copy)
+      // the same into a caller's float64 array: nanobind's export of a new array costs more
+      // (measured 3.4 us) than numpy's copy of `out`
+      .def(
+          "step_into",
+          [](WbcStep& s, int k, const WbcStep::VecIn& q, const WbcStep::VecIn& v,
+             Eigen::Ref<Vec> out) { out = s.step(k, q, v); },
+          "k"_a, "q"_a, "v"_a, "out"_a.noconvert())
       .def_ro("steps", &WbcStep::steps)
       .def_ro("qp_failures", &WbcStep::qp_failures)
       .def_ro("max_qp_iterations", &WbcStep::max_qp_iterations)
+      .def_ro("qp_iterations", &WbcStep::qp_iterations)
+      .def_ro("time_model", &WbcStep::time_model)
+      .def_ro("time_qp_setup", &WbcStep::time_qp_setup)
+      .def_ro("time_qp_solve", &WbcStep::time_qp_solve)
       .def_ro("has_last", &WbcStep::has_last)
       // copies (a view would change with the next step)
       .def_prop_ro("last_a", [](const WbcStep& s) { return Vec(s.last_a); })

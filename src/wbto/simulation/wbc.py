@@ -126,6 +126,7 @@ class WholeBodyQPController(Controller):
             raise ValueError(f"controller '{self.name}': backend '{self.backend}' not in "
                              f"{list(BACKENDS)}")
         self._native = self._native_step() if self.backend == "native" else None
+        self._tau_out = np.zeros(robot.nu)
 
     # ------------------------------------------------------------------ the native step
     def _native_step(self):
@@ -255,7 +256,8 @@ class WholeBodyQPController(Controller):
 
     def __call__(self, k, q, v):
         if self._native is not None:
-            return self._native.step(k, q, v)
+            self._native.step_into(k, q, v, self._tau_out)
+            return self._tau_out.copy()
         return self._python_step(k, q, v)
 
     def _python_step(self, k, q, v):
