@@ -7,12 +7,16 @@
   with them. Both sides solve the same QP with the same ProxQP (0.8.0, dense, scalar code);
   their inputs differ only by rounding (Pinocchio's Python bindings vs our build of the same
   templates, numpy vs Eigen products), so the solutions differ by rounding amplified by the
-  QP's conditioning (measured: about 1e-13 relative), far inside ProxQP's own tolerance
-  (eps_abs = 1e-8).
+  QP's conditioning (measured: 3e-14 relative at worst, the same ProxQP iteration counts), far
+  inside ProxQP's own tolerance (eps_abs = 1e-8), which bounds how far two solves of the same
+  QP may land apart.
 * A whole short validation (the short Talos jump of tests/conftest.py, 1 s hold) with both
   backends: the same outcome (upright), the same QP statistics, and joint RMSE and base drift
-  equal to 1e-6 (absolute; rounding-level torque differences fed through 1.3 s of MuJoCo
-  contact dynamics, measured about 1e-10).
+  equal to 1e-6 (absolute). Measured: applied torques 8e-12 N m apart at worst, MuJoCo's joint
+  positions 2e-15 rad; the loop is stable, so rounding stays rounding. 1e-6 is loose against
+  that on purpose (another compiler or CPU may round differently), and still 1000x below the
+  numbers compared (RMSE 5e-3 rad, drift 1e-3 m): a real difference, e.g. a touchdown detected
+  one step apart, would exceed it.
 * ``backend: native`` without the compiled core fails naming the setting.
 """
 import json
