@@ -15,8 +15,8 @@
   equal to 1e-6 (absolute). Measured: applied torques 8e-12 N m apart at worst, MuJoCo's joint
   positions 2e-15 rad; the loop is stable, so rounding stays rounding. 1e-6 is loose against
   that on purpose (another compiler or CPU may round differently), and still 1000x below the
-  numbers compared (RMSE 5e-3 rad, drift 1e-3 m): a real difference, e.g. a touchdown detected
-  one step apart, would exceed it.
+  numbers compared (RMSE 5e-3 rad, drift 1e-3 m), where a real difference (e.g. a touchdown
+  detected one step apart) is expected to show.
 * ``backend: native`` without the compiled core fails naming the setting.
 """
 import json
