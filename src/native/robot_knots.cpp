@@ -324,6 +324,9 @@ RobotKnot::RobotKnot(Kind kind_, std::shared_ptr<const MultibodyState> state,
     row += c.residual.nr;
   }
   nonnegative_cost = costs_.nonnegative && (kind != ContactKind || dt >= 0.0);
+  needs_frames_ = costs_.needs_frames;
+  for (const auto& c : constraints_)
+    needs_frames_ = needs_frames_ || c.residual.type == ResidualType::FramePlacement;
 }
 
 std::unique_ptr<KnotData> RobotKnot::create_data() const {
@@ -378,7 +381,15 @@ void RobotKnot::calc(KnotData& data, const Vec& x, const Vec& u) const {
     d.xnext.head(nq) = q;
     d.xnext.tail(nv) = vplus;
   }
-  pin::framesForwardKinematics(model_, d.pin, q);
+  // frame placements only where a term reads them (the Python reference computes them at every
+  // knot: the same values); the contact dynamics have placed the joints at q already
+  if (needs_frames_) {
+    if (kind == ContactKind && ncontacts_) {
+      pin::updateFramePlacements(model_, d.pin);
+    } else {
+      pin::framesForwardKinematics(model_, d.pin, q);
+    }
+  }
   const Vec none;
   const KnotContext ctx = context(d, x, nu ? u : none);
   const double sum = costs_.value(ctx);
@@ -423,8 +434,10 @@ void RobotKnot::calc_diff(KnotData& data, const Vec& x, const Vec& u) const {
     d.Fx.topLeftCorner(nv, nv).setIdentity();
     d.Fx.bottomRows(nv) = dvplus_dx;
   }
-  pin::computeJointJacobians(model_, d.pin, q);
-  pin::updateFramePlacements(model_, d.pin);
+  if (needs_frames_) {  // the frame Jacobians of the placement terms (the CoM's has its own)
+    pin::computeJointJacobians(model_, d.pin, q);
+    pin::updateFramePlacements(model_, d.pin);
+  }
   const Vec none;
   const KnotContext ctx = context(d, x, nu ? u : none);
   costs_.accumulate(ctx, d, kind == ContactKind ? dt : 1.0, nu > 0);

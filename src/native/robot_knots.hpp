@@ -125,6 +125,8 @@ class RobotKnot : public Knot {
   CostSum costs_;
   std::vector<ConstraintTerm> constraints_;
   int ncontacts_;
+  // frame placements / joint Jacobians are read by a cost or constraint of this knot
+  bool needs_frames_ = false;
 };
 
 // residual value and dense Jacobians (the readable form; constraints use it)
