@@ -5,6 +5,7 @@ catalogue with both and compares status, iterations, costs and trajectories."""
 from __future__ import annotations
 
 import dataclasses
+import sys
 
 import numpy as np
 
@@ -19,6 +20,9 @@ class NativeBoxFDDP:
         self.settings = settings or SolverSettings()
         opts = {f.name: getattr(self.settings, f.name) for f in dataclasses.fields(self.settings)
                 if f.name != "backend"}
+        # the iteration lines are printed here, through sys.stderr (the CLI's progress bar wraps
+        # it), not by the C++ solver on file descriptor 2
+        opts["verbose"] = False
         self._solver = load().BoxFDDP(native_problem, opts)
         self.problem = native_problem
         self.trials_cut = 0
@@ -27,7 +31,16 @@ class NativeBoxFDDP:
     def solve(self, xs_init=None, us_init=None, callback=None) -> SolverResult:
         xs = [] if xs_init is None else [np.asarray(x, float) for x in xs_init]
         us = [] if us_init is None else [np.asarray(u, float) for u in us_init]
-        out = self._solver.solve(xs, us, callback)
+        verbose = self.settings.verbose
+
+        def each(entry):
+            if verbose:
+                print(f"[fddp] iter {entry['iteration']:4d} cost {entry['cost']:.6e} "
+                      f"stop {entry['stop']:.3e} step {entry['step']:.4f} reg {entry['reg']:.1e} "
+                      f"gap {entry['max_gap']:.1e}", file=sys.stderr, flush=True)
+            if callback is not None:
+                callback(entry)
+        out = self._solver.solve(xs, us, each if (verbose or callback is not None) else None)
         self.trials_cut = int(out["trials_cut"])
         self.timings = dict(out["timings"])
         return SolverResult(status=out["status"], xs=list(out["xs"]), us=list(out["us"]),
