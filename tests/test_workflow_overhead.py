@@ -53,8 +53,10 @@ def dry_run(work: Path) -> set:
 
 def build_by_hand(work: Path) -> None:
     """Every target present and newer than its inputs, in DAG order: a few milliseconds after
-    the newest stamp (a stamp written later, by a change, is newer than them)."""
-    newest = max(p.stat().st_mtime_ns for p in (work / STAMPS).iterdir())
+    the newest stamp and after now (inputs outside the copy, e.g. the robot's URDF in the venv,
+    may be newer than the sources: a venv installed after the checkout); a stamp written
+    later, by a change, is newer than them."""
+    newest = max([p.stat().st_mtime_ns for p in (work / STAMPS).iterdir()] + [time.time_ns()])
     for offset, files in enumerate(([PROBLEM], SOLUTION, FIGURE), start=1):
         for rel in files:
             path = work / rel
