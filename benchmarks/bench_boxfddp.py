@@ -180,6 +180,41 @@ def wbto_worker(desc_path: str, guess_path: str, sweeps: int, backend: str = "py
                 peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
 
 
+def wbto_test_on(desc_path: Path, iterates: Path) -> dict | None:
+    """wbto's stopping test on Crocoddyl's iterates, evaluated by wbto itself (the NumPy
+    reference's backward pass at the smallest regularisation, on wbto's problem): the first
+    iterate that is feasible (gaps < gap_tolerance) with sum |P(Qu)|^2 < stop_tolerance, its
+    iteration and the time Crocoddyl had taken to reach it."""
+    from wbto.config import load_config
+    from wbto.problems import build_problem
+    from wbto.robots import load_robot
+    from wbto.solvers.fddp import BoxFDDP, SolverSettings
+    desc = json.loads(Path(desc_path).read_text())
+    robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
+    problem = build_problem(desc, robot)
+    settings = SolverSettings.from_config(dict(load_config(PENALTY_CFG, "solver"),
+                                               verbose=False, backend="python"))
+    data = np.load(iterates)
+    solver = BoxFDDP(problem, settings)
+    solver.try_datas = [st.create_data() for st in problem.stages]
+    sizes = [st.nu for st in problem.stages]
+    for i, (xs_flat, us_flat) in enumerate(zip(data["xs"], data["us"])):
+        xs = [np.array(x) for x in xs_flat]
+        us, k = [], 0
+        for n in sizes:
+            us.append(np.array(us_flat[k:k + n]))
+            k += n
+        solver._calc(xs, us, solver.datas, solver.terminal_data)
+        fs = solver._gaps(xs)
+        if max(float(np.max(np.abs(f))) for f in fs) >= settings.gap_tolerance:
+            continue
+        solver._calc_diff(xs, us)
+        stop = solver._backward(us, [np.zeros_like(f) for f in fs], settings.reg_min, True)[6]
+        if stop < settings.stop_tolerance:
+            return {"iterations": i + 1, "time_s": float(data["times"][i]), "stop": stop}
+    return None
+
+
 def within_optimum(group, tol: float = 1e-6) -> None:
     """Per run of one problem: the first iteration (and its time) whose cost is within ``tol``
     (relative) of the common optimum, the smallest final cost of the converged runs."""
@@ -198,9 +233,11 @@ def within_optimum(group, tol: float = 1e-6) -> None:
 
 def run_one(solver: str, desc: Path, guess: Path, sweeps: int, max_seconds: float) -> dict:
     env = dict(os.environ, **{v: "1" for v in THREAD_VARS})
+    iterates = WORK / f"{desc.stem}.crocoddyl_iterates.npz"
     if solver == "crocoddyl":
         cmd = [str(PEER_PYTHON), str(PEERS / "solve_boxfddp.py"), "--description", str(desc),
-               "--init-npz", str(guess), "--sweeps", str(sweeps), "--same-test"]
+               "--init-npz", str(guess), "--sweeps", str(sweeps), "--same-test",
+               "--save-iterates", str(iterates)]
     else:  # wbto (the NumPy reference) or wbto_native (the compiled core)
         cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(desc), str(guess),
                str(sweeps), "native" if solver == "wbto_native" else "python"]
@@ -219,6 +256,8 @@ def run_one(solver: str, desc: Path, guess: Path, sweeps: int, max_seconds: floa
         out[f"sweep_{k}_ms"] = v
     out["ms_per_iteration"] = 1e3 * out["solve_time_s"] / max(int(out["iterations"]), 1)
     met = out.pop("wbto_test", None)
+    if solver == "crocoddyl" and iterates.exists():
+        met = wbto_test_on(desc, iterates)
     if met:
         out["same_test_iterations"], out["same_test_time_s"] = met["iterations"], met["time_s"]
     out["loadavg_1min"] = load

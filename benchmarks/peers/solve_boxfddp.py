@@ -40,6 +40,7 @@ def main(argv=None) -> int:
     ap.add_argument("--description", required=True)
     ap.add_argument("--init-npz", required=True, help="xs, us of the start (wbto's guess)")
     ap.add_argument("--sweeps", type=int, default=5)
+    ap.add_argument("--save-iterates", help="npz of every iterate (xs, us flattened, times)")
     ap.add_argument("--same-test", action="store_true",
                     help="evaluate wbto's stopping test on every iterate (callback, timed)")
     a = ap.parse_args(argv)
@@ -69,6 +70,9 @@ def main(argv=None) -> int:
         return total
 
     class SameTest(crocoddyl.CallbackAbstract):
+        def __init__(self):
+            crocoddyl.CallbackAbstract.__init__(self)  # the binding needs its base constructed
+
         def __call__(self, s):
             now = time.perf_counter() - trace["t0"]
             prev = trace["prev"]
@@ -81,6 +85,9 @@ def main(argv=None) -> int:
                              "us": [np.array(u) for u in s.us]}
             trace["costs"].append(float(s.cost))
             trace["times"].append(now)
+            if a.save_iterates:  # every accepted iterate, for wbto's test in wbto's process
+                trace.setdefault("xs", []).append(np.array([np.array(x) for x in s.xs]))
+                trace.setdefault("us", []).append(np.concatenate([np.array(u) for u in s.us]))
 
     if a.same_test:
         solver.setCallbacks([SameTest()])
@@ -110,6 +117,9 @@ def main(argv=None) -> int:
             sweeps["forward"] = median_ms(lambda: solver.forwardPass(1.0), n)
         except Exception as err:
             error = f"sweep timing: {type(err).__name__}: {str(err).splitlines()[-1]}"
+    if a.save_iterates and trace.get("xs"):
+        np.savez(a.save_iterates, xs=np.array(trace["xs"]), us=np.array(trace["us"]),
+                 times=np.array(trace["times"]))
     row = {"status": status, "iterations": iters, "solve_time_s": elapsed,
            "cpu_time_s": (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime),
            "cost": float(solver.cost), "stop": float(solver.stop), "knots": int(problem.T),
