@@ -176,6 +176,7 @@ def wbto_worker(desc_path: str, guess_path: str, sweeps: int, backend: str = "py
                 wbto_test=({"iterations": res.iterations, "time_s": res.timings["total"]}
                            if res.status == "converged" else None),
                 cost_history=[h["cost"] for h in res.history], time_history=times,
+                feasible_history=[h["max_gap"] < settings.gap_tolerance for h in res.history],
                 cpu_time_s=(ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime),
                 peak_rss_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
 
@@ -216,16 +217,17 @@ def wbto_test_on(desc_path: Path, iterates: Path) -> dict | None:
 
 
 def within_optimum(group, tol: float = 1e-6) -> None:
-    """Per run of one problem: the first iteration (and its time) whose cost is within ``tol``
-    (relative) of the common optimum, the smallest final cost of the converged runs."""
+    """Per run of one problem: the first feasible iteration (and its time) whose cost is within
+    ``tol`` (relative) of the common optimum, the smallest final cost of the converged runs."""
     finals = [float(r["cost"]) for r in group if r.get("status") == "converged"]
     if not finals:
         return
     best = min(finals)
     for r in group:
         costs, times = r.pop("cost_history", []), r.pop("time_history", [])
+        feasible = r.pop("feasible_history", [True] * len(costs))
         for i, c in enumerate(costs):
-            if c - best <= tol * abs(best):
+            if feasible[i] and c - best <= tol * abs(best):
                 r["within_1e-6_iterations"] = i + 1
                 r["within_1e-6_time_s"] = times[i] if i < len(times) else ""
                 break

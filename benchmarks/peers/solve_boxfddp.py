@@ -85,6 +85,7 @@ def main(argv=None) -> int:
                              "us": [np.array(u) for u in s.us]}
             trace["costs"].append(float(s.cost))
             trace["times"].append(now)
+            trace.setdefault("feasible", []).append(bool(s.isFeasible))
             if a.save_iterates:  # every accepted iterate, for wbto's test in wbto's process
                 trace.setdefault("xs", []).append(np.array([np.array(x) for x in s.xs]))
                 trace.setdefault("us", []).append(np.concatenate([np.array(u) for u in s.us]))
@@ -126,7 +127,7 @@ def main(argv=None) -> int:
            "feasible": bool(solver.isFeasible), "message": error,
            "sweep_ms": sweeps,
            "wbto_test": trace["met"], "cost_history": trace["costs"],
-           "time_history": trace["times"],
+           "time_history": trace["times"], "feasible_history": trace.get("feasible", []),
            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
     print(json.dumps(row), flush=True)
     return 0
