@@ -74,6 +74,17 @@ nb::dict diagnostics_dict(const Diagnostics& d) {
   return out;
 }
 
+nb::dict history_dict(const HistoryEntry& e) {
+  nb::dict h;
+  h["iteration"] = e.iteration;
+  h["cost"] = e.cost;
+  h["stop"] = e.stop;
+  h["step"] = e.step;
+  h["reg"] = e.reg;
+  h["max_gap"] = e.max_gap;
+  return h;
+}
+
 nb::dict result_dict(const FddpResult& r) {
   nb::dict out;
   out["status"] = r.status;
@@ -88,16 +99,7 @@ nb::dict result_dict(const FddpResult& r) {
   out["max_gap"] = r.max_gap;
   out["timings"] = r.timings;
   nb::list history;
-  for (const auto& e : r.history) {
-    nb::dict h;
-    h["iteration"] = e.iteration;
-    h["cost"] = e.cost;
-    h["stop"] = e.stop;
-    h["step"] = e.step;
-    h["reg"] = e.reg;
-    h["max_gap"] = e.max_gap;
-    history.append(h);
-  }
+  for (const auto& e : r.history) history.append(history_dict(e));
   out["history"] = history;
   out["diagnostics"] = diagnostics_dict(r.diagnostics);
   out["trials_cut"] = r.trials_cut;
@@ -262,14 +264,7 @@ NB_MODULE(_native, m) {
             if (callback) {
               cb = [&callback](const HistoryEntry& e) {
                 nb::gil_scoped_acquire gil;
-                nb::dict h;
-                h["iteration"] = e.iteration;
-                h["cost"] = e.cost;
-                h["stop"] = e.stop;
-                h["step"] = e.step;
-                h["reg"] = e.reg;
-                h["max_gap"] = e.max_gap;
-                callback(h);
+                callback(history_dict(e));
               };
             }
             FddpResult r;

@@ -51,6 +51,13 @@ STOP_CRITERION = ("feasible (all gaps < gap_tolerance) and sum_k |projected Qu_k
                   "stop_tolerance")
 
 
+def iteration_line(entry: dict) -> str:
+    """The verbose line of one iteration (the CLI's progress bar reads its ``[fddp] iter N``)."""
+    return (f"[fddp] iter {entry['iteration']:4d} cost {entry['cost']:.6e} "
+            f"stop {entry['stop']:.3e} step {entry['step']:.4f} reg {entry['reg']:.1e} "
+            f"gap {entry['max_gap']:.1e}")
+
+
 @dataclass
 class SolverSettings:
     max_iterations: int = 300
@@ -462,9 +469,7 @@ class BoxFDDP:
                              max_gap=float(max_gap))
                 history.append(entry)
                 if s.verbose:
-                    print(f"[fddp] iter {it:4d} cost {cost:.6e} stop {stop:.3e} "
-                          f"step {entry['step']:.4f} reg {reg:.1e} gap {max_gap:.1e}",
-                          file=sys.stderr, flush=True)
+                    print(iteration_line(entry), file=sys.stderr, flush=True)
                 if callback is not None:
                     callback(entry)
                 if reg > s.reg_max:

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 
 from ..native import load
-from .fddp import SolverResult, SolverSettings
+from .fddp import SolverResult, SolverSettings, iteration_line
 
 
 class NativeBoxFDDP:
@@ -35,9 +35,7 @@ class NativeBoxFDDP:
 
         def each(entry):
             if verbose:
-                print(f"[fddp] iter {entry['iteration']:4d} cost {entry['cost']:.6e} "
-                      f"stop {entry['stop']:.3e} step {entry['step']:.4f} reg {entry['reg']:.1e} "
-                      f"gap {entry['max_gap']:.1e}", file=sys.stderr, flush=True)
+                print(iteration_line(entry), file=sys.stderr, flush=True)
             if callback is not None:
                 callback(entry)
         out = self._solver.solve(xs, us, each if (verbose or callback is not None) else None)
