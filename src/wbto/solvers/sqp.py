@@ -1,0 +1,348 @@
+"""Whole-horizon SQP for mode ``constrained`` (issue 27): every iteration is one QP over all
+knots, and the stopping test is the KKT residual of the whole problem.
+
+The problem (:mod:`wbto.solvers.problem`): ``min sum_k l_k(x_k, u_k) + l_N(x_N)`` subject to the
+dynamics, the torque box and the rows ``g_lower <= g_k(x_k, u_k) <= g_upper`` of every knot
+(equalities where ``g_lower = g_upper``), state rows at any knot included.
+
+- **The QP** of an iteration: the Gauss-Newton Hessians of the knots (``Lxx``, ``Lxu``,
+  ``Luu``), the linearised dynamics with their gaps, every row linearised, the torque box hard,
+  and an l1-priced elastic slack per row (Sl1QP, R. Fletcher, "An l1 penalty method for
+  nonlinear constraints", 1985). It is solved exactly by the Riccati interior point of
+  :mod:`wbto.solvers.ipqp`; its row multipliers are the Lagrange multipliers of the iteration.
+- **The price** ``nu`` of the slacks follows the steering rule of Byrd, Nocedal and Waltz
+  ("Steering exact penalty methods", 2008): when the QP leaves slacks, the pure feasibility QP
+  (cost removed) says how much violation a step could remove; ``nu`` rises until the step
+  removes at least ``steering`` of it, and it stays above ``nu_margin`` times the largest
+  multiplier.
+- **The step** is a nonlinear rollout along the QP's step with its feedback gains, accepted by
+  backtracking on the exact l1 merit ``cost + nu * sum |violation|`` (gaps closed as in FDDP).
+- **Restoration.** When the linearised rows cannot be met at all (the feasibility QP leaves
+  violation), the iterations minimise the l1 violation alone until it is met (then back to
+  the cost) or until the violation is stationary: no step of the linearised problem reduces
+  it. A stationary violation above ``violation_tolerance`` is the certificate of status
+  ``infeasible``: the feasibility QP's multipliers (|z| <= 1) with the stationarity residual of
+  the violation, and the rows and knots that carry it, are in ``diagnostics["certificate"]``.
+- **Stopping**: primal (largest gap and row violation), dual (``max |dL/du_k|`` of the whole
+  Lagrangian with the costates of the dynamics) and complementarity (``max |z_i| * distance to
+  its bound``), each below its tolerance: status ``converged``. Every status says which
+  evidence it rests on (``diagnostics["verdict"]``).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .fddp import SolverResult
+from .ipqp import IPSettings, LQKnot, solve_lq_qp
+from .problem import ShootingProblem, changeable_rows, row_violation
+
+SQP_STOP_CRITERION = (
+    "KKT of the whole problem: max gap and max row violation < violation_tolerance, "
+    "max |dL/du| (costates of the dynamics, row and box multipliers) < dual_tolerance, "
+    "max |z| * distance to the bound < complementarity_tolerance")
+
+
+@dataclass
+class SQPSettings:
+    max_iterations: int = 200
+    violation_tolerance: float = 1e-6
+    dual_tolerance: float = 1e-6
+    complementarity_tolerance: float = 1e-6
+    nu_initial: float = 10.0
+    nu_max: float = 1e8
+    nu_margin: float = 2.0
+    steering: float = 0.1
+    stationary_ratio: float = 1e-6  # violation reducible by less than this: stationary
+    reg_initial: float = 1e-8
+    reg_max: float = 1e6
+    armijo: float = 1e-4
+    min_step: float = 1e-4
+    restoration_prox: float = 1e-6  # proximal weight of the feasibility QP (its Hessian)
+    qp: IPSettings = field(default_factory=IPSettings)
+    verbose: bool = False
+
+
+class _Point:
+    """A trajectory with every knot evaluated (calc and calc_diff)."""
+
+    def __init__(self, problem: ShootingProblem, xs, us, masks):
+        self.xs = [np.asarray(x, float) for x in xs]
+        self.us = [np.asarray(u, float) for u in us]
+        st = problem.state
+        self.datas = [m.create_data() for m in problem.stages]
+        self.tdata = problem.terminal.create_data()
+        self.cost = 0.0
+        self.gaps = []
+        self.viol = []
+        for k, (m, d) in enumerate(zip(problem.stages, self.datas)):
+            m.calc(d, self.xs[k], self.us[k])
+            self.cost += float(d.cost)
+            self.gaps.append(st.difference(self.xs[k + 1], d.xnext))
+            v = row_violation(d.g, m.g_lower, m.g_upper) if m.nc else np.zeros(0)
+            self.viol.append(np.where(masks[k], v, 0.0) if m.nc else v)
+        term = problem.terminal
+        term.calc(self.tdata, self.xs[-1])
+        self.cost += float(self.tdata.cost)
+        self.viol.append(row_violation(self.tdata.g, term.g_lower, term.g_upper)
+                         if term.nc else np.zeros(0))
+        self.violation_l1 = float(sum(np.sum(v) for v in self.viol))
+        self.max_violation = max([0.0] + [float(np.max(v)) for v in self.viol if v.size])
+        self.max_gap = max([0.0] + [float(np.max(np.abs(g))) for g in self.gaps])
+        self.gap_l1 = float(sum(np.sum(np.abs(g)) for g in self.gaps))
+        self.problem = problem
+        self.diffed = False
+
+    def diff(self):
+        if not self.diffed:
+            for k, (m, d) in enumerate(zip(self.problem.stages, self.datas)):
+                m.calc_diff(d, self.xs[k], self.us[k])
+            self.problem.terminal.calc_diff(self.tdata, self.xs[-1])
+            self.diffed = True
+
+
+class WholeHorizonSQP:
+    """Solver of a :class:`ShootingProblem` with rows at any knot and a torque box."""
+
+    def __init__(self, problem: ShootingProblem, settings: SQPSettings | None = None):
+        self.problem = problem
+        self.settings = settings or SQPSettings()
+        self.masks = None
+
+    # ----- the QP of a point -------------------------------------------------------------------
+    def _qp_knots(self, pt: _Point, nu: float, reg: float, feasibility: bool) -> list:
+        """LQ knots of the QP at ``pt``; ``feasibility``: the cost replaced by a proximal term
+        and the rows priced 1."""
+        prob, N = self.problem, self.problem.horizon
+        knots = []
+        models = list(prob.stages) + [prob.terminal]
+        datas = pt.datas + [pt.tdata]
+        for k, (m, d) in enumerate(zip(models, datas)):
+            nu_k = 0 if k == N else m.nu
+            ndx = prob.state.ndx
+            if feasibility:
+                rho = self.settings.restoration_prox + reg
+                Q, q = rho * np.eye(ndx), np.zeros(ndx)
+                R, S, r = rho * np.eye(nu_k), np.zeros((ndx, nu_k)), np.zeros(nu_k)
+            else:
+                Q, q = d.Lxx + reg * np.eye(ndx), d.Lx
+                if k < N:
+                    R, S, r = d.Luu + reg * np.eye(nu_k), d.Lxu, d.Lu
+                else:
+                    R, S, r = np.zeros((0, 0)), np.zeros((ndx, 0)), np.zeros(0)
+            if m.nc:
+                mask = self.masks[k] if k < N else np.ones(m.nc, bool)
+                lo = np.where(mask, m.g_lower - d.g, -np.inf)
+                hi = np.where(mask, m.g_upper - d.g, np.inf)
+                Gx, Gu = d.Gx, (d.Gu if k < N else np.zeros((m.nc, 0)))
+            else:
+                lo = hi = np.zeros(0)
+                Gx, Gu = np.zeros((0, ndx)), np.zeros((0, nu_k))
+            price = np.full(lo.shape, 1.0 if feasibility else nu)
+            if k < N:
+                du_lo = np.asarray(m.u_lower, float) - pt.us[k]
+                du_hi = np.asarray(m.u_upper, float) - pt.us[k]
+                knots.append(LQKnot(Q=Q, q=q, R=R, S=S, r=r, A=d.Fx, B=d.Fu, c=pt.gaps[k],
+                                    G_x=Gx, G_u=Gu, lo=lo, hi=hi, price=price,
+                                    du_lo=du_lo, du_hi=du_hi))
+            else:
+                knots.append(LQKnot(Q=Q, q=q, R=R, S=S, r=r, A=None, B=None, c=None,
+                                    G_x=Gx, G_u=Gu, lo=lo, hi=hi, price=price,
+                                    du_lo=np.zeros(0), du_hi=np.zeros(0)))
+        return knots
+
+    # ----- the KKT residual of the whole problem ------------------------------------------------
+    def kkt(self, pt: _Point, z_row, z_box, feasibility=False) -> dict:
+        """(primal, dual, complementarity) at ``pt`` with row multipliers ``z_row`` (signed,
+        per knot) and box multipliers ``z_box``; ``feasibility``: of the l1 violation
+        (no cost gradients)."""
+        pt.diff()
+        prob, N = self.problem, self.problem.horizon
+        models = list(prob.stages) + [prob.terminal]
+        datas = pt.datas + [pt.tdata]
+        lam = None
+        dual = 0.0
+        comp = 0.0
+        for k in range(N, -1, -1):
+            m, d = models[k], datas[k]
+            gx = np.zeros(prob.state.ndx) if feasibility else d.Lx.copy()
+            if m.nc:
+                gx = gx - d.Gx.T @ z_row[k]
+            if k < N:
+                gu = np.zeros(m.nu) if feasibility else d.Lu.copy()
+                if m.nc:
+                    gu = gu - d.Gu.T @ z_row[k]
+                gu = gu - z_box[k] + d.Fu.T @ lam
+                gx = gx + d.Fx.T @ lam
+                if m.nu:
+                    dual = max(dual, float(np.max(np.abs(gu))))
+                    lo, hi = np.asarray(m.u_lower), np.asarray(m.u_upper)
+                    dist = np.where(z_box[k] > 0, pt.us[k] - lo, hi - pt.us[k])
+                    dist = np.where(np.isfinite(dist), dist, 0.0)
+                    comp = max(comp, float(np.max(np.abs(z_box[k]) * np.abs(dist), initial=0)))
+            if m.nc:
+                mask = self.masks[k] if k < N else np.ones(m.nc, bool)
+                dist = np.where(z_row[k] > 0, d.g - m.g_lower, m.g_upper - d.g)
+                dist = np.where(np.isfinite(dist) & mask, dist, 0.0)
+                comp = max(comp, float(np.max(np.abs(z_row[k]) * np.abs(dist), initial=0)))
+            lam = gx
+        primal = max(pt.max_gap, pt.max_violation)
+        return dict(primal=primal, dual=dual, complementarity=comp)
+
+    # ----- the step -----------------------------------------------------------------------------
+    def _trial(self, pt: _Point, qp, alpha: float) -> _Point:
+        prob, st = self.problem, self.problem.state
+        xs = [prob.x0.copy()]
+        us = []
+        for k, m in enumerate(prob.stages):
+            x_lin = st.integrate(pt.xs[k], alpha * qp.dx[k])
+            u = pt.us[k] + alpha * qp.du[k] + qp.K[k] @ st.difference(x_lin, xs[k])
+            u = np.clip(u, m.u_lower, m.u_upper)
+            us.append(u)
+            d = m.create_data()
+            m.calc(d, xs[k], u)
+            xnext = d.xnext
+            if alpha < 1.0 and np.any(pt.gaps[k]):  # keep (1 - alpha) of the gap, as FDDP
+                xnext = st.integrate(xnext, -(1.0 - alpha) * pt.gaps[k])
+            xs.append(xnext)
+        return _Point(prob, xs, us, self.masks)
+
+    def _merit(self, pt: _Point, nu: float, restoration: bool) -> float:
+        base = 0.0 if restoration else pt.cost
+        return base + nu * (pt.violation_l1 + pt.gap_l1)
+
+    def _log(self, line: str) -> None:
+        if self.settings.verbose:
+            print(line, file=sys.stderr, flush=True)
+
+    # ----- the solve ----------------------------------------------------------------------------
+    def solve(self, xs0, us0) -> SolverResult:
+        s = self.settings
+        t_start = time.perf_counter()
+        prob, N = self.problem, self.problem.horizon
+        self.masks = changeable_rows(prob, xs0[0], us0[0])
+        pt = _Point(prob, xs0, us0, self.masks)
+        nu, reg = s.nu_initial, s.reg_initial
+        restoration = False
+        history = []
+        status, verdict, certificate = "max_iterations", {}, None
+        z_row = [np.zeros(m.nc) for m in list(prob.stages) + [prob.terminal]]
+        z_box = [np.zeros(m.nu) for m in prob.stages]
+        K = [np.zeros((m.nu, prob.state.ndx)) for m in prob.stages]
+        timings = dict(calc=0.0, qp=0.0, line_search=0.0)
+        kkt = {}
+        it = 0
+        qp_iterations = 0
+        for it in range(s.max_iterations + 1):
+            pt.diff()
+            t0 = time.perf_counter()
+            feas = solve_lq_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
+            qp_iterations += feas.iterations
+            v0 = pt.violation_l1 + pt.gap_l1
+            reducible = v0 - feas.slack_sum  # first-order reduction of the l1 violation
+            if not restoration and feas.slack_sum > s.violation_tolerance:
+                restoration = True  # the linearised rows cannot all be met
+            if restoration and pt.max_violation <= s.violation_tolerance \
+                    and pt.max_gap <= s.violation_tolerance:
+                restoration = False
+            if restoration:
+                qp = feas
+                kkt = self.kkt(pt, feas.z_row, feas.z_box, feasibility=True)
+                if reducible <= s.stationary_ratio * max(1.0, v0) and \
+                        pt.max_violation > s.violation_tolerance:
+                    status = "infeasible"
+                    certificate = self._certificate(pt, feas, kkt)
+                    break
+            else:
+                while True:
+                    qp = solve_lq_qp(self._qp_knots(pt, nu, reg, False), s.qp)
+                    qp_iterations += qp.iterations
+                    zmax = max([0.0] + [float(np.max(np.abs(z))) for z in qp.z_row if z.size])
+                    lin_reduction = v0 - qp.slack_sum
+                    if (qp.slack_sum <= s.violation_tolerance
+                            or lin_reduction >= s.steering * reducible) \
+                            and nu >= s.nu_margin * zmax or nu >= s.nu_max:
+                        break
+                    nu = min(s.nu_max, max(10.0 * nu, s.nu_margin * zmax))
+                kkt = self.kkt(pt, qp.z_row, qp.z_box)
+                if (kkt["primal"] <= s.violation_tolerance and kkt["dual"] <= s.dual_tolerance
+                        and kkt["complementarity"] <= s.complementarity_tolerance):
+                    status = "converged"
+                    z_row, z_box, K = qp.z_row, qp.z_box, qp.K
+                    break
+            timings["qp"] += time.perf_counter() - t0
+            if it == s.max_iterations:
+                break
+            # line search on the merit
+            t0 = time.perf_counter()
+            price = 1.0 if restoration else nu
+            m0 = self._merit(pt, price, restoration)
+            # the QP's model of the merit falls by pred (its gaps closed, its slacks left)
+            pred = v0 - qp.slack_sum if restoration else nu * v0 - qp.objective
+            alpha, accepted = 1.0, None
+            while alpha >= s.min_step:
+                trial = self._trial(pt, qp, alpha)
+                if self._merit(trial, price, restoration) <= m0 - s.armijo * alpha * max(pred, 0):
+                    accepted = trial
+                    break
+                alpha *= 0.5
+            timings["line_search"] += time.perf_counter() - t0
+            history.append(dict(iteration=it, cost=pt.cost, violation=pt.max_violation,
+                                gap=pt.max_gap, nu=nu, alpha=alpha if accepted else 0.0,
+                                restoration=restoration, qp_iterations=qp.iterations, **kkt))
+            self._log(f"{it:4d} cost {pt.cost:.6e} viol {pt.max_violation:.2e} gap "
+                      f"{pt.max_gap:.2e} dual {kkt['dual']:.2e} comp "
+                      f"{kkt['complementarity']:.2e} nu {nu:.1e} alpha "
+                      f"{alpha if accepted else 0:.3g}{' R' if restoration else ''}")
+            z_row, z_box, K = qp.z_row, qp.z_box, qp.K
+            if accepted is None:
+                reg *= 100.0
+                if reg > s.reg_max:
+                    status = "diverged"
+                    break
+                continue
+            reg = max(s.reg_initial, reg / 10.0)
+            pt = accepted
+        elapsed = time.perf_counter() - t_start
+        verdict = self._verdict(status, kkt, certificate)
+        return SolverResult(
+            status=status, xs=pt.xs, us=pt.us, K=K, k=[np.zeros(m.nu) for m in prob.stages],
+            iterations=it, cost=pt.cost, stop=kkt.get("dual", np.inf), max_gap=pt.max_gap,
+            timings=dict(timings, total=elapsed), history=history,
+            message=SQP_STOP_CRITERION,
+            diagnostics=dict(verdict=verdict, kkt=kkt, nu=nu, qp_iterations=qp_iterations,
+                             max_violation=pt.max_violation,
+                             **({"certificate": certificate} if certificate else {})))
+
+    def _certificate(self, pt: _Point, feas, kkt) -> dict:
+        """The evidence of ``infeasible``: the feasibility QP at a stationary point of the l1
+        violation; its multipliers and the rows and knots that carry the violation."""
+        prob = self.problem
+        models = list(prob.stages) + [prob.terminal]
+        rows = []
+        for k, (m, v, z) in enumerate(zip(models, pt.viol, feas.z_row)):
+            for i in np.flatnonzero(v > self.settings.violation_tolerance):
+                rows.append(dict(knot=k, row=int(i), kind=str(m.g_kinds[i]) if m.g_kinds
+                                 else "row", violation=float(v[i]), multiplier=float(z[i])))
+        return dict(violation_l1=pt.violation_l1, max_violation=pt.max_violation,
+                    reducible_first_order=float(pt.violation_l1 + pt.gap_l1 - feas.slack_sum),
+                    stationarity=kkt["dual"], rows=rows)
+
+    def _verdict(self, status, kkt, certificate) -> dict:
+        s = self.settings
+        if status == "converged":
+            return dict(verdict="feasible", evidence="KKT point of the whole problem: "
+                        f"primal {kkt['primal']:.1e}, dual {kkt['dual']:.1e}, complementarity "
+                        f"{kkt['complementarity']:.1e}")
+        if status == "infeasible":
+            return dict(verdict="infeasible", evidence=(
+                "stationary point of the l1 violation: max violation "
+                f"{certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}, no step of "
+                "the linearised problem reduces it (first-order reducible "
+                f"{certificate['reducible_first_order']:.1e}), stationarity residual "
+                f"{certificate['stationarity']:.1e}"))
+        return dict(verdict="undecided", evidence=f"status {status}: neither a KKT point nor a "
+                    "stationary violation was reached", kkt=kkt)
