@@ -144,8 +144,10 @@ report: $(INSTALLED) latex
 	$(SNAKEMAKE_BIN) --cores 1 --report $(REPORT) report_assets
 	@echo "wbto: report written to $(REPORT)"
 
+# the suite on $(CORES) worker processes (pytest-xdist), one test file per worker at a time:
+# module fixtures (a solve shared by a file's tests) are computed once
 test: $(INSTALLED_TEST)
-	$(VENV)/bin/pytest -q
+	$(VENV)/bin/pytest -q -n $(CORES) --dist loadfile
 
 lint: $(INSTALLED)
 	$(SNAKEMAKE_BIN) --lint
