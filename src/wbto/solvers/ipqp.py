@@ -63,7 +63,9 @@ class LQKnot:
 
 @dataclass
 class IPSettings:
-    tolerance: float = 1e-9  # primal, dual and complementarity (mean t z)
+    # primal, dual (relative to the largest gradient entry or price, at least 1) and
+    # complementarity (mean t z, relative to the same scale)
+    tolerance: float = 1e-9
     max_iterations: int = 100
     boundary: float = 0.995  # fraction to the boundary
     regularisation: float = 1e-12  # added to the slack block and to Quu
@@ -208,6 +210,10 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
         for n in ("L", "U", "S"):
             z[k][n] = np.where(z[k][n] > 0, np.minimum(1.0, np.maximum(cap, 1e-8)), 0.0)
     e_zero = [np.zeros(ndx[k + 1]) for k in range(N)]
+    scale = max([1.0] + [float(np.max(np.abs(v), initial=0.0)) for kn in knots
+                         for v in (kn.q, kn.r)])
+    price_scale = max([1.0] + [float(np.max(np.where(np.isfinite(kn.price), kn.price, 0.0),
+                                            initial=0.0)) for kn in knots])
     status = "max_iterations"
     residuals = {}
     fac = None
@@ -229,9 +235,12 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
         ru = [rd_u[k] + knots[k].B.T @ lam[k + 1] for k in range(N)]
         r_primal = max([0.0] + [float(np.max(np.abs(rp[k][n]))) for k in range(N + 1)
                                 for n in rp[k] if rp[k][n].size])
-        r_dual = max([0.0] + [float(np.max(np.abs(v))) for v in ru + rd_s if v.size])
-        residuals = dict(primal=r_primal, dual=r_dual, complementarity=mu)
-        if r_primal < st.tolerance and r_dual < st.tolerance and mu < st.tolerance:
+        r_dual = max([0.0] + [float(np.max(np.abs(v))) for v in ru if v.size])
+        r_dual_s = max([0.0] + [float(np.max(np.abs(v))) for v in rd_s if v.size])
+        residuals = dict(primal=r_primal, dual=r_dual, dual_slack=r_dual_s, complementarity=mu,
+                         scale=scale)
+        if r_primal < st.tolerance and r_dual < st.tolerance * scale \
+                and r_dual_s < st.tolerance * price_scale and mu < st.tolerance * scale:
             status = "solved"
             it -= 1
             break
@@ -316,7 +325,7 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
         mu_aff = mu_aff_sum / max(nm, 1)
         sigma = min(1.0, (mu_aff / max(mu, 1e-300)) ** 3)
         # the centring target stays above a tenth of the tolerance: no weights beyond need
-        target = max(sigma * mu, 0.1 * st.tolerance)
+        target = max(sigma * mu, 0.1 * st.tolerance * scale)
         rc = [{n: t[k][n] * z[k][n] + Dt[k][n] * Dz[k][n] - target for n in z[k]}
               for k in range(N + 1)]
         Dx, Du, Ds, Dt, Dz = direction(rc)

@@ -190,7 +190,17 @@ class WholeHorizonSQP:
                 comp = max(comp, float(np.max(np.abs(z_row[k]) * np.abs(dist), initial=0)))
             lam = gx
         primal = max(pt.max_gap, pt.max_violation)
-        return dict(primal=primal, dual=dual, complementarity=comp)
+        # IPOPT's scaling of the dual and complementarity residuals: by the mean multiplier
+        # when it exceeds 100
+        zs = [np.abs(z) for z in list(z_row) + list(z_box) if np.size(z)]
+        count = sum(z.size for z in zs)
+        zmean = float(sum(np.sum(z) for z in zs) / count) if count else 0.0
+        scale = max(100.0, zmean) / 100.0
+        s = self.settings
+        return dict(primal=primal, dual=dual, complementarity=comp, multiplier_scale=scale,
+                    converged=bool(primal <= s.violation_tolerance
+                                   and dual <= s.dual_tolerance * scale
+                                   and comp <= s.complementarity_tolerance * scale))
 
     # ----- the step -----------------------------------------------------------------------------
     def _trial(self, pt: _Point, qp, alpha: float) -> _Point:
@@ -239,39 +249,46 @@ class WholeHorizonSQP:
         for it in range(s.max_iterations + 1):
             pt.diff()
             t0 = time.perf_counter()
-            feas = solve_lq_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
-            qp_iterations += feas.iterations
             v0 = pt.violation_l1 + pt.gap_l1
-            reducible = v0 - feas.slack_sum  # first-order reduction of the l1 violation
-            if not restoration and feas.slack_sum > s.violation_tolerance:
-                restoration = True  # the linearised rows cannot all be met
+            feas = None
             if restoration and pt.max_violation <= s.violation_tolerance \
                     and pt.max_gap <= s.violation_tolerance:
                 restoration = False
+            if not restoration:
+                # the QP with the price nu; the feasibility QP only when it leaves slacks
+                while True:
+                    qp = solve_lq_qp(self._qp_knots(pt, nu, reg, False), s.qp)
+                    qp_iterations += qp.iterations
+                    zmax = max([0.0] + [float(np.max(np.abs(z))) for z in qp.z_row if z.size])
+                    if qp.slack_sum > s.violation_tolerance and feas is None:
+                        feas = solve_lq_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
+                        qp_iterations += feas.iterations
+                        if feas.slack_sum > s.violation_tolerance:
+                            restoration = True  # the linearised rows cannot all be met
+                            break
+                    reducible = v0 - (feas.slack_sum if feas is not None else 0.0)
+                    steered = (qp.slack_sum <= s.violation_tolerance
+                               or v0 - qp.slack_sum >= s.steering * reducible)
+                    if (steered and nu >= s.nu_margin * zmax) or nu >= s.nu_max:
+                        break
+                    nu = min(s.nu_max, max(10.0 * nu, s.nu_margin * zmax))
+                if not restoration:
+                    kkt = self.kkt(pt, qp.z_row, qp.z_box)
+                    if kkt["converged"]:
+                        status = "converged"
+                        z_row, z_box, K = qp.z_row, qp.z_box, qp.K
+                        break
             if restoration:
+                if feas is None:
+                    feas = solve_lq_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
+                    qp_iterations += feas.iterations
                 qp = feas
+                reducible = v0 - feas.slack_sum  # first-order reduction of the l1 violation
                 kkt = self.kkt(pt, feas.z_row, feas.z_box, feasibility=True)
                 if reducible <= s.stationary_ratio * max(1.0, v0) and \
                         pt.max_violation > s.violation_tolerance:
                     status = "infeasible"
                     certificate = self._certificate(pt, feas, kkt)
-                    break
-            else:
-                while True:
-                    qp = solve_lq_qp(self._qp_knots(pt, nu, reg, False), s.qp)
-                    qp_iterations += qp.iterations
-                    zmax = max([0.0] + [float(np.max(np.abs(z))) for z in qp.z_row if z.size])
-                    lin_reduction = v0 - qp.slack_sum
-                    if (qp.slack_sum <= s.violation_tolerance
-                            or lin_reduction >= s.steering * reducible) \
-                            and nu >= s.nu_margin * zmax or nu >= s.nu_max:
-                        break
-                    nu = min(s.nu_max, max(10.0 * nu, s.nu_margin * zmax))
-                kkt = self.kkt(pt, qp.z_row, qp.z_box)
-                if (kkt["primal"] <= s.violation_tolerance and kkt["dual"] <= s.dual_tolerance
-                        and kkt["complementarity"] <= s.complementarity_tolerance):
-                    status = "converged"
-                    z_row, z_box, K = qp.z_row, qp.z_box, qp.K
                     break
             timings["qp"] += time.perf_counter() - t0
             if it == s.max_iterations:
@@ -283,9 +300,12 @@ class WholeHorizonSQP:
             # the QP's model of the merit falls by pred (its gaps closed, its slacks left)
             pred = v0 - qp.slack_sum if restoration else nu * v0 - qp.objective
             alpha, accepted = 1.0, None
+            noise = 10.0 * np.finfo(float).eps * max(1.0, abs(m0)) * (N + 1)
             while alpha >= s.min_step:
                 trial = self._trial(pt, qp, alpha)
-                if self._merit(trial, price, restoration) <= m0 - s.armijo * alpha * max(pred, 0):
+                m1 = self._merit(trial, price, restoration)
+                if m1 <= m0 - s.armijo * alpha * max(pred, 0) or \
+                        (pred <= noise and m1 <= m0 + noise):  # at rounding level
                     accepted = trial
                     break
                 alpha *= 0.5
