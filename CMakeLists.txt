@@ -1,5 +1,5 @@
-# wbto's compiled core (wbto._native): the knot models, Box-FDDP and the wbc step in C++, with
-# nanobind bindings. Built by the project's install (scikit-build-core, pyproject.toml) against
+# wbto's compiled core (wbto._native): the knot models, Box-FDDP, the whole-horizon QP and the wbc
+# step in C++, with nanobind bindings. Built by the project's install (scikit-build-core, pyproject.toml) against
 # the Pinocchio, ProxSuite and Eigen headers that the pin, proxsuite and cmeel-eigen wheels ship,
 # i.e. exactly the Pinocchio that runs it (tests/test_native_build.py checks the versions).
 cmake_minimum_required(VERSION 3.18)
@@ -50,7 +50,9 @@ nanobind_add_module(
   src/native/dynamics_free.cpp
   src/native/dynamics_impulse.cpp
   src/native/wbc.cpp
-  src/native/wbc_bindings.cpp)
+  src/native/wbc_bindings.cpp
+  src/native/ipqp.cpp
+  src/native/ipqp_bindings.cpp)
 target_include_directories(_native PRIVATE src/native "${WBTO_PROXSUITE_INCLUDE}")
 target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
 target_compile_definitions(_native PRIVATE WBTO_PINOCCHIO_VERSION="${pinocchio_VERSION}"

@@ -19,6 +19,7 @@ using namespace nb::literals;
 using namespace wbto;
 
 void bind_wbc(nb::module_& m);  // wbc_bindings.cpp
+void bind_ipqp(nb::module_& m);  // ipqp_bindings.cpp
 
 namespace {
 
@@ -287,4 +288,5 @@ NB_MODULE(_native, m) {
       "H"_a, "g"_a, "lb"_a, "ub"_a);
 
   bind_wbc(m);
+  bind_ipqp(m);
 }

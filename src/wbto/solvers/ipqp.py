@@ -68,7 +68,7 @@ class IPSettings:
     tolerance: float = 1e-9
     max_iterations: int = 100
     boundary: float = 0.995  # fraction to the boundary
-    regularisation: float = 1e-12  # added to the slack block and to Quu
+    regularisation: float = 1e-9  # added to the slack block and to Quu (x100 while singular)
     big: float = 1e20  # bounds beyond this are open
 
 
@@ -141,6 +141,8 @@ def riccati_factor(knots, H, reg):
             K[k] = np.zeros((0, kn.A.shape[1]))
             Pk = Qxx
         P[k] = 0.5 * (Pk + Pk.T)
+        if not np.all(np.isfinite(P[k])):
+            raise np.linalg.LinAlgError("non-finite Riccati matrix")
         Qux_all[k] = Qux
     return P, K, L, Qux_all
 

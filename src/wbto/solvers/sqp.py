@@ -64,6 +64,8 @@ class SQPSettings:
     restoration_prox: float = 1e-6  # proximal weight of the feasibility QP (its Hessian)
     qp: IPSettings = field(default_factory=IPSettings)
     verbose: bool = False
+    # the whole-horizon QP: native (src/native/ipqp.cpp) or python (wbto.solvers.ipqp)
+    backend: str = "native"
 
 
 class _Point:
@@ -111,6 +113,13 @@ class WholeHorizonSQP:
         self.problem = problem
         self.settings = settings or SQPSettings()
         self.masks = None
+        if self.settings.backend == "native":
+            from .native_ipqp import solve_lq_qp_native
+            self._solve_qp = solve_lq_qp_native
+        elif self.settings.backend == "python":
+            self._solve_qp = solve_lq_qp
+        else:
+            raise ValueError(f"backend: {self.settings.backend!r}; allowed: native, python")
 
     # ----- the QP of a point -------------------------------------------------------------------
     def _qp_knots(self, pt: _Point, nu: float, reg: float, feasibility: bool) -> list:
@@ -257,11 +266,11 @@ class WholeHorizonSQP:
             if not restoration:
                 # the QP with the price nu; the feasibility QP only when it leaves slacks
                 while True:
-                    qp = solve_lq_qp(self._qp_knots(pt, nu, reg, False), s.qp)
+                    qp = self._solve_qp(self._qp_knots(pt, nu, reg, False), s.qp)
                     qp_iterations += qp.iterations
                     zmax = max([0.0] + [float(np.max(np.abs(z))) for z in qp.z_row if z.size])
                     if qp.slack_sum > s.violation_tolerance and feas is None:
-                        feas = solve_lq_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
+                        feas = self._solve_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
                         qp_iterations += feas.iterations
                         if feas.slack_sum > s.violation_tolerance:
                             restoration = True  # the linearised rows cannot all be met
@@ -280,7 +289,7 @@ class WholeHorizonSQP:
                         break
             if restoration:
                 if feas is None:
-                    feas = solve_lq_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
+                    feas = self._solve_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
                     qp_iterations += feas.iterations
                 qp = feas
                 reducible = v0 - feas.slack_sum  # first-order reduction of the l1 violation

@@ -1,0 +1,391 @@
+// Riccati interior point of the whole-horizon QP: the port of wbto/solvers/ipqp.py.
+#include "ipqp.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace wbto {
+namespace {
+
+using Eigen::ArrayXd;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using Mask = Eigen::Array<bool, Eigen::Dynamic, 1>;
+
+constexpr int L = 0, U = 1, S = 2, BL = 3, BU = 4, NSETS = 5;
+
+// the inequalities of one knot (see _Ineq in ipqp.py)
+struct Ineq {
+  Mask m[NSETS];
+  ArrayXd lo, hi, blo, bhi, price;
+  Mask el;
+  Ineq(const LQKnot& kn, double big) {
+    const ArrayXd klo = kn.lo.array(), khi = kn.hi.array();
+    m[L] = klo.isFinite() && (klo > -big);
+    m[U] = khi.isFinite() && (khi < big);
+    el = kn.price.array().isFinite();
+    m[S] = el;
+    const ArrayXd bl = kn.du_lo.array(), bu = kn.du_hi.array();
+    m[BL] = bl.isFinite() && (bl > -big);
+    m[BU] = bu.isFinite() && (bu < big);
+    lo = m[L].select(klo, 0.0);
+    hi = m[U].select(khi, 0.0);
+    blo = m[BL].select(bl, 0.0);
+    bhi = m[BU].select(bu, 0.0);
+    price = el.select(kn.price.array(), 0.0);
+  }
+  // values of the five sets at (a, s, du)
+  void values(const ArrayXd& a, const ArrayXd& s, const ArrayXd& du, ArrayXd out[NSETS]) const {
+    const ArrayXd se = el.select(s, 0.0);
+    out[L] = a + se - lo;
+    out[U] = hi - a + se;
+    out[S] = se;
+    out[BL] = du - blo;
+    out[BU] = bhi - du;
+  }
+};
+
+struct Sets {
+  ArrayXd v[NSETS];
+};
+
+struct Factor {
+  std::vector<MatrixXd> P, K, Qux;
+  std::vector<Eigen::LLT<MatrixXd>> llt;
+};
+
+bool riccati_factor(const std::vector<LQKnot>& knots, const std::vector<MatrixXd>& Qxx,
+                    const std::vector<MatrixXd>& Qxu, const std::vector<MatrixXd>& Quu, double reg,
+                    Factor& f) {
+  const int N = static_cast<int>(knots.size()) - 1;
+  f.P.assign(N + 1, MatrixXd());
+  f.K.assign(N, MatrixXd());
+  f.Qux.assign(N, MatrixXd());
+  f.llt.assign(N, Eigen::LLT<MatrixXd>());
+  f.P[N] = Qxx[N];
+  for (int k = N - 1; k >= 0; --k) {
+    const LQKnot& kn = knots[k];
+    const MatrixXd PA = f.P[k + 1] * kn.A;
+    MatrixXd qxx = Qxx[k] + kn.A.transpose() * PA;
+    MatrixXd qux = Qxu[k].transpose() + kn.B.transpose() * PA;
+    MatrixXd Pk;
+    if (kn.nu()) {
+      MatrixXd quu = Quu[k] + kn.B.transpose() * f.P[k + 1] * kn.B;
+      quu = 0.5 * (quu + quu.transpose()).eval();
+      quu.diagonal().array() += reg;
+      f.llt[k].compute(quu);
+      if (f.llt[k].info() != Eigen::Success) return false;
+      f.K[k] = -f.llt[k].solve(qux);
+      Pk = qxx + qux.transpose() * f.K[k];
+    } else {
+      f.K[k] = MatrixXd::Zero(0, kn.A.cols());
+      Pk = qxx;
+    }
+    f.P[k] = 0.5 * (Pk + Pk.transpose());
+    if (!f.P[k].allFinite()) return false;
+    f.Qux[k] = std::move(qux);
+  }
+  return true;
+}
+
+// (dx, du) of the LQ problem with gradients gx, gu and no dynamics offsets
+void riccati_solve(const std::vector<LQKnot>& knots, const Factor& f,
+                   const std::vector<VectorXd>& gx, const std::vector<VectorXd>& gu,
+                   std::vector<VectorXd>& dx, std::vector<VectorXd>& du) {
+  const int N = static_cast<int>(knots.size()) - 1;
+  std::vector<VectorXd> p(N + 1), kff(N);
+  p[N] = gx[N];
+  for (int k = N - 1; k >= 0; --k) {
+    const LQKnot& kn = knots[k];
+    const VectorXd qx = gx[k] + kn.A.transpose() * p[k + 1];
+    if (kn.nu()) {
+      const VectorXd qu = gu[k] + kn.B.transpose() * p[k + 1];
+      kff[k] = -f.llt[k].solve(qu);
+      p[k] = qx + f.Qux[k].transpose() * kff[k];
+    } else {
+      kff[k] = VectorXd::Zero(0);
+      p[k] = qx;
+    }
+  }
+  dx.assign(N + 1, VectorXd());
+  du.assign(N + 1, VectorXd::Zero(0));
+  dx[0] = VectorXd::Zero(gx[0].size());
+  for (int k = 0; k < N; ++k) {
+    const LQKnot& kn = knots[k];
+    du[k] = f.K[k] * dx[k] + kff[k];
+    dx[k + 1] = kn.A * dx[k] + kn.B * du[k];
+  }
+}
+
+// gradients of the Lagrangian without the dynamics terms (see _dual_residual)
+void dual_residual(const std::vector<LQKnot>& knots, const std::vector<Ineq>& ineq,
+                   const std::vector<VectorXd>& dx, const std::vector<VectorXd>& du,
+                   const std::vector<Sets>& z, std::vector<VectorXd>& rx,
+                   std::vector<VectorXd>& ru, std::vector<VectorXd>& rs) {
+  const int N = static_cast<int>(knots.size()) - 1;
+  rx.assign(N + 1, VectorXd());
+  ru.assign(N, VectorXd());
+  rs.assign(N + 1, VectorXd());
+  for (int k = 0; k <= N; ++k) {
+    const LQKnot& kn = knots[k];
+    const VectorXd zr = (z[k].v[L] - z[k].v[U]).matrix();
+    VectorXd gx = kn.Q * dx[k] + kn.q - kn.G_x.transpose() * zr;
+    if (k < N) {
+      gx += kn.S * du[k];
+      ru[k] = kn.R * du[k] + kn.S.transpose() * dx[k] + kn.r - kn.G_u.transpose() * zr -
+              (z[k].v[BL] - z[k].v[BU]).matrix();
+    }
+    rx[k] = std::move(gx);
+    rs[k] = ineq[k].el.select(ineq[k].price - z[k].v[L] - z[k].v[U] - z[k].v[S], 0.0).matrix();
+  }
+}
+
+std::vector<VectorXd> adjoint(const std::vector<LQKnot>& knots, const std::vector<VectorXd>& rx) {
+  const int N = static_cast<int>(knots.size()) - 1;
+  std::vector<VectorXd> lam(N + 1);
+  lam[N] = rx[N];
+  for (int k = N - 1; k >= 0; --k) lam[k] = rx[k] + knots[k].A.transpose() * lam[k + 1];
+  return lam;
+}
+
+double step_to_boundary(const std::vector<Sets>& v, const std::vector<Sets>& dv, double tau) {
+  double alpha = 1.0;
+  for (size_t k = 0; k < v.size(); ++k)
+    for (int n = 0; n < NSETS; ++n) {
+      const ArrayXd& x = v[k].v[n];
+      const ArrayXd& d = dv[k].v[n];
+      for (Eigen::Index i = 0; i < x.size(); ++i)
+        if (d[i] < 0) alpha = std::min(alpha, -tau * x[i] / d[i]);
+    }
+  return alpha;
+}
+
+double max_abs(const std::vector<VectorXd>& vs) {
+  double m = 0.0;
+  for (const auto& v : vs)
+    if (v.size()) m = std::max(m, v.cwiseAbs().maxCoeff());
+  return m;
+}
+
+}  // namespace
+
+IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
+  const int N = static_cast<int>(knots.size()) - 1;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<Ineq> ineq;
+  ineq.reserve(N + 1);
+  for (const auto& kn : knots) ineq.emplace_back(kn, st.big);
+  std::vector<VectorXd> dx(N + 1), du(N + 1), s(N + 1), a(N + 1);
+  for (int k = 0; k < N; ++k) {
+    const Ineq& iq = ineq[k];
+    du[k] = ArrayXd::Zero(knots[k].nu())
+                .max(iq.m[BL].select(iq.blo, -inf))
+                .min(iq.m[BU].select(iq.bhi, inf))
+                .matrix();
+  }
+  du[N] = VectorXd::Zero(0);
+  dx[0] = VectorXd::Zero(knots[0].Q.rows());
+  for (int k = 0; k < N; ++k) dx[k + 1] = knots[k].A * dx[k] + knots[k].B * du[k] + knots[k].c;
+  for (int k = 0; k <= N; ++k) a[k] = knots[k].G_x * dx[k] + knots[k].G_u * du[k];
+  std::vector<Sets> t(N + 1), z(N + 1), rp(N + 1);
+  for (int k = 0; k <= N; ++k) {
+    const Ineq& iq = ineq[k];
+    const ArrayXd ak = a[k].array();
+    const ArrayXd excess = iq.m[L].select(iq.lo - ak, 0.0).max(iq.m[U].select(ak - iq.hi, 0.0));
+    s[k] = iq.el.select(excess.max(0.0) + 1.0, 0.0).matrix();
+    ArrayXd vals[NSETS];
+    iq.values(ak, s[k].array(), du[k].array(), vals);
+    for (int n = 0; n < NSETS; ++n) {
+      t[k].v[n] = iq.m[n].select(vals[n].max(1.0), 1.0);
+      z[k].v[n] = iq.m[n].select(ArrayXd::Ones(vals[n].size()), 0.0);
+    }
+    const ArrayXd cap = iq.el.select(iq.price / 3.0, 1.0);
+    for (int n : {L, U, S}) {
+      const ArrayXd capped = cap.max(1e-8).min(1.0);
+      z[k].v[n] = (z[k].v[n] > 0).select(capped, 0.0);
+    }
+  }
+  double scale = 1.0, price_scale = 1.0;
+  for (const auto& kn : knots) {
+    if (kn.q.size()) scale = std::max(scale, kn.q.cwiseAbs().maxCoeff());
+    if (kn.r.size()) scale = std::max(scale, kn.r.cwiseAbs().maxCoeff());
+    for (Eigen::Index i = 0; i < kn.price.size(); ++i)
+      if (std::isfinite(kn.price[i])) price_scale = std::max(price_scale, kn.price[i]);
+  }
+
+  IPResult res;
+  res.status = "max_iterations";
+  Factor fac;
+  bool have_fac = false;
+  int it = 0;
+  std::vector<VectorXd> rx, ru, rs;
+  std::vector<ArrayXd> Wss(N + 1), Was(N + 1);
+  std::vector<MatrixXd> Hxx(N + 1), Hxu(N + 1), Huu(N + 1);
+  for (it = 1; it <= st.max_iterations; ++it) {
+    int nm = 0;
+    double mu_sum = 0.0, r_primal = 0.0;
+    for (int k = 0; k <= N; ++k) {
+      a[k] = knots[k].G_x * dx[k] + knots[k].G_u * du[k];
+      ArrayXd vals[NSETS];
+      ineq[k].values(a[k].array(), s[k].array(), du[k].array(), vals);
+      for (int n = 0; n < NSETS; ++n) {
+        const Mask& m = ineq[k].m[n];
+        rp[k].v[n] = m.select(vals[n] - t[k].v[n], 0.0);
+        nm += static_cast<int>(m.count());
+        mu_sum += m.select(t[k].v[n] * z[k].v[n], 0.0).sum();
+        if (rp[k].v[n].size()) r_primal = std::max(r_primal, rp[k].v[n].abs().maxCoeff());
+      }
+    }
+    const double mu = mu_sum / std::max(nm, 1);
+    dual_residual(knots, ineq, dx, du, z, rx, ru, rs);
+    const std::vector<VectorXd> lam = adjoint(knots, rx);
+    for (int k = 0; k < N; ++k) ru[k] += knots[k].B.transpose() * lam[k + 1];
+    const double r_dual = max_abs(ru), r_dual_s = max_abs(rs);
+    res.primal = r_primal;
+    res.dual = r_dual;
+    res.dual_slack = r_dual_s;
+    res.complementarity = mu;
+    res.scale = scale;
+    if (r_primal < st.tolerance && r_dual < st.tolerance * scale &&
+        r_dual_s < st.tolerance * price_scale && mu < st.tolerance * scale) {
+      res.status = "solved";
+      it -= 1;
+      break;
+    }
+    // Newton matrices
+    std::vector<Sets> sig(N + 1);
+    for (int k = 0; k <= N; ++k) {
+      const LQKnot& kn = knots[k];
+      const Ineq& iq = ineq[k];
+      for (int n = 0; n < NSETS; ++n) sig[k].v[n] = iq.m[n].select(z[k].v[n] / t[k].v[n], 0.0);
+      const ArrayXd waa = sig[k].v[L] + sig[k].v[U];
+      Was[k] = iq.el.select(sig[k].v[L] - sig[k].v[U], 0.0);
+      Wss[k] = iq.el.select(sig[k].v[L] + sig[k].v[U] + sig[k].v[S], 1.0) + st.regularisation;
+      const VectorXd weff = (waa - Was[k] * Was[k] / Wss[k]).matrix();
+      const MatrixXd WGx = weff.asDiagonal() * kn.G_x;
+      Hxx[k] = kn.Q + kn.G_x.transpose() * WGx;
+      if (k < N) {
+        Hxu[k] = kn.S + WGx.transpose() * kn.G_u;
+        Huu[k] = kn.R + kn.G_u.transpose() * weff.asDiagonal() * kn.G_u;
+        Huu[k].diagonal() += (sig[k].v[BL] + sig[k].v[BU]).matrix();
+      } else {
+        Hxu[k] = MatrixXd::Zero(kn.Q.rows(), 0);
+        Huu[k] = MatrixXd::Zero(0, 0);
+      }
+    }
+    have_fac = false;
+    for (double reg = st.regularisation; reg <= 1e-4; reg *= 100.0) {
+      if (riccati_factor(knots, Hxx, Hxu, Huu, reg, fac)) {
+        have_fac = true;
+        break;
+      }
+    }
+    if (!have_fac) {
+      res.status = "failed";
+      break;
+    }
+    std::vector<VectorXd> Dx, Du, Ds(N + 1);
+    std::vector<Sets> Dt(N + 1), Dz(N + 1);
+    auto direction = [&](const std::vector<Sets>& rc) {
+      std::vector<VectorXd> gx(N + 1), gu(N + 1);
+      std::vector<ArrayXd> gs_all(N + 1);
+      for (int k = 0; k <= N; ++k) {
+        const LQKnot& kn = knots[k];
+        const Ineq& iq = ineq[k];
+        ArrayXd phi[NSETS];
+        for (int n = 0; n < NSETS; ++n)
+          phi[n] = iq.m[n].select((rc[k].v[n] + z[k].v[n] * rp[k].v[n]) / t[k].v[n], 0.0);
+        const ArrayXd ga = -(z[k].v[L] - z[k].v[U]) + phi[L] - phi[U];
+        const ArrayXd gs = iq.el.select(
+            iq.price - z[k].v[L] - z[k].v[U] - z[k].v[S] + phi[L] + phi[U] + phi[S], 0.0);
+        const VectorXd gred = (ga - Was[k] * gs / Wss[k]).matrix();
+        VectorXd g_dx = kn.Q * dx[k] + kn.q + kn.G_x.transpose() * gred;
+        if (k < N) {
+          g_dx += kn.S * du[k];
+          gu[k] = kn.R * du[k] + kn.S.transpose() * dx[k] + kn.r + kn.G_u.transpose() * gred -
+                  (z[k].v[BL] - z[k].v[BU]).matrix() + (phi[BL] - phi[BU]).matrix();
+        } else {
+          gu[k] = VectorXd::Zero(0);
+        }
+        gx[k] = std::move(g_dx);
+        gs_all[k] = gs;
+      }
+      riccati_solve(knots, fac, gx, gu, Dx, Du);
+      for (int k = 0; k <= N; ++k) {
+        const Ineq& iq = ineq[k];
+        const ArrayXd Da = (knots[k].G_x * Dx[k] + knots[k].G_u * Du[k]).array();
+        const ArrayXd dsk = iq.el.select(-(Was[k] * Da + gs_all[k]) / Wss[k], 0.0);
+        const ArrayXd Dua = Du[k].array();
+        ArrayXd lin[NSETS] = {Da + dsk, -Da + dsk, dsk, Dua, -Dua};
+        for (int n = 0; n < NSETS; ++n) {
+          const Mask& m = iq.m[n];
+          Dt[k].v[n] = m.select(lin[n] + rp[k].v[n], 0.0);
+          Dz[k].v[n] = m.select(-(rc[k].v[n] + z[k].v[n] * Dt[k].v[n]) / t[k].v[n], 0.0);
+        }
+        Ds[k] = dsk.matrix();
+      }
+    };
+    std::vector<Sets> rc(N + 1);
+    for (int k = 0; k <= N; ++k)
+      for (int n = 0; n < NSETS; ++n) rc[k].v[n] = t[k].v[n] * z[k].v[n];
+    direction(rc);
+    double ap = step_to_boundary(t, Dt, 1.0), ad = step_to_boundary(z, Dz, 1.0);
+    double mu_aff_sum = 0.0;
+    for (int k = 0; k <= N; ++k)
+      for (int n = 0; n < NSETS; ++n)
+        mu_aff_sum += ineq[k].m[n]
+                          .select((t[k].v[n] + ap * Dt[k].v[n]) * (z[k].v[n] + ad * Dz[k].v[n]),
+                                  0.0)
+                          .sum();
+    const double mu_aff = mu_aff_sum / std::max(nm, 1);
+    const double sigma = std::min(1.0, std::pow(mu_aff / std::max(mu, 1e-300), 3));
+    const double target = std::max(sigma * mu, 0.1 * st.tolerance * scale);
+    for (int k = 0; k <= N; ++k)
+      for (int n = 0; n < NSETS; ++n)
+        rc[k].v[n] = t[k].v[n] * z[k].v[n] + Dt[k].v[n] * Dz[k].v[n] - target;
+    direction(rc);
+    ap = step_to_boundary(t, Dt, st.boundary);
+    ad = step_to_boundary(z, Dz, st.boundary);
+    for (int k = 0; k <= N; ++k) {
+      dx[k] += ap * Dx[k];
+      du[k] += ap * Du[k];
+      s[k] += ap * Ds[k];
+      for (int n = 0; n < NSETS; ++n) {
+        const Mask& m = ineq[k].m[n];
+        t[k].v[n] = m.select(t[k].v[n] + ap * Dt[k].v[n], 1.0);
+        z[k].v[n] = m.select(z[k].v[n] + ad * Dz[k].v[n], 0.0);
+      }
+    }
+  }
+  if (it > st.max_iterations) it = st.max_iterations;
+  dual_residual(knots, ineq, dx, du, z, rx, ru, rs);
+  res.costate = adjoint(knots, rx);
+  double obj = 0.0, elastic = 0.0, ssum = 0.0;
+  for (int k = 0; k <= N; ++k) {
+    const LQKnot& kn = knots[k];
+    obj += 0.5 * dx[k].dot(kn.Q * dx[k]) + kn.q.dot(dx[k]);
+    if (k < N)
+      obj += 0.5 * du[k].dot(kn.R * du[k]) + dx[k].dot(kn.S * du[k]) + kn.r.dot(du[k]);
+    elastic += ineq[k].el.select(ineq[k].price * s[k].array(), 0.0).sum();
+    ssum += ineq[k].el.select(s[k].array(), 0.0).sum();
+  }
+  res.iterations = it;
+  res.objective = obj + elastic;
+  res.elastic = elastic;
+  res.slack_sum = ssum;
+  res.dx = dx;
+  du.resize(N);
+  res.du = du;
+  res.s = s;
+  for (int k = 0; k <= N; ++k) res.z_row.push_back((z[k].v[L] - z[k].v[U]).matrix());
+  for (int k = 0; k < N; ++k) res.z_box.push_back((z[k].v[BL] - z[k].v[BU]).matrix());
+  if (have_fac || !fac.K.empty()) {
+    res.K = fac.K;
+  } else {
+    for (int k = 0; k < N; ++k) res.K.push_back(MatrixXd::Zero(knots[k].nu(), knots[k].Q.rows()));
+  }
+  return res;
+}
+
+}  // namespace wbto

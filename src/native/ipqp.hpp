@@ -1,0 +1,40 @@
+// The whole-horizon QP of an SQP iteration by a primal-dual interior point with Riccati
+// Newton steps: the compiled twin of wbto/solvers/ipqp.py (same algorithm, statement by
+// statement; tests/test_native_ipqp.py holds them together). See that module for the QP.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace wbto {
+
+// one knot of the QP; the terminal knot has nu = 0 and empty A, B, c
+struct LQKnot {
+  Eigen::MatrixXd Q, R, S, A, B, G_x, G_u;  // (ndx,ndx) (nu,nu) (ndx,nu) (ndx',ndx) (ndx',nu) (p,ndx) (p,nu)
+  Eigen::VectorXd q, r, c, lo, hi, price, du_lo, du_hi;  // price: l1 price per row (inf: hard)
+  int nu() const { return static_cast<int>(R.rows()); }
+  int p() const { return static_cast<int>(lo.size()); }
+};
+
+struct IPSettings {
+  double tolerance = 1e-9;
+  int max_iterations = 100;
+  double boundary = 0.995;
+  double regularisation = 1e-9;
+  double big = 1e20;
+};
+
+struct IPResult {
+  std::string status;  // solved | max_iterations | failed
+  std::vector<Eigen::VectorXd> dx, du, s, z_row, z_box, costate;
+  std::vector<Eigen::MatrixXd> K;
+  int iterations = 0;
+  double objective = 0.0, elastic = 0.0, slack_sum = 0.0;
+  double primal = 0.0, dual = 0.0, dual_slack = 0.0, complementarity = 0.0, scale = 1.0;
+};
+
+IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& settings);
+
+}  // namespace wbto

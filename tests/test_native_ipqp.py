@@ -1,0 +1,87 @@
+"""The compiled whole-horizon QP (src/native/ipqp.cpp) against its NumPy reference
+(wbto.solvers.ipqp), as tests/test_native_agreement.py does for Box-FDDP (issue 27):
+
+- random LQ problems with hard, elastic, equality and one-sided rows and the box: the same
+  status and iteration count, steps and multipliers to 1e-9;
+- the QPs of a real iteration (the short Talos jump of the agreement tests at its ballistic
+  guess, priced and feasibility QP) and a whole SQP solve of the double integrator with both
+  backends.
+"""
+import numpy as np
+import pytest
+
+from test_ipqp import random_qp
+from wbto.native import available
+from wbto.solvers.ipqp import IPSettings, solve_lq_qp
+
+pytestmark = pytest.mark.skipif(not available(), reason="wbto._native is not built")
+
+
+def agree(a, b, tol=1e-9, iterations=0):
+    assert a.status == b.status
+    assert abs(a.iterations - b.iterations) <= iterations
+    for name in ("dx", "du", "s", "z_row", "z_box", "costate"):
+        for x, y in zip(getattr(a, name), getattr(b, name)):
+            scale = max(1.0, float(np.max(np.abs(x), initial=0.0)))
+            assert np.max(np.abs(x - y), initial=0.0) <= tol * scale, name
+    assert abs(a.objective - b.objective) <= tol * max(1.0, abs(a.objective))
+    # the gains of the last factorisation, whose barrier weights z / t span up to 1e10 near
+    # the solution: rounding moves them by up to 2e-5 (measured), the steps by 1e-15
+    for x, y in zip(a.K, b.K):
+        assert np.max(np.abs(x - y), initial=0.0) <= 1e-3 * max(1.0, np.max(np.abs(x),
+                                                                              initial=0.0))
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_random_qps_agree(seed):
+    from wbto.solvers.native_ipqp import solve_lq_qp_native
+    knots = random_qp(np.random.default_rng(seed), tight=seed % 2 == 1)
+    agree(solve_lq_qp(knots), solve_lq_qp_native(knots))
+
+
+def test_qps_of_a_robot_iteration_agree():
+    from conftest import config
+    from test_native_agreement import robot_config, short_experiment
+    from wbto.pipeline.generate import describe
+    from wbto.problems import build_problem, initial_guess
+    from wbto.robots import load_robot
+    from wbto.solvers.native_ipqp import solve_lq_qp_native
+    from wbto.solvers.problem import changeable_rows
+    from wbto.solvers.sqp import WholeHorizonSQP, _Point
+    exp = short_experiment(config("experiments", "jump_vertical"))
+    rc = robot_config("talos")
+    desc = describe(rc, exp)
+    robot = load_robot(rc, exp["reduction"])
+    prob = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
+    xs, us = initial_guess(desc, prob, "ballistic")
+    solver = WholeHorizonSQP(prob)
+    solver.masks = changeable_rows(prob, xs[0], us[0])
+    pt = _Point(prob, xs, us, solver.masks)
+    pt.diff()
+    for feasibility, price in ((False, 1e4), (True, 1.0)):
+        knots = solver._qp_knots(pt, price, 1e-8, feasibility)
+        a = solve_lq_qp(knots, IPSettings())
+        b = solve_lq_qp_native(knots, IPSettings())
+        assert a.status == b.status == "solved"
+        # 30-odd iterations on rows in N and rad: the two may stop one iteration apart when a
+        # residual lands within rounding of its tolerance, and the QP is flat in some
+        # directions (du agrees to 1e-5 there, both within the tolerance); the iterates agree
+        # until the barrier weights grow large: compare after 20 iterations
+        assert abs(a.iterations - b.iterations) <= 1
+        assert abs(a.objective - b.objective) <= 1e-9 * max(1.0, abs(a.objective))
+        st = IPSettings(max_iterations=20)
+        agree(solve_lq_qp(knots, st), solve_lq_qp_native(knots, st), tol=1e-7)  # measured 2e-9
+
+
+def test_sqp_backends_agree_on_the_double_integrator():
+    from test_infeasibility import N, reach
+    from wbto.solvers.sqp import SQPSettings, WholeHorizonSQP
+    for v_max in (0.5, 1.0):  # infeasible, feasible
+        prob = reach(v_max)
+        us = [np.zeros(1)] * N
+        out = [WholeHorizonSQP(prob, SQPSettings(backend=b)).solve(prob.rollout(us), us)
+               for b in ("python", "native")]
+        assert out[0].status == out[1].status
+        assert out[0].iterations == out[1].iterations
+        assert abs(out[0].cost - out[1].cost) < 1e-9 * max(1.0, abs(out[0].cost))
+        assert np.abs(np.array(out[0].us) - np.array(out[1].us)).max() < 1e-7
