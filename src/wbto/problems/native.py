@@ -96,3 +96,34 @@ def native_problem(problem: ShootingProblem):
     knots = [native_knot(st, state) for st in problem.stages]
     terminal = native_knot(problem.terminal, state)
     return nat.Problem(np.asarray(problem.x0, float), knots, terminal, state)
+
+
+class _TerminalKnot:
+    """A compiled terminal knot with the TerminalModel calls (``calc(data, x)``)."""
+
+    nu = 0
+
+    def __init__(self, knot):
+        self.knot = knot
+        self.nx, self.ndx, self.nc = knot.nx, knot.ndx, knot.nc
+        self.g_lower, self.g_upper, self.g_kinds = knot.g_lower, knot.g_upper, knot.g_kinds
+        self._u = np.zeros(0)
+
+    def create_data(self):
+        return self.knot.create_data()
+
+    def calc(self, data, x):
+        self.knot.calc(data, x, self._u)
+
+    def calc_diff(self, data, x):
+        self.knot.calc_diff(data, x, self._u)
+
+
+def native_shooting_problem(problem: ShootingProblem) -> ShootingProblem:
+    """``problem`` with its knots and state space compiled, behind the abstract problem of
+    :mod:`wbto.solvers.problem` (the solvers written against it evaluate compiled knots)."""
+    model = problem.state.model
+    state = load().MultibodyState(model.saveToString())
+    knots = [native_knot(st, state) for st in problem.stages]
+    terminal = _TerminalKnot(native_knot(problem.terminal, state))
+    return ShootingProblem(np.asarray(problem.x0, float), tuple(knots), terminal, state)
