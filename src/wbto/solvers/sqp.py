@@ -169,12 +169,14 @@ class WholeHorizonSQP:
         per knot) and box multipliers ``z_box``; ``feasibility``: of the l1 violation
         (no cost gradients)."""
         pt.diff()
+        s = self.settings
         prob, N = self.problem, self.problem.horizon
         models = list(prob.stages) + [prob.terminal]
         datas = pt.datas + [pt.tdata]
         lam = None
         dual = 0.0
         comp = 0.0
+        grad_scale = 0.0
         for k in range(N, -1, -1):
             m, d = models[k], datas[k]
             gx = np.zeros(prob.state.ndx) if feasibility else d.Lx.copy()
@@ -184,10 +186,14 @@ class WholeHorizonSQP:
                 gu = np.zeros(m.nu) if feasibility else d.Lu.copy()
                 if m.nc:
                     gu = gu - d.Gu.T @ z_row[k]
-                gu = gu - z_box[k] + d.Fu.T @ lam
+                through = d.Fu.T @ lam
+                gu = gu - z_box[k] + through
                 gx = gx + d.Fx.T @ lam
                 if m.nu:
                     dual = max(dual, float(np.max(np.abs(gu))))
+                    # the size of the terms that cancel in dL/du: a scale for stationarity
+                    grad_scale = max(grad_scale, float(np.max(np.abs(through))),
+                                     float(np.max(np.abs(gu - through + z_box[k]))))
                     lo, hi = np.asarray(m.u_lower), np.asarray(m.u_upper)
                     dist = np.where(z_box[k] > 0, pt.us[k] - lo, hi - pt.us[k])
                     dist = np.where(np.isfinite(dist), dist, 0.0)
@@ -196,7 +202,19 @@ class WholeHorizonSQP:
                 mask = self.masks[k] if k < N else np.ones(m.nc, bool)
                 dist = np.where(z_row[k] > 0, d.g - m.g_lower, m.g_upper - d.g)
                 dist = np.where(np.isfinite(dist) & mask, dist, 0.0)
-                comp = max(comp, float(np.max(np.abs(z_row[k]) * np.abs(dist), initial=0)))
+                if feasibility:
+                    # the l1 violation: a violated row's multiplier is its sign (+1 below
+                    # lower, -1 above upper), a met row's is complementary to its distance
+                    below = mask & (d.g < m.g_lower - s.violation_tolerance)
+                    above = mask & (d.g > m.g_upper + s.violation_tolerance)
+                    met = ~(below | above)
+                    sign_error = np.where(below, np.abs(z_row[k] - 1.0),
+                                          np.where(above, np.abs(z_row[k] + 1.0), 0.0))
+                    comp = max(comp, float(np.max(sign_error, initial=0)),
+                               float(np.max(np.where(met, np.abs(z_row[k]) * np.abs(dist), 0.0),
+                                            initial=0)))
+                else:
+                    comp = max(comp, float(np.max(np.abs(z_row[k]) * np.abs(dist), initial=0)))
             lam = gx
         primal = max(pt.max_gap, pt.max_violation)
         # IPOPT's scaling of the dual and complementarity residuals: by the mean multiplier
@@ -205,8 +223,8 @@ class WholeHorizonSQP:
         count = sum(z.size for z in zs)
         zmean = float(sum(np.sum(z) for z in zs) / count) if count else 0.0
         scale = max(100.0, zmean) / 100.0
-        s = self.settings
         return dict(primal=primal, dual=dual, complementarity=comp, multiplier_scale=scale,
+                    gradient_scale=grad_scale,
                     converged=bool(primal <= s.violation_tolerance
                                    and dual <= s.dual_tolerance * scale
                                    and comp <= s.complementarity_tolerance * scale))
@@ -245,6 +263,7 @@ class WholeHorizonSQP:
         self.masks = changeable_rows(prob, xs0[0], us0[0])
         pt = _Point(prob, xs0, us0, self.masks)
         nu, reg = s.nu_initial, s.reg_initial
+        prox = 0.0  # added to restoration_prox in the restoration QP
         restoration = False
         history = []
         status, verdict, certificate = "max_iterations", {}, None
@@ -289,12 +308,22 @@ class WholeHorizonSQP:
                         break
             if restoration:
                 if feas is None:
-                    feas = self._solve_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
+                    feas = self._solve_qp(self._qp_knots(pt, 1.0, prox, True), s.qp)
                     qp_iterations += feas.iterations
                 qp = feas
                 reducible = v0 - feas.slack_sum  # first-order reduction of the l1 violation
                 kkt = self.kkt(pt, feas.z_row, feas.z_box, feasibility=True)
-                if reducible <= s.stationary_ratio * max(1.0, v0) and \
+                # only a point without gaps can be stationary: with gaps the step's model
+                # closes them, which may cost row violation
+                # stationary: the KKT conditions of the l1 violation hold (|z| <= 1, a
+                # violated row's multiplier its sign, dL/du = 0), or no step of the
+                # linearised problem reduces it
+                kkt["stationary_kkt"] = bool(
+                    kkt["dual"] <= s.dual_tolerance
+                    and kkt["complementarity"] <= s.complementarity_tolerance)
+                kkt["stationary_lp"] = bool(reducible <= s.stationary_ratio * max(1.0, v0))
+                if pt.max_gap <= s.violation_tolerance and \
+                        (kkt["stationary_kkt"] or kkt["stationary_lp"]) and \
                         pt.max_violation > s.violation_tolerance:
                     status = "infeasible"
                     certificate = self._certificate(pt, feas, kkt)
@@ -310,7 +339,11 @@ class WholeHorizonSQP:
             pred = v0 - qp.slack_sum if restoration else nu * v0 - qp.objective
             alpha, accepted = 1.0, None
             noise = 10.0 * np.finfo(float).eps * max(1.0, abs(m0)) * (N + 1)
-            while alpha >= s.min_step:
+            if restoration and pt.max_gap > s.violation_tolerance:
+                # first close the gaps: the full step of the feasibility QP (as FDDP's first
+                # full step), whatever it does to the violation
+                accepted = self._trial(pt, qp, 1.0)
+            while accepted is None and alpha >= s.min_step:
                 trial = self._trial(pt, qp, alpha)
                 m1 = self._merit(trial, price, restoration)
                 if m1 <= m0 - s.armijo * alpha * max(pred, 0) or \
@@ -334,6 +367,10 @@ class WholeHorizonSQP:
                     break
                 continue
             reg = max(s.reg_initial, reg / 10.0)
+            if restoration:  # a trust region on the violation's model (Levenberg-Marquardt)
+                prox = max(10.0 * prox, 1e-3) if alpha < 0.5 else (
+                    max(0.0, prox / 10.0) if alpha == 1.0 else prox)
+                prox = min(max(prox, 0.0), 1e6)
             pt = accepted
         elapsed = time.perf_counter() - t_start
         verdict = self._verdict(status, kkt, certificate)
@@ -358,7 +395,10 @@ class WholeHorizonSQP:
                                  else "row", violation=float(v[i]), multiplier=float(z[i])))
         return dict(violation_l1=pt.violation_l1, max_violation=pt.max_violation,
                     reducible_first_order=float(pt.violation_l1 + pt.gap_l1 - feas.slack_sum),
-                    stationarity=kkt["dual"], rows=rows)
+                    stationarity=kkt["dual"], multiplier_sign_error=kkt["complementarity"],
+                    by=("kkt" if kkt.get("stationary_kkt") else "") +
+                       ("+lp" if kkt.get("stationary_lp") else ""),
+                    rows=rows)
 
     def _verdict(self, status, kkt, certificate) -> dict:
         s = self.settings
@@ -369,9 +409,11 @@ class WholeHorizonSQP:
         if status == "infeasible":
             return dict(verdict="infeasible", evidence=(
                 "stationary point of the l1 violation: max violation "
-                f"{certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}, no step of "
-                "the linearised problem reduces it (first-order reducible "
-                f"{certificate['reducible_first_order']:.1e}), stationarity residual "
-                f"{certificate['stationarity']:.1e}"))
+                f"{certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}; its KKT "
+                f"conditions: stationarity residual {certificate['stationarity']:.1e}, "
+                f"multiplier sign / complementarity error "
+                f"{certificate['multiplier_sign_error']:.1e}; first-order reducible by a step "
+                f"of the linearised problem {certificate['reducible_first_order']:.1e} "
+                f"(decided by {certificate['by'].strip('+')})"))
         return dict(verdict="undecided", evidence=f"status {status}: neither a KKT point nor a "
                     "stationary violation was reached", kkt=kkt)
