@@ -10,7 +10,7 @@ from wbto.solvers.ipqp import LQKnot, solve_lq_qp
 
 
 
-def random_qp(rng, N=6, n=4, m=2, p=3, price=10.0, tight=False):
+def random_qp(rng, N=6, n=4, m=2, p=3, price=10.0, tight=False, quadratic=False):
     knots=[]
     for k in range(N+1):
         term = k==N
@@ -27,7 +27,10 @@ def random_qp(rng, N=6, n=4, m=2, p=3, price=10.0, tight=False):
         knots.append(LQKnot(Q=Q, q=rng.standard_normal(n), R=R[:nu,:nu], S=S[:, :nu], r=rng.standard_normal(nu),
             A=None if term else np.eye(n)+0.1*rng.standard_normal((n,n)), B=None if term else rng.standard_normal((n,nu)),
             c=None if term else 0.1*rng.standard_normal(n), G_x=Gx, G_u=Gu, lo=lo, hi=hi, price=pr,
-            du_lo=np.full(nu,-0.5), du_hi=np.full(nu, 0.5)))
+            du_lo=np.full(nu,-0.5), du_hi=np.full(nu, 0.5),
+            price2=rng.uniform(0.5, 2.0, p) if quadratic else None))
+        if quadratic:  # the squared violation alone on some rows
+            knots[-1].price[0] = 0.0
     return knots
 
 
@@ -52,6 +55,7 @@ def dense(knots):
         for i in range(kn.p):
             el=np.isfinite(kn.price[i]); sidx=soff[k]+i
             if el: g[sidx]+=kn.price[i]
+            if el and kn.price2 is not None: H[sidx, sidx] += kn.price2[i]
             # lower: a + s >= lo ; upper: a - s <= hi
             if np.isfinite(kn.lo[i]):
                 row=np.zeros(nv); row[xi(k)]=kn.G_x[i]
@@ -88,6 +92,19 @@ def test_interior_point_matches_proxqp(seed):
         assert np.all(du >= kn.du_lo - 1e-9) and np.all(du <= kn.du_hi + 1e-9)
         active = (du < kn.du_lo + 1e-6) | (du > kn.du_hi - 1e-6)
         assert np.all(np.abs(zb[~active]) < 1e-6)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_quadratic_slack_prices_match_proxqp(seed):
+    """Slacks priced by ``0.5 * price2 * s^2`` (and l1 on top, or alone on a row): the squared
+    violation of the restoration phase."""
+    knots = random_qp(np.random.default_rng(100 + seed), tight=True, quadratic=True)
+    res = solve_lq_qp(knots)
+    X, U, obj, status = dense(knots)
+    assert status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+    assert res.status == "solved", res.residuals
+    assert abs(res.objective - obj) < 1e-7 * max(1.0, abs(obj))
+    assert np.abs(np.array(res.du) - U).max() < 1e-6
 
 
 def test_hard_infeasible_rows_are_not_solved():

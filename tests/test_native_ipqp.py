@@ -35,7 +35,7 @@ def agree(a, b, tol=1e-9, iterations=0):
 @pytest.mark.parametrize("seed", range(30))
 def test_random_qps_agree(seed):
     from wbto.solvers.native_ipqp import solve_lq_qp_native
-    knots = random_qp(np.random.default_rng(seed), tight=seed % 2 == 1)
+    knots = random_qp(np.random.default_rng(seed), tight=seed % 2 == 1, quadratic=seed % 3 == 2)
     agree(solve_lq_qp(knots), solve_lq_qp_native(knots))
 
 

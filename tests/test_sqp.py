@@ -35,8 +35,7 @@ def test_verdicts_match_the_lp(v_max):
         assert res.status == "infeasible" and verdict == "infeasible"
         cert = res.diagnostics["certificate"]
         assert cert["max_violation"] > 1e-3
-        assert abs(cert["reducible_first_order"]) < 1e-6
-        assert cert["stationarity"] < 1e-6
+        assert cert["stationarity"] <= 1e-6  # |P grad V|^2 / V
         # the violation sits on the rows of the problem: speed limits or the target position
         assert cert["rows"] and all(r["kind"] == "bound" for r in cert["rows"])
 

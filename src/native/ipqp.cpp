@@ -18,7 +18,7 @@ constexpr int L = 0, U = 1, S = 2, BL = 3, BU = 4, NSETS = 5;
 // the inequalities of one knot (see _Ineq in ipqp.py)
 struct Ineq {
   Mask m[NSETS];
-  ArrayXd lo, hi, blo, bhi, price;
+  ArrayXd lo, hi, blo, bhi, price, price2;
   Mask el;
   Ineq(const LQKnot& kn, double big) {
     const ArrayXd klo = kn.lo.array(), khi = kn.hi.array();
@@ -34,6 +34,8 @@ struct Ineq {
     blo = m[BL].select(bl, 0.0);
     bhi = m[BU].select(bu, 0.0);
     price = el.select(kn.price.array(), 0.0);
+    const ArrayXd p2 = kn.price2.size() ? ArrayXd(kn.price2.array()) : ArrayXd::Zero(kn.lo.size());
+    price2 = el.select(p2, 0.0);
   }
   // values of the five sets at (a, s, du)
   void values(const ArrayXd& a, const ArrayXd& s, const ArrayXd& du, ArrayXd out[NSETS]) const {
@@ -121,7 +123,8 @@ void riccati_solve(const std::vector<LQKnot>& knots, const Factor& f,
 // gradients of the Lagrangian without the dynamics terms (see _dual_residual)
 void dual_residual(const std::vector<LQKnot>& knots, const std::vector<Ineq>& ineq,
                    const std::vector<VectorXd>& dx, const std::vector<VectorXd>& du,
-                   const std::vector<Sets>& z, std::vector<VectorXd>& rx,
+                   const std::vector<Sets>& z, const std::vector<VectorXd>& s,
+                   std::vector<VectorXd>& rx,
                    std::vector<VectorXd>& ru, std::vector<VectorXd>& rs) {
   const int N = static_cast<int>(knots.size()) - 1;
   rx.assign(N + 1, VectorXd());
@@ -137,7 +140,11 @@ void dual_residual(const std::vector<LQKnot>& knots, const std::vector<Ineq>& in
               (z[k].v[BL] - z[k].v[BU]).matrix();
     }
     rx[k] = std::move(gx);
-    rs[k] = ineq[k].el.select(ineq[k].price - z[k].v[L] - z[k].v[U] - z[k].v[S], 0.0).matrix();
+    rs[k] = ineq[k]
+                .el.select(ineq[k].price + ineq[k].price2 * s[k].array() - z[k].v[L] - z[k].v[U] -
+                               z[k].v[S],
+                           0.0)
+                .matrix();
   }
 }
 
@@ -200,7 +207,7 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
       t[k].v[n] = iq.m[n].select(vals[n].max(1.0), 1.0);
       z[k].v[n] = iq.m[n].select(ArrayXd::Ones(vals[n].size()), 0.0);
     }
-    const ArrayXd cap = iq.el.select(iq.price / 3.0, 1.0);
+    const ArrayXd cap = iq.el.select((iq.price + iq.price2 * s[k].array()) / 3.0, 1.0);
     for (int n : {L, U, S}) {
       const ArrayXd capped = cap.max(1e-8).min(1.0);
       z[k].v[n] = (z[k].v[n] > 0).select(capped, 0.0);
@@ -210,9 +217,9 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
   for (const auto& kn : knots) {
     if (kn.q.size()) scale = std::max(scale, kn.q.cwiseAbs().maxCoeff());
     if (kn.r.size()) scale = std::max(scale, kn.r.cwiseAbs().maxCoeff());
-    for (Eigen::Index i = 0; i < kn.price.size(); ++i)
-      if (std::isfinite(kn.price[i])) price_scale = std::max(price_scale, kn.price[i]);
   }
+  for (const auto& iq : ineq)
+    if (iq.price.size()) price_scale = std::max(price_scale, (iq.price + iq.price2).maxCoeff());
 
   IPResult res;
   res.status = "max_iterations";
@@ -238,7 +245,7 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
       }
     }
     const double mu = mu_sum / std::max(nm, 1);
-    dual_residual(knots, ineq, dx, du, z, rx, ru, rs);
+    dual_residual(knots, ineq, dx, du, z, s, rx, ru, rs);
     const std::vector<VectorXd> lam = adjoint(knots, rx);
     for (int k = 0; k < N; ++k) ru[k] += knots[k].B.transpose() * lam[k + 1];
     const double r_dual = max_abs(ru), r_dual_s = max_abs(rs);
@@ -261,7 +268,8 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
       for (int n = 0; n < NSETS; ++n) sig[k].v[n] = iq.m[n].select(z[k].v[n] / t[k].v[n], 0.0);
       const ArrayXd waa = sig[k].v[L] + sig[k].v[U];
       Was[k] = iq.el.select(sig[k].v[L] - sig[k].v[U], 0.0);
-      Wss[k] = iq.el.select(sig[k].v[L] + sig[k].v[U] + sig[k].v[S], 1.0) + st.regularisation;
+      Wss[k] = iq.el.select(sig[k].v[L] + sig[k].v[U] + sig[k].v[S] + iq.price2, 1.0) +
+               st.regularisation;
       const VectorXd weff = (waa - Was[k] * Was[k] / Wss[k]).matrix();
       const MatrixXd WGx = weff.asDiagonal() * kn.G_x;
       Hxx[k] = kn.Q + kn.G_x.transpose() * WGx;
@@ -298,7 +306,9 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
           phi[n] = iq.m[n].select((rc[k].v[n] + z[k].v[n] * rp[k].v[n]) / t[k].v[n], 0.0);
         const ArrayXd ga = -(z[k].v[L] - z[k].v[U]) + phi[L] - phi[U];
         const ArrayXd gs = iq.el.select(
-            iq.price - z[k].v[L] - z[k].v[U] - z[k].v[S] + phi[L] + phi[U] + phi[S], 0.0);
+            iq.price + iq.price2 * s[k].array() - z[k].v[L] - z[k].v[U] - z[k].v[S] + phi[L] +
+                phi[U] + phi[S],
+            0.0);
         const VectorXd gred = (ga - Was[k] * gs / Wss[k]).matrix();
         VectorXd g_dx = kn.Q * dx[k] + kn.q + kn.G_x.transpose() * gred;
         if (k < N) {
@@ -359,7 +369,7 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
     }
   }
   if (it > st.max_iterations) it = st.max_iterations;
-  dual_residual(knots, ineq, dx, du, z, rx, ru, rs);
+  dual_residual(knots, ineq, dx, du, z, s, rx, ru, rs);
   res.costate = adjoint(knots, rx);
   double obj = 0.0, elastic = 0.0, ssum = 0.0;
   for (int k = 0; k <= N; ++k) {
@@ -367,7 +377,8 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
     obj += 0.5 * dx[k].dot(kn.Q * dx[k]) + kn.q.dot(dx[k]);
     if (k < N)
       obj += 0.5 * du[k].dot(kn.R * du[k]) + dx[k].dot(kn.S * du[k]) + kn.r.dot(du[k]);
-    elastic += ineq[k].el.select(ineq[k].price * s[k].array(), 0.0).sum();
+    const ArrayXd sk = s[k].array();
+    elastic += ineq[k].el.select(ineq[k].price * sk + 0.5 * ineq[k].price2 * sk * sk, 0.0).sum();
     ssum += ineq[k].el.select(s[k].array(), 0.0).sum();
   }
   res.iterations = it;

@@ -14,6 +14,7 @@ namespace wbto {
 struct LQKnot {
   Eigen::MatrixXd Q, R, S, A, B, G_x, G_u;  // (ndx,ndx) (nu,nu) (ndx,nu) (ndx',ndx) (ndx',nu) (p,ndx) (p,nu)
   Eigen::VectorXd q, r, c, lo, hi, price, du_lo, du_hi;  // price: l1 price per row (inf: hard)
+  Eigen::VectorXd price2;  // quadratic price of the slacks (empty: 0)
   int nu() const { return static_cast<int>(R.rows()); }
   int p() const { return static_cast<int>(lo.size()); }
 };

@@ -46,6 +46,7 @@ void bind_ipqp(nb::module_& m) {
           kn.price = vector(d, "price");
           kn.du_lo = vector(d, "du_lo");
           kn.du_hi = vector(d, "du_hi");
+          kn.price2 = vector(d, "price2");
           knots.push_back(std::move(kn));
         }
         if (knots.empty()) throw nb::value_error("solve_lq_qp: no knots");

@@ -51,6 +51,9 @@ class LQKnot:
     price: np.ndarray
     du_lo: np.ndarray
     du_hi: np.ndarray
+    # (p,) or None: a quadratic price of the elastic slacks, 0.5 * price2 * s^2 (with price 0:
+    # the squared violation of the linearised rows; only on finite-price rows)
+    price2: np.ndarray | None = None
 
     @property
     def nu(self) -> int:
@@ -106,6 +109,8 @@ class _Ineq:
         self.blo = np.where(self.mBL, kn.du_lo, 0.0)
         self.bhi = np.where(self.mBU, kn.du_hi, 0.0)
         self.price = np.where(self.el, kn.price, 0.0)
+        p2 = np.zeros(kn.lo.shape) if kn.price2 is None else np.asarray(kn.price2, float)
+        self.price2 = np.where(self.el, p2, 0.0)
 
     def values(self, a, s, du):
         se = np.where(self.el, s, 0.0)
@@ -208,14 +213,13 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
         t.append({n: np.where(masks[n], np.maximum(vals[n], 1.0), 1.0) for n in vals})
         z.append({n: np.where(masks[n], 1.0, 0.0) for n in vals})
     for k, iq in enumerate(ineq):  # the duals of an elastic row sum to its price at the optimum
-        cap = np.where(iq.el, iq.price / 3.0, 1.0)
+        cap = np.where(iq.el, (iq.price + iq.price2 * s[k]) / 3.0, 1.0)
         for n in ("L", "U", "S"):
             z[k][n] = np.where(z[k][n] > 0, np.minimum(1.0, np.maximum(cap, 1e-8)), 0.0)
     e_zero = [np.zeros(ndx[k + 1]) for k in range(N)]
     scale = max([1.0] + [float(np.max(np.abs(v), initial=0.0)) for kn in knots
                          for v in (kn.q, kn.r)])
-    price_scale = max([1.0] + [float(np.max(np.where(np.isfinite(kn.price), kn.price, 0.0),
-                                            initial=0.0)) for kn in knots])
+    price_scale = max([1.0] + [float(np.max(iq.price + iq.price2, initial=0.0)) for iq in ineq])
     status = "max_iterations"
     residuals = {}
     fac = None
@@ -232,7 +236,7 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
                 nm += int(masks[n].sum())
                 mu_sum += float(np.sum(np.where(masks[n], t[k][n] * z[k][n], 0.0)))
         mu = mu_sum / max(nm, 1)
-        rd_x, rd_u, rd_s = _dual_residual(knots, ineq, dx, du, z)
+        rd_x, rd_u, rd_s = _dual_residual(knots, ineq, dx, du, z, s)
         lam = _adjoint(knots, rd_x)
         ru = [rd_u[k] + knots[k].B.T @ lam[k + 1] for k in range(N)]
         r_primal = max([0.0] + [float(np.max(np.abs(rp[k][n]))) for k in range(N + 1)
@@ -254,7 +258,8 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
             sg = sig[k]
             waa = sg["L"] + sg["U"]
             was = np.where(ineq[k].el, sg["L"] - sg["U"], 0.0)
-            wss = np.where(ineq[k].el, sg["L"] + sg["U"] + sg["S"], 1.0) + st.regularisation
+            wss = np.where(ineq[k].el, sg["L"] + sg["U"] + sg["S"] + ineq[k].price2,
+                           1.0) + st.regularisation
             weff = waa - was * was / wss
             w.append(weff)
             Wss.append(wss)
@@ -283,7 +288,7 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
                 phi = {n: np.where(iq.masks()[n], (rc[k][n] + zk[n] * rp[k][n]) / tk[n], 0.0)
                        for n in zk}
                 ga = -(zk["L"] - zk["U"]) + phi["L"] - phi["U"]
-                gs = np.where(iq.el, iq.price - zk["L"] - zk["U"] - zk["S"]
+                gs = np.where(iq.el, iq.price + iq.price2 * s[k] - zk["L"] - zk["U"] - zk["S"]
                               + phi["L"] + phi["U"] + phi["S"], 0.0)
                 gred = ga - Was[k] * gs / Wss[k]
                 g_dx = kn.Q @ dx[k] + kn.q + kn.G_x.T @ gred
@@ -342,7 +347,7 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
                 t[k][n] = np.where(m[n], t[k][n] + ap * Dt[k][n], 1.0)
                 z[k][n] = np.where(m[n], z[k][n] + ad * Dz[k][n], 0.0)
     # result
-    rd_x, rd_u, rd_s = _dual_residual(knots, ineq, dx, du, z)
+    rd_x, rd_u, rd_s = _dual_residual(knots, ineq, dx, du, z, s)
     lam = _adjoint(knots, rd_x)
     obj, elastic, ssum = 0.0, 0.0, 0.0
     for k, kn in enumerate(knots):
@@ -350,7 +355,8 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
         if k < N:
             obj += 0.5 * du[k] @ kn.R @ du[k] + dx[k] @ kn.S @ du[k] + kn.r @ du[k]
         el = ineq[k].el
-        elastic += float(np.sum(np.where(el, ineq[k].price * s[k], 0.0)))
+        elastic += float(np.sum(np.where(el, ineq[k].price * s[k]
+                                         + 0.5 * ineq[k].price2 * s[k] ** 2, 0.0)))
         ssum += float(np.sum(np.where(el, s[k], 0.0)))
     K = fac[1] if fac is not None else [np.zeros((kn.nu, ndx[k])) for k, kn in
                                          enumerate(knots[:N])]
@@ -361,7 +367,7 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
                     elastic=elastic, slack_sum=ssum, residuals=residuals)
 
 
-def _dual_residual(knots, ineq, dx, du, z):
+def _dual_residual(knots, ineq, dx, du, z, s):
     """Gradients of the Lagrangian without the dynamics terms: (over dx_k, over du_k, over s_k)."""
     N = len(knots) - 1
     rx, ru, rs = [], [], []
@@ -373,7 +379,8 @@ def _dual_residual(knots, ineq, dx, du, z):
             ru.append(kn.R @ du[k] + kn.S.T @ dx[k] + kn.r - kn.G_u.T @ zr
                       - (z[k]["BL"] - z[k]["BU"]))
         rx.append(gx)
-        rs.append(np.where(ineq[k].el, ineq[k].price - z[k]["L"] - z[k]["U"] - z[k]["S"], 0.0))
+        rs.append(np.where(ineq[k].el, ineq[k].price + ineq[k].price2 * s[k] - z[k]["L"]
+                           - z[k]["U"] - z[k]["S"], 0.0))
     return rx, ru, rs
 
 

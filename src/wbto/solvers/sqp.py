@@ -56,7 +56,7 @@ class SQPSettings:
     nu_max: float = 1e8
     nu_margin: float = 2.0
     steering: float = 0.1
-    stationary_ratio: float = 1e-6  # violation reducible by less than this: stationary
+    stationarity: float = 1e-6  # |P grad V|^2 <= stationarity * V: V stationary (infeasible)
     reg_initial: float = 1e-8
     reg_max: float = 1e6
     armijo: float = 1e-4
@@ -92,6 +92,8 @@ class _Point:
         self.viol.append(row_violation(self.tdata.g, term.g_lower, term.g_upper)
                          if term.nc else np.zeros(0))
         self.violation_l1 = float(sum(np.sum(v) for v in self.viol))
+        self.violation_sq = 0.5 * float(sum(np.sum(v * v) for v in self.viol))
+        self.gap_sq = 0.5 * float(sum(np.sum(g * g) for g in self.gaps))
         self.max_violation = max([0.0] + [float(np.max(v)) for v in self.viol if v.size])
         self.max_gap = max([0.0] + [float(np.max(np.abs(g))) for g in self.gaps])
         self.gap_l1 = float(sum(np.sum(np.abs(g)) for g in self.gaps))
@@ -122,9 +124,10 @@ class WholeHorizonSQP:
             raise ValueError(f"backend: {self.settings.backend!r}; allowed: native, python")
 
     # ----- the QP of a point -------------------------------------------------------------------
-    def _qp_knots(self, pt: _Point, nu: float, reg: float, feasibility: bool) -> list:
+    def _qp_knots(self, pt: _Point, nu: float, reg: float, feasibility: bool,
+                  squared: bool = False) -> list:
         """LQ knots of the QP at ``pt``; ``feasibility``: the cost replaced by a proximal term
-        and the rows priced 1."""
+        and the rows priced 1 (l1), or with ``squared`` by 0.5 s^2 (the squared violation)."""
         prob, N = self.problem, self.problem.horizon
         knots = []
         models = list(prob.stages) + [prob.terminal]
@@ -150,17 +153,18 @@ class WholeHorizonSQP:
             else:
                 lo = hi = np.zeros(0)
                 Gx, Gu = np.zeros((0, ndx)), np.zeros((0, nu_k))
-            price = np.full(lo.shape, 1.0 if feasibility else nu)
+            price = np.full(lo.shape, (0.0 if squared else 1.0) if feasibility else nu)
+            price2 = np.ones(lo.shape) if squared else None
             if k < N:
                 du_lo = np.asarray(m.u_lower, float) - pt.us[k]
                 du_hi = np.asarray(m.u_upper, float) - pt.us[k]
                 knots.append(LQKnot(Q=Q, q=q, R=R, S=S, r=r, A=d.Fx, B=d.Fu, c=pt.gaps[k],
                                     G_x=Gx, G_u=Gu, lo=lo, hi=hi, price=price,
-                                    du_lo=du_lo, du_hi=du_hi))
+                                    du_lo=du_lo, du_hi=du_hi, price2=price2))
             else:
                 knots.append(LQKnot(Q=Q, q=q, R=R, S=S, r=r, A=None, B=None, c=None,
                                     G_x=Gx, G_u=Gu, lo=lo, hi=hi, price=price,
-                                    du_lo=np.zeros(0), du_hi=np.zeros(0)))
+                                    du_lo=np.zeros(0), du_hi=np.zeros(0), price2=price2))
         return knots
 
     # ----- the KKT residual of the whole problem ------------------------------------------------
@@ -248,8 +252,41 @@ class WholeHorizonSQP:
         return _Point(prob, xs, us, self.masks)
 
     def _merit(self, pt: _Point, nu: float, restoration: bool) -> float:
-        base = 0.0 if restoration else pt.cost
-        return base + nu * (pt.violation_l1 + pt.gap_l1)
+        if restoration:  # the squared violation V
+            return pt.violation_sq + pt.gap_sq
+        return pt.cost + nu * (pt.violation_l1 + pt.gap_l1)
+
+    def violation_gradient(self, pt: _Point) -> tuple:
+        """``(V, |P grad_u V|^2)``: the squared violation ``V = 0.5 sum excess^2`` of the rows
+        and the squared norm of its gradient in the controls through the dynamics (adjoint
+        recursion), projected on the torque box (a control at a bound keeps the component
+        that points outwards). Exact at ``pt``, no multiplier estimate."""
+        pt.diff()
+        prob, N = self.problem, self.problem.horizon
+        models = list(prob.stages) + [prob.terminal]
+        datas = pt.datas + [pt.tdata]
+        lam, total = None, 0.0
+        for k in range(N, -1, -1):
+            m, d = models[k], datas[k]
+            gx = np.zeros(prob.state.ndx)
+            e = np.zeros(m.nc)
+            if m.nc:
+                mask = self.masks[k] if k < N else np.ones(m.nc, bool)
+                e = np.where(mask, d.g - np.clip(d.g, m.g_lower, m.g_upper), 0.0)
+                gx = gx + d.Gx.T @ e
+            if k < N:
+                gu = d.Fu.T @ lam + (d.Gu.T @ e if m.nc else 0.0)
+                gx = gx + d.Fx.T @ lam
+                if m.nu:
+                    lo, hi = np.asarray(m.u_lower, float), np.asarray(m.u_upper, float)
+                    # the interior point leaves an active control within about 1e-8 of
+                    # its bound: active within 1e-6 of the box's width
+                    width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+                    tol = 1e-6 * np.maximum(1.0, width)
+                    out = ((pt.us[k] <= lo + tol) & (gu > 0)) | ((pt.us[k] >= hi - tol) & (gu < 0))
+                    total += float(np.sum(np.where(out, 0.0, gu) ** 2))
+            lam = gx
+        return pt.violation_sq, total
 
     def _log(self, line: str) -> None:
         if self.settings.verbose:
@@ -307,26 +344,22 @@ class WholeHorizonSQP:
                         z_row, z_box, K = qp.z_row, qp.z_box, qp.K
                         break
             if restoration:
-                if feas is None:
-                    feas = self._solve_qp(self._qp_knots(pt, 1.0, prox, True), s.qp)
-                    qp_iterations += feas.iterations
-                qp = feas
-                reducible = v0 - feas.slack_sum  # first-order reduction of the l1 violation
-                kkt = self.kkt(pt, feas.z_row, feas.z_box, feasibility=True)
-                # only a point without gaps can be stationary: with gaps the step's model
-                # closes them, which may cost row violation
-                # stationary: the KKT conditions of the l1 violation hold (|z| <= 1, a
-                # violated row's multiplier its sign, dL/du = 0), or no step of the
-                # linearised problem reduces it
-                kkt["stationary_kkt"] = bool(
-                    kkt["dual"] <= s.dual_tolerance
-                    and kkt["complementarity"] <= s.complementarity_tolerance)
-                kkt["stationary_lp"] = bool(reducible <= s.stationary_ratio * max(1.0, v0))
+                # the squared violation's Gauss-Newton step (as wbto.solvers.feasibility, here
+                # over the whole horizon): rows priced 0.5 s^2, a proximal trust region
+                qp = self._solve_qp(self._qp_knots(pt, 1.0, prox, True, squared=True), s.qp)
+                qp_iterations += qp.iterations
+                V, grad_sq = self.violation_gradient(pt)
+                kkt = dict(primal=max(pt.max_gap, pt.max_violation), violation_sq=V,
+                           gradient_sq=grad_sq, dual=float(np.sqrt(grad_sq)),
+                           complementarity=0.0)
+                # only a point without gaps can be stationary (with gaps the step's model
+                # closes them, which may cost row violation); stationary: the projected
+                # gradient of V is small against V (|P grad V|^2 <= stationarity * V)
                 if pt.max_gap <= s.violation_tolerance and \
-                        (kkt["stationary_kkt"] or kkt["stationary_lp"]) and \
+                        grad_sq <= s.stationarity * V and \
                         pt.max_violation > s.violation_tolerance:
                     status = "infeasible"
-                    certificate = self._certificate(pt, feas, kkt)
+                    certificate = self._certificate(pt, qp, kkt)
                     break
             timings["qp"] += time.perf_counter() - t0
             if it == s.max_iterations:
@@ -336,7 +369,8 @@ class WholeHorizonSQP:
             price = 1.0 if restoration else nu
             m0 = self._merit(pt, price, restoration)
             # the QP's model of the merit falls by pred (its gaps closed, its slacks left)
-            pred = v0 - qp.slack_sum if restoration else nu * v0 - qp.objective
+            pred = (pt.violation_sq + pt.gap_sq - qp.elastic if restoration
+                    else nu * v0 - qp.objective)
             alpha, accepted = 1.0, None
             noise = 10.0 * np.finfo(float).eps * max(1.0, abs(m0)) * (N + 1)
             if restoration and pt.max_gap > s.violation_tolerance:
@@ -383,22 +417,24 @@ class WholeHorizonSQP:
                              max_violation=pt.max_violation,
                              **({"certificate": certificate} if certificate else {})))
 
-    def _certificate(self, pt: _Point, feas, kkt) -> dict:
-        """The evidence of ``infeasible``: the feasibility QP at a stationary point of the l1
-        violation; its multipliers and the rows and knots that carry the violation."""
+    def _certificate(self, pt: _Point, qp, kkt) -> dict:
+        """The evidence of ``infeasible``: a gap-free point where the squared violation ``V`` of
+        the rows is stationary (``|P grad_u V|^2 <= stationarity * V``) and positive; the rows
+        and knots that carry it with their violation and their multiplier in ``V`` (the signed
+        excess) and in the last restoration QP."""
         prob = self.problem
         models = list(prob.stages) + [prob.terminal]
+        datas = pt.datas + [pt.tdata]
         rows = []
-        for k, (m, v, z) in enumerate(zip(models, pt.viol, feas.z_row)):
+        for k, (m, d, v, z) in enumerate(zip(models, datas, pt.viol, qp.z_row)):
             for i in np.flatnonzero(v > self.settings.violation_tolerance):
+                excess = float(d.g[i] - np.clip(d.g[i], m.g_lower[i], m.g_upper[i]))
                 rows.append(dict(knot=k, row=int(i), kind=str(m.g_kinds[i]) if m.g_kinds
-                                 else "row", violation=float(v[i]), multiplier=float(z[i])))
+                                 else "row", violation=float(v[i]), excess=excess,
+                                 qp_multiplier=float(z[i])))
         return dict(violation_l1=pt.violation_l1, max_violation=pt.max_violation,
-                    reducible_first_order=float(pt.violation_l1 + pt.gap_l1 - feas.slack_sum),
-                    stationarity=kkt["dual"], multiplier_sign_error=kkt["complementarity"],
-                    by=("kkt" if kkt.get("stationary_kkt") else "") +
-                       ("+lp" if kkt.get("stationary_lp") else ""),
-                    rows=rows)
+                    violation_sq=kkt["violation_sq"], gradient_sq=kkt["gradient_sq"],
+                    stationarity=kkt["gradient_sq"] / kkt["violation_sq"], rows=rows)
 
     def _verdict(self, status, kkt, certificate) -> dict:
         s = self.settings
@@ -408,12 +444,9 @@ class WholeHorizonSQP:
                         f"{kkt['complementarity']:.1e}")
         if status == "infeasible":
             return dict(verdict="infeasible", evidence=(
-                "stationary point of the l1 violation: max violation "
-                f"{certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}; its KKT "
-                f"conditions: stationarity residual {certificate['stationarity']:.1e}, "
-                f"multiplier sign / complementarity error "
-                f"{certificate['multiplier_sign_error']:.1e}; first-order reducible by a step "
-                f"of the linearised problem {certificate['reducible_first_order']:.1e} "
-                f"(decided by {certificate['by'].strip('+')})"))
+                "stationary point of the squared violation V of the rows, without gaps: max "
+                f"violation {certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}, "
+                f"V {certificate['violation_sq']:.3e}, |P grad V|^2 / V "
+                f"{certificate['stationarity']:.1e} <= {s.stationarity:.0e}"))
         return dict(verdict="undecided", evidence=f"status {status}: neither a KKT point nor a "
                     "stationary violation was reached", kkt=kkt)
