@@ -391,9 +391,9 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
   res.s = s;
   for (int k = 0; k <= N; ++k) res.z_row.push_back((z[k].v[L] - z[k].v[U]).matrix());
   for (int k = 0; k < N; ++k) res.z_box.push_back((z[k].v[BL] - z[k].v[BU]).matrix());
-  if (have_fac || !fac.K.empty()) {
+  if (have_fac) {
     res.K = fac.K;
-  } else {
+  } else {  // no factorisation of the last point: no feedback
     for (int k = 0; k < N; ++k) res.K.push_back(MatrixXd::Zero(knots[k].nu(), knots[k].Q.rows()));
   }
   return res;

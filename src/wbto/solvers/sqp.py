@@ -301,6 +301,7 @@ class WholeHorizonSQP:
         pt = _Point(prob, xs0, us0, self.masks)
         nu, reg = s.nu_initial, s.reg_initial
         prox = 0.0  # added to restoration_prox in the restoration QP
+        qp_failures = 0
         restoration = False
         history = []
         status, verdict, certificate = "max_iterations", {}, None
@@ -337,7 +338,7 @@ class WholeHorizonSQP:
                     if (steered and nu >= s.nu_margin * zmax) or nu >= s.nu_max:
                         break
                     nu = min(s.nu_max, max(10.0 * nu, s.nu_margin * zmax))
-                if not restoration:
+                if not restoration and qp.status != "failed":
                     kkt = self.kkt(pt, qp.z_row, qp.z_box)
                     if kkt["converged"]:
                         status = "converged"
@@ -362,6 +363,13 @@ class WholeHorizonSQP:
                     certificate = self._certificate(pt, qp, kkt)
                     break
             timings["qp"] += time.perf_counter() - t0
+            if qp.status == "failed":  # no Riccati factorisation: regularise and retry
+                qp_failures += 1
+                reg *= 100.0
+                if reg > s.reg_max:
+                    status = "numerical_failure"
+                    break
+                continue
             if it == s.max_iterations:
                 break
             # line search on the merit
@@ -414,6 +422,7 @@ class WholeHorizonSQP:
             timings=dict(timings, total=elapsed), history=history,
             message=SQP_STOP_CRITERION,
             diagnostics=dict(verdict=verdict, kkt=kkt, nu=nu, qp_iterations=qp_iterations,
+                             qp_failures=qp_failures,
                              max_violation=pt.max_violation,
                              **({"certificate": certificate} if certificate else {})))
 
