@@ -283,7 +283,11 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
       }
     }
     have_fac = false;
-    for (double reg = st.regularisation; reg <= 1e-4; reg *= 100.0) {
+    double hmax = 1.0;  // retries relative to the largest Hessian entry (see ipqp.py)
+    for (const auto& h : Huu)
+      if (h.size()) hmax = std::max(hmax, h.diagonal().cwiseAbs().maxCoeff());
+    for (double reg = st.regularisation; reg <= 1e-4 * hmax;
+         reg = 100.0 * std::max(reg, st.regularisation * hmax)) {
       if (riccati_factor(knots, Hxx, Hxu, Huu, reg, fac)) {
         have_fac = true;
         break;

@@ -271,12 +271,15 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
             else:
                 Qxu, Quu = np.zeros((ndx[k], 0)), np.zeros((0, 0))
             H.append((Qxx, Qxu, Quu))
+        # near the solution z / t spans 1e-16 .. 1e16: on a failed factorisation retry with
+        # 100x the regularisation, relative to the largest Hessian entry after the first
+        hmax = max([1.0] + [float(np.max(np.abs(np.diag(h[2])), initial=0.0)) for h in H])
         fac, reg = None, st.regularisation
-        while fac is None and reg <= 1e-4:  # near the solution z / t spans 1e-16 .. 1e16
+        while fac is None and reg <= 1e-4 * hmax:
             try:
                 fac = riccati_factor(knots, H, reg)
             except np.linalg.LinAlgError:
-                reg *= 100.0
+                reg = 100.0 * max(reg, st.regularisation * hmax)
         if fac is None:
             status = "failed"
             break

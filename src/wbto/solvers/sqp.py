@@ -320,6 +320,13 @@ class WholeHorizonSQP:
             if restoration and pt.max_violation <= s.violation_tolerance \
                     and pt.max_gap <= s.violation_tolerance:
                 restoration = False
+            elif restoration and pt.max_gap <= s.violation_tolerance:
+                # back to the cost as soon as the linearised rows can all be met again
+                feas = self._solve_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
+                qp_iterations += feas.iterations
+                if feas.status != "failed" and feas.slack_sum <= s.violation_tolerance:
+                    restoration = False
+                feas = None if not restoration else feas
             if not restoration:
                 # the QP with the price nu; the feasibility QP only when it leaves slacks
                 while True:
@@ -335,9 +342,13 @@ class WholeHorizonSQP:
                     reducible = v0 - (feas.slack_sum if feas is not None else 0.0)
                     steered = (qp.slack_sum <= s.violation_tolerance
                                or v0 - qp.slack_sum >= s.steering * reducible)
-                    if (steered and nu >= s.nu_margin * zmax) or nu >= s.nu_max:
+                    # the exact-penalty condition nu > |z| only where the duals are true
+                    # multipliers: with slacks left they sit at the price itself
+                    exact = qp.slack_sum > s.violation_tolerance or nu >= s.nu_margin * zmax
+                    if (steered and exact) or nu >= s.nu_max:
                         break
-                    nu = min(s.nu_max, max(10.0 * nu, s.nu_margin * zmax))
+                    nu = min(s.nu_max, max(10.0 * nu, s.nu_margin * zmax) if steered
+                             else 10.0 * nu)
                 if not restoration and qp.status != "failed":
                     kkt = self.kkt(pt, qp.z_row, qp.z_box)
                     if kkt["converged"]:
