@@ -371,6 +371,13 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
         z[k].v[n] = m.select(z[k].v[n] + ad * Dz[k].v[n], 0.0);
       }
     }
+    bool finite = true;  // diverged (e.g. contradictory hard rows): see ipqp.py
+    for (int k = 0; k <= N; ++k)
+      finite = finite && dx[k].allFinite() && du[k].allFinite() && s[k].allFinite();
+    if (!finite) {
+      res.status = "failed";
+      break;
+    }
   }
   if (it > st.max_iterations) it = st.max_iterations;
   dual_residual(knots, ineq, dx, du, z, s, rx, ru, rs);

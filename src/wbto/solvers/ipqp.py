@@ -349,6 +349,9 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
             for n in z[k]:
                 t[k][n] = np.where(m[n], t[k][n] + ap * Dt[k][n], 1.0)
                 z[k][n] = np.where(m[n], z[k][n] + ad * Dz[k][n], 0.0)
+        if not all(np.all(np.isfinite(v)) for v in dx + du + s):
+            status = "failed"  # diverged (e.g. contradictory hard rows)
+            break
     # result
     rd_x, rd_u, rd_s = _dual_residual(knots, ineq, dx, du, z, s)
     lam = _adjoint(knots, rd_x)
