@@ -1,7 +1,8 @@
 # wbto's compiled core (wbto._native): the knot models, Box-FDDP, the whole-horizon QP and the wbc
-# step in C++, with nanobind bindings. Built by the project's install (scikit-build-core, pyproject.toml) against
-# the Pinocchio, ProxSuite and Eigen headers that the pin, proxsuite and cmeel-eigen wheels ship,
-# i.e. exactly the Pinocchio that runs it (tests/test_native_build.py checks the versions).
+# step in C++, with nanobind bindings. Built by the project's install (scikit-build-core,
+# pyproject.toml) against the Pinocchio, ProxSuite and Eigen headers that the pin, proxsuite and
+# cmeel-eigen wheels ship, i.e. exactly the Pinocchio that runs it (tests/test_native_build.py
+# checks the versions).
 cmake_minimum_required(VERSION 3.18)
 project(wbto_native LANGUAGES CXX)
 

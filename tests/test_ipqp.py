@@ -9,70 +9,121 @@ import pytest
 from wbto.solvers.ipqp import LQKnot, solve_lq_qp
 
 
-
-def random_qp(rng, N=6, n=4, m=2, p=3, price=10.0, tight=False, quadratic=False):
-    knots=[]
-    for k in range(N+1):
-        term = k==N
-        M = rng.standard_normal((n+m, n+m)); H = M@M.T*0.1 + 0.01*np.eye(n+m)
-        Q = H[:n,:n]; S=H[:n,n:]; R=H[n:,n:]
-        nu = 0 if term else m
-        Gx = rng.standard_normal((p,n)); Gu = rng.standard_normal((p,nu))
-        lo = rng.uniform(-1,0,p) + (0.8 if tight else 0); hi = lo + rng.uniform(0.1, 1, p)
+def random_qp(rng, N=6, n=4, m=2, p=3, price=10.0, tight=False, quadratic=False) -> list:
+    """N running knots and a terminal one: convex stage Hessians, random dynamics, p rows per
+    knot (row 0 one-sided, row 2 an equality, row 1 hard unless ``tight``), the box |du| <= 0.5;
+    ``tight`` shifts the rows so that some cannot be met; ``quadratic`` adds 0.5 price2 s^2 on
+    every row and leaves row 0 with the quadratic price alone."""
+    knots = []
+    for k in range(N + 1):
+        terminal = k == N
+        nu = 0 if terminal else m
+        M = rng.standard_normal((n + m, n + m))
+        H = 0.1 * M @ M.T + 0.01 * np.eye(n + m)
+        G_x = rng.standard_normal((p, n))
+        G_u = rng.standard_normal((p, nu))
+        lo = rng.uniform(-1, 0, p) + (0.8 if tight else 0.0)
+        hi = lo + rng.uniform(0.1, 1, p)
         lo[0] = -np.inf
-        if p>2: hi[2]=lo[2]  # equality row
-        pr = np.full(p, price); pr[1]=np.inf if not tight else price
+        hi[2] = lo[2]
+        prices = np.full(p, price)
         if not tight:  # a hard row wide enough to be met
+            prices[1] = np.inf
             lo[1], hi[1] = -5.0, 5.0
-        knots.append(LQKnot(Q=Q, q=rng.standard_normal(n), R=R[:nu,:nu], S=S[:, :nu], r=rng.standard_normal(nu),
-            A=None if term else np.eye(n)+0.1*rng.standard_normal((n,n)), B=None if term else rng.standard_normal((n,nu)),
-            c=None if term else 0.1*rng.standard_normal(n), G_x=Gx, G_u=Gu, lo=lo, hi=hi, price=pr,
-            du_lo=np.full(nu,-0.5), du_hi=np.full(nu, 0.5),
-            price2=rng.uniform(0.5, 2.0, p) if quadratic else None))
-        if quadratic:  # the squared violation alone on some rows
-            knots[-1].price[0] = 0.0
+        q = rng.standard_normal(n)
+        r = rng.standard_normal(nu)
+        A = None if terminal else np.eye(n) + 0.1 * rng.standard_normal((n, n))
+        B = None if terminal else rng.standard_normal((n, nu))
+        c = None if terminal else 0.1 * rng.standard_normal(n)
+        price2 = rng.uniform(0.5, 2.0, p) if quadratic else None
+        if quadratic:
+            prices[0] = 0.0
+        knots.append(LQKnot(Q=H[:n, :n], q=q, R=H[n:, n:][:nu, :nu], S=H[:n, n:][:, :nu], r=r,
+                            A=A, B=B, c=c, G_x=G_x, G_u=G_u, lo=lo, hi=hi, price=prices,
+                            du_lo=np.full(nu, -0.5), du_hi=np.full(nu, 0.5), price2=price2))
     return knots
 
 
+def dense(knots) -> tuple:
+    """The same QP stacked into one matrix, solved by ProxQP dense: variables (dx_0..dx_N,
+    du_0..du_{N-1}, the slacks of every row); (dx, du, objective, ProxQP's status)."""
+    N, n, m = len(knots) - 1, knots[0].Q.shape[0], knots[0].nu
+    nX, nU = (N + 1) * n, N * m
+    s_off = np.cumsum([0] + [kn.p for kn in knots]) + nX + nU
+    nv = int(s_off[-1])
+    H, g = np.zeros((nv, nv)), np.zeros(nv)
 
-def dense(knots):
-    N=len(knots)-1; n=knots[0].Q.shape[0]; m=knots[0].nu
-    nX=(N+1)*n; nU=N*m; ps=[kn.p for kn in knots]; nS=sum(ps); nv=nX+nU+nS
-    H=np.zeros((nv,nv)); g=np.zeros(nv)
-    xi=lambda k: slice(k*n,(k+1)*n); ui=lambda k: slice(nX+k*m, nX+(k+1)*m)
-    soff=np.cumsum([0]+ps)+nX+nU
-    si=lambda k: slice(soff[k], soff[k+1])
-    A=[];b=[]
-    row=np.zeros((n,nv)); row[:,xi(0)]=np.eye(n); A.append(row); b.append(np.zeros(n))
-    C=[];l=[];u=[]
-    for k,kn in enumerate(knots):
-        H[xi(k),xi(k)]+=kn.Q; g[xi(k)]+=kn.q
-        if k<N:
-            H[ui(k),ui(k)]+=kn.R; H[xi(k),ui(k)]+=kn.S; H[ui(k),xi(k)]+=kn.S.T; g[ui(k)]+=kn.r
-            row=np.zeros((n,nv)); row[:,xi(k+1)]=np.eye(n); row[:,xi(k)]=-kn.A; row[:,ui(k)]=-kn.B; A.append(row); b.append(kn.c)
+    def xi(k):
+        return slice(k * n, (k + 1) * n)
+
+    def ui(k):
+        return slice(nX + k * m, nX + (k + 1) * m)
+
+    A, b = [], []
+    first = np.zeros((n, nv))
+    first[:, xi(0)] = np.eye(n)
+    A.append(first)
+    b.append(np.zeros(n))
+    C, lower, upper = [], [], []
+
+    def row(k, i=None, s_coef=0.0, s_index=None):
+        out = np.zeros(nv)
+        if i is not None:
+            out[xi(k)] = knots[k].G_x[i]
+            if k < N:
+                out[ui(k)] = knots[k].G_u[i]
+        if s_index is not None:
+            out[s_index] = s_coef
+        return out
+
+    for k, kn in enumerate(knots):
+        H[xi(k), xi(k)] += kn.Q
+        g[xi(k)] += kn.q
+        if k < N:
+            H[ui(k), ui(k)] += kn.R
+            H[xi(k), ui(k)] += kn.S
+            H[ui(k), xi(k)] += kn.S.T
+            g[ui(k)] += kn.r
+            dyn = np.zeros((n, nv))
+            dyn[:, xi(k + 1)] = np.eye(n)
+            dyn[:, xi(k)] = -kn.A
+            dyn[:, ui(k)] = -kn.B
+            A.append(dyn)
+            b.append(kn.c)
             for j in range(m):
-                row=np.zeros(nv); row[ui(k)][j]=1; C.append(row); l.append(kn.du_lo[j]); u.append(kn.du_hi[j])
+                box = np.zeros(nv)
+                box[ui(k)][j] = 1.0
+                C.append(box)
+                lower.append(kn.du_lo[j])
+                upper.append(kn.du_hi[j])
         for i in range(kn.p):
-            el=np.isfinite(kn.price[i]); sidx=soff[k]+i
-            if el: g[sidx]+=kn.price[i]
-            if el and kn.price2 is not None: H[sidx, sidx] += kn.price2[i]
-            # lower: a + s >= lo ; upper: a - s <= hi
-            if np.isfinite(kn.lo[i]):
-                row=np.zeros(nv); row[xi(k)]=kn.G_x[i]
-                if k<N: row[ui(k)]=kn.G_u[i]
-                if el: row[sidx]=1
-                C.append(row); l.append(kn.lo[i]); u.append(1e20)
-            if np.isfinite(kn.hi[i]):
-                row=np.zeros(nv); row[xi(k)]=kn.G_x[i]
-                if k<N: row[ui(k)]=kn.G_u[i]
-                if el: row[sidx]=-1
-                C.append(row); l.append(-1e20); u.append(kn.hi[i])
-            row=np.zeros(nv); row[sidx]=1; C.append(row); l.append(0.0); u.append(1e20 if el else 0.0)
-    A=np.vstack(A); b=np.concatenate(b); C=np.array(C)
-    qp=proxsuite.proxqp.dense.QP(nv, A.shape[0], C.shape[0]); qp.settings.eps_abs=1e-11; qp.settings.eps_rel=0; qp.settings.max_iter=100000
-    qp.init(H+1e-12*np.eye(nv), g, A, b, C, np.array(l), np.array(u)); qp.solve()
-    x=qp.results.x; obj=0.5*x@H@x+g@x
-    return x[:nX].reshape(N+1,n), x[nX:nX+nU].reshape(N,m), obj, qp.results.info.status
+            elastic = np.isfinite(kn.price[i])
+            si = int(s_off[k] + i)
+            if elastic:
+                g[si] += kn.price[i]
+                if kn.price2 is not None:
+                    H[si, si] += kn.price2[i]
+            if np.isfinite(kn.lo[i]):  # a + s >= lo
+                C.append(row(k, i, 1.0 if elastic else 0.0, si))
+                lower.append(kn.lo[i])
+                upper.append(1e20)
+            if np.isfinite(kn.hi[i]):  # a - s <= hi
+                C.append(row(k, i, -1.0 if elastic else 0.0, si))
+                lower.append(-1e20)
+                upper.append(kn.hi[i])
+            C.append(row(k, s_coef=1.0, s_index=si))  # s >= 0 (= 0 on a hard row)
+            lower.append(0.0)
+            upper.append(1e20 if elastic else 0.0)
+    A, b, C = np.vstack(A), np.concatenate(b), np.array(C)
+    qp = proxsuite.proxqp.dense.QP(nv, A.shape[0], C.shape[0])
+    qp.settings.eps_abs = 1e-11
+    qp.settings.eps_rel = 0.0
+    qp.settings.max_iter = 100000
+    qp.init(H + 1e-12 * np.eye(nv), g, A, b, C, np.array(lower), np.array(upper))
+    qp.solve()
+    x = qp.results.x
+    return (x[:nX].reshape(N + 1, n), x[nX:nX + nU].reshape(N, m), 0.5 * x @ H @ x + g @ x,
+            qp.results.info.status)
 
 
 @pytest.mark.parametrize("seed", range(6))

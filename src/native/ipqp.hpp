@@ -12,7 +12,8 @@ namespace wbto {
 
 // one knot of the QP; the terminal knot has nu = 0 and empty A, B, c
 struct LQKnot {
-  Eigen::MatrixXd Q, R, S, A, B, G_x, G_u;  // (ndx,ndx) (nu,nu) (ndx,nu) (ndx',ndx) (ndx',nu) (p,ndx) (p,nu)
+  // Q (ndx, ndx), R (nu, nu), S (ndx, nu), A (ndx', ndx), B (ndx', nu), G_x (p, ndx), G_u (p, nu)
+  Eigen::MatrixXd Q, R, S, A, B, G_x, G_u;
   Eigen::VectorXd q, r, c, lo, hi, price, du_lo, du_hi;  // price: l1 price per row (inf: hard)
   Eigen::VectorXd price2;  // quadratic price of the slacks (empty: 0)
   int nu() const { return static_cast<int>(R.rows()); }
