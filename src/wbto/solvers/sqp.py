@@ -62,6 +62,9 @@ class SQPSettings:
     armijo: float = 1e-4
     min_step: float = 1e-4
     restoration_prox: float = 1e-6  # proximal weight of the feasibility QP (its Hessian)
+    # a start with gaps: take the QP's full step first (velocity-limited Talos jump at 0.8 of
+    # the limits: feasible after 8 iterations instead of none in 150)
+    close_gaps_first: bool = True
     qp: IPSettings = field(default_factory=IPSettings)
     verbose: bool = False
     # the whole-horizon QP: native (src/native/ipqp.cpp) or python (wbto.solvers.ipqp)
@@ -392,9 +395,9 @@ class WholeHorizonSQP:
                     else nu * v0 - qp.objective)
             alpha, accepted = 1.0, None
             noise = 10.0 * np.finfo(float).eps * max(1.0, abs(m0)) * (N + 1)
-            if restoration and pt.max_gap > s.violation_tolerance:
-                # first close the gaps: the full step of the feasibility QP (as FDDP's first
-                # full step), whatever it does to the violation
+            if pt.max_gap > s.violation_tolerance and (restoration or s.close_gaps_first):
+                # first close the gaps: the full step of the QP (as FDDP's first full step),
+                # whatever it does to the merit
                 accepted = self._trial(pt, qp, 1.0)
             while accepted is None and alpha >= s.min_step:
                 trial = self._trial(pt, qp, alpha)
@@ -468,5 +471,12 @@ class WholeHorizonSQP:
                 f"violation {certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}, "
                 f"V {certificate['violation_sq']:.3e}, |P grad V|^2 / V "
                 f"{certificate['stationarity']:.1e} <= {s.stationarity:.0e}"))
+        if kkt.get("primal", np.inf) <= s.violation_tolerance and status != "numerical_failure":
+            # a dynamically exact trajectory that meets every row proves feasibility, without
+            # being optimal
+            return dict(verdict="feasible", evidence=(
+                f"status {status}: a trajectory with every gap and row violation below "
+                f"{s.violation_tolerance:.0e} (primal {kkt['primal']:.1e}), not a KKT point "
+                f"(dual {kkt.get('dual', np.inf):.1e})"), kkt=kkt)
         return dict(verdict="undecided", evidence=f"status {status}: neither a KKT point nor a "
                     "stationary violation was reached", kkt=kkt)
