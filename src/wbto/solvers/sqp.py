@@ -17,16 +17,23 @@ dynamics, the torque box and the rows ``g_lower <= g_k(x_k, u_k) <= g_upper`` of
   multiplier.
 - **The step** is a nonlinear rollout along the QP's step with its feedback gains, accepted by
   backtracking on the exact l1 merit ``cost + nu * sum |violation|`` (gaps closed as in FDDP).
-- **Restoration.** When the linearised rows cannot be met at all (the feasibility QP leaves
-  violation), the iterations minimise the l1 violation alone until it is met (then back to
-  the cost) or until the violation is stationary: no step of the linearised problem reduces
-  it. A stationary violation above ``violation_tolerance`` is the certificate of status
-  ``infeasible``: the feasibility QP's multipliers (|z| <= 1) with the stationarity residual of
-  the violation, and the rows and knots that carry it, are in ``diagnostics["certificate"]``.
+- **Restoration.** When the linearised rows cannot be met at all (the l1 feasibility QP
+  leaves slacks), the iterations minimise the squared violation ``V = 0.5 sum excess^2`` of
+  the rows alone (Gauss-Newton steps over the whole horizon: slacks priced ``0.5 s^2``, a
+  proximal trust region), until the linearised rows can be met again (then back to the cost)
+  or until ``V`` is stationary on a gap-free point: ``|P grad_u V|^2 <= stationarity * V``,
+  with the exact gradient of the adjoint recursion projected on the torque box. A stationary
+  ``V`` with a violation above ``violation_tolerance`` is the certificate of status
+  ``infeasible``; ``V``, the gradient and the rows and knots that carry the violation are in
+  ``diagnostics["certificate"]``.
+- **Gaps.** From a start with gaps the QP's full step is taken first (``close_gaps_first``,
+  as FDDP closes them), whatever it does to the merit.
 - **Stopping**: primal (largest gap and row violation), dual (``max |dL/du_k|`` of the whole
   Lagrangian with the costates of the dynamics) and complementarity (``max |z_i| * distance to
   its bound``), each below its tolerance: status ``converged``. Every status says which
-  evidence it rests on (``diagnostics["verdict"]``).
+  evidence it rests on (``diagnostics["verdict"]``): ``feasible`` at a KKT point or on a
+  dynamically exact trajectory that meets every row, ``infeasible`` with the certificate,
+  ``undecided`` otherwise.
 """
 from __future__ import annotations
 
@@ -171,10 +178,9 @@ class WholeHorizonSQP:
         return knots
 
     # ----- the KKT residual of the whole problem ------------------------------------------------
-    def kkt(self, pt: _Point, z_row, z_box, feasibility=False) -> dict:
+    def kkt(self, pt: _Point, z_row, z_box) -> dict:
         """(primal, dual, complementarity) at ``pt`` with row multipliers ``z_row`` (signed,
-        per knot) and box multipliers ``z_box``; ``feasibility``: of the l1 violation
-        (no cost gradients)."""
+        per knot) and box multipliers ``z_box``."""
         pt.diff()
         s = self.settings
         prob, N = self.problem, self.problem.horizon
@@ -183,24 +189,19 @@ class WholeHorizonSQP:
         lam = None
         dual = 0.0
         comp = 0.0
-        grad_scale = 0.0
         for k in range(N, -1, -1):
             m, d = models[k], datas[k]
-            gx = np.zeros(prob.state.ndx) if feasibility else d.Lx.copy()
+            gx = d.Lx.copy()
             if m.nc:
                 gx = gx - d.Gx.T @ z_row[k]
             if k < N:
-                gu = np.zeros(m.nu) if feasibility else d.Lu.copy()
+                gu = d.Lu.copy()
                 if m.nc:
                     gu = gu - d.Gu.T @ z_row[k]
-                through = d.Fu.T @ lam
-                gu = gu - z_box[k] + through
+                gu = gu - z_box[k] + d.Fu.T @ lam
                 gx = gx + d.Fx.T @ lam
                 if m.nu:
                     dual = max(dual, float(np.max(np.abs(gu))))
-                    # the size of the terms that cancel in dL/du: a scale for stationarity
-                    grad_scale = max(grad_scale, float(np.max(np.abs(through))),
-                                     float(np.max(np.abs(gu - through + z_box[k]))))
                     lo, hi = np.asarray(m.u_lower), np.asarray(m.u_upper)
                     dist = np.where(z_box[k] > 0, pt.us[k] - lo, hi - pt.us[k])
                     dist = np.where(np.isfinite(dist), dist, 0.0)
@@ -209,19 +210,7 @@ class WholeHorizonSQP:
                 mask = self.masks[k] if k < N else np.ones(m.nc, bool)
                 dist = np.where(z_row[k] > 0, d.g - m.g_lower, m.g_upper - d.g)
                 dist = np.where(np.isfinite(dist) & mask, dist, 0.0)
-                if feasibility:
-                    # the l1 violation: a violated row's multiplier is its sign (+1 below
-                    # lower, -1 above upper), a met row's is complementary to its distance
-                    below = mask & (d.g < m.g_lower - s.violation_tolerance)
-                    above = mask & (d.g > m.g_upper + s.violation_tolerance)
-                    met = ~(below | above)
-                    sign_error = np.where(below, np.abs(z_row[k] - 1.0),
-                                          np.where(above, np.abs(z_row[k] + 1.0), 0.0))
-                    comp = max(comp, float(np.max(sign_error, initial=0)),
-                               float(np.max(np.where(met, np.abs(z_row[k]) * np.abs(dist), 0.0),
-                                            initial=0)))
-                else:
-                    comp = max(comp, float(np.max(np.abs(z_row[k]) * np.abs(dist), initial=0)))
+                comp = max(comp, float(np.max(np.abs(z_row[k]) * np.abs(dist), initial=0)))
             lam = gx
         primal = max(pt.max_gap, pt.max_violation)
         # IPOPT's scaling of the dual and complementarity residuals: by the mean multiplier
@@ -231,7 +220,6 @@ class WholeHorizonSQP:
         zmean = float(sum(np.sum(z) for z in zs) / count) if count else 0.0
         scale = max(100.0, zmean) / 100.0
         return dict(primal=primal, dual=dual, complementarity=comp, multiplier_scale=scale,
-                    gradient_scale=grad_scale,
                     converged=bool(primal <= s.violation_tolerance
                                    and dual <= s.dual_tolerance * scale
                                    and comp <= s.complementarity_tolerance * scale))
@@ -311,7 +299,7 @@ class WholeHorizonSQP:
         z_row = [np.zeros(m.nc) for m in list(prob.stages) + [prob.terminal]]
         z_box = [np.zeros(m.nu) for m in prob.stages]
         K = [np.zeros((m.nu, prob.state.ndx)) for m in prob.stages]
-        timings = dict(calc=0.0, qp=0.0, line_search=0.0)
+        timings = dict(qp=0.0, line_search=0.0)
         kkt = {}
         it = 0
         qp_iterations = 0
@@ -328,8 +316,7 @@ class WholeHorizonSQP:
                 feas = self._solve_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
                 qp_iterations += feas.iterations
                 if feas.status != "failed" and feas.slack_sum <= s.violation_tolerance:
-                    restoration = False
-                feas = None if not restoration else feas
+                    restoration = False  # feas is then the steering's feasibility QP
             if not restoration:
                 # the QP with the price nu; the feasibility QP only when it leaves slacks
                 while True:
