@@ -61,8 +61,11 @@ venv: $(PYTHON)
 # build/native/, so a change of a C++ file recompiles only that file. The compile time is
 # written to build/native/compile_seconds.txt.
 NATIVE_SOURCES := CMakeLists.txt $(wildcard src/native/*.cpp src/native/*.hpp)
+# setuptools and wheel: the sdists among the dependencies (connection_pool) are built without
+# build isolation too, and the venv's own setuptools 65 has no bdist_wheel (measured: a fresh
+# venv with pip 26.3 failed there)
 BUILD_REQUIREMENTS := scikit-build-core nanobind cmeel-eigen cmeel-urdfdom-headers pin proxsuite \
-                      cmake ninja
+                      cmake ninja setuptools wheel
 PIP_PROJECT := $(PIP) install --quiet --no-build-isolation -c constraints.txt
 $(INSTALLED): $(PYTHON) pyproject.toml constraints.txt $(NATIVE_SOURCES)
 	$(PIP) install --quiet -c constraints.txt $(BUILD_REQUIREMENTS)
@@ -167,7 +170,7 @@ verify: $(INSTALLED)
 	$(PYTHON) -m wbto.pipeline.verify
 
 constraints: $(PYTHON)
-	$(PIP) freeze --exclude-editable | grep -iv '^wbto\b' > constraints.txt
+	$(PIP) freeze --all --exclude-editable | grep -iv '^wbto\b' | grep -iv '^pip==' > constraints.txt
 
 clean:
 	rm -rf figures thesis/generated thesis/build logs videos report build/native

@@ -126,10 +126,12 @@ def scaled(desc: dict, scale: float) -> dict:
     return desc
 
 
-def solve_velocity_limited(base: dict, scale: float, folder: Path) -> SimpleNamespace:
+def solve_velocity_limited(base: dict, scale: float, folder: Path,
+                           algorithm: str | None = None) -> SimpleNamespace:
     """``base`` (:func:`velocity_limited_description`) at ``scale`` of the velocity limits,
     solved in mode constrained (a new penalty warm start, at most 100 stagewise iterations,
-    ``globalisation: none``: the verdicts, not the AL phase, are tested) through the pipeline
+    ``globalisation: none``: the verdicts, not the AL phase, are tested; ``algorithm``: that of
+    configs/solvers/constrained.yaml unless given) through the pipeline
     stage ``solve.run``: problem JSON, solver config, solution npz + JSON in ``folder``.
 
     ``solve.run`` returns only the metadata; the solver's own result is needed as well, so
@@ -143,6 +145,8 @@ def solve_velocity_limited(base: dict, scale: float, folder: Path) -> SimpleName
     folder.mkdir(parents=True, exist_ok=True)
     cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=100,
                globalisation={"method": "none"})
+    if algorithm:
+        cfg["algorithm"] = algorithm
     (folder / "constrained.yaml").write_text(yaml.safe_dump(cfg))
     desc = scaled(base, scale)
     desc["provenance"] = {"config_sha256": f"scale-{scale}"}

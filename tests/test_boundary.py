@@ -43,8 +43,16 @@ def test_verdicts_need_evidence():
         "status": {"ok": False}, "apex_height_m": {"ok": True}})
     v = verdict(m)
     assert v["verdict"] == "undecided" and v["plan_within_limits"]
+    # the whole-horizon SQP's `feasible` without a KKT point counts when the data agree
+    sqp = {"verdict": {"verdict": "feasible", "evidence": "a trajectory with every gap and row "
+                       "violation below 1e-6, not a KKT point"}}
+    v = verdict(dict(m, diagnostics=sqp))
+    assert v["verdict"] == "feasible" and v["evidence"].startswith("a trajectory")
+    assert verdict(dict(m, diagnostics={"verdict": {"verdict": "undecided"}}))["verdict"] == \
+        "undecided"
     m["task_errors"]["apex_height_m"]["ok"] = False
     assert not verdict(m)["plan_within_limits"]
+    assert verdict(dict(m, diagnostics=sqp))["verdict"] == "undecided"  # the data disagree
     assert not verdict(solution())["plan_within_limits"]
     assert verdict(solution(frm="jump_vertical@height=0.1"))["warm_start_from"] == \
         "jump_vertical@height=0.1"

@@ -57,3 +57,44 @@ def _cost(stage, x, u):
     d = stage.create_data()
     stage.calc(d, x, u)
     return d.cost
+
+
+def test_settings_from_config():
+    """configs/solvers/constrained.yaml's block `sqp` and the top-level budgets reach the
+    solver; an unknown key is an error that names it."""
+    from wbto.config import load_config
+    from conftest import ROOT
+    cfg = load_config(ROOT / "configs" / "solvers" / "constrained.yaml", "solver")
+    s = SQPSettings.from_config(dict(cfg, max_iterations=7))
+    assert cfg["algorithm"] in ("sqp", "stagewise") and s.max_iterations == 7
+    assert s.violation_tolerance == cfg["violation_tolerance"]
+    assert s.dual_tolerance == cfg["sqp"]["dual_tolerance"]
+    assert s.qp.tolerance == cfg["sqp"]["qp"]["tolerance"]
+    with pytest.raises(ValueError, match="nu_start"):
+        SQPSettings.from_config({"sqp": {"nu_start": 1.0}})
+
+
+@pytest.mark.parametrize("scale,expected", [(1.0, "feasible"), (0.1, "infeasible")])
+def test_pipeline_algorithm_sqp(tmp_path, scale, expected):
+    """`algorithm: sqp` through the pipeline stage solve.run (compiled knots and QP): the
+    velocity-limited short Talos jump (joint position limits too, as the sweeps apply them) keeps
+    its verdicts; the solution JSON carries the
+    verdict's evidence, and at 0.1 the certificate's rows, which the sweep's verdict reads."""
+    from conftest import solve_velocity_limited, velocity_limited_description
+    from wbto.analysis.limits import verdict
+    s = solve_velocity_limited(velocity_limited_description(joint_position=True), scale, tmp_path,
+                               "sqp")
+    meta = s.meta
+    assert meta["diagnostics"]["verdict"]["verdict"] == expected
+    v = verdict(meta)
+    assert v["verdict"] == expected and v["evidence"] == \
+        meta["diagnostics"]["verdict"]["evidence"]
+    if expected == "infeasible":
+        assert meta["status"] == "infeasible"
+        rows = meta["diagnostics"]["certificate"]["rows"]
+        assert rows and "joint_velocity" in {r["kind"] for r in rows}
+        assert v["smallest_violation"] > 1e-6 and "joint_velocity" in v["violated_kinds"]
+        assert v["violated_knots"] == sorted({r["knot"] for r in rows})
+    else:
+        assert meta["status"] == "converged" and meta["max_dynamics_gap"] < 1e-9
+        assert meta["physics_check"]["passed"]

@@ -9,6 +9,18 @@
 # start costs 387 s against 552 s. The default stays `penalty`; `none` when only mode constrained
 # is wanted.
 name: constrained
+# algorithm: `stagewise` (wbto.solvers.constrained, the default) or `sqp`: the whole-horizon SQP
+# (wbto.solvers.sqp, issue 27, docs/solver.md "Mode `constrained`, rebuilt"): one QP over all
+# knots per iteration, the KKT test of the whole problem, `infeasible` only with the certificate
+# of its restoration; it owns its globalisation (the keys `qp`, `regularization`, `line_search`,
+# `globalisation`, `infeasibility`, `screening` and `stop_tolerance` are the stagewise solver's;
+# `sqp` holds its own). The default stays stagewise until the SQP is measured better: on the
+# catalogue's Talos forward jump from the penalty plan it took 100 iterations / 165 s (not at
+# its KKT tolerance) against 33 / 9 s, and it did not decide Talos h = 0.3 in 100 (docs/solver.md).
+algorithm: stagewise          # stagewise | sqp
+sqp: {dual_tolerance: 1.0e-6, complementarity_tolerance: 1.0e-6, nu_initial: 10.0,
+      stationarity: 1.0e-6, restoration_prox: 1.0e-6, close_gaps_first: true,
+      qp: {tolerance: 1.0e-9, max_iterations: 100}}
 backend: native               # of its penalty warm start (Box-FDDP): native | python (NumPy reference)
 warm_start: penalty           # penalty | none
 max_iterations: 100

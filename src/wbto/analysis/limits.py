@@ -252,7 +252,8 @@ def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
     ``tolerance``) or ``undecided`` (anything else: the status it ended with). Returns
     ``{verdict, status, task_achieved, iterations, largest_violation, worst_kind,
     smallest_violation, violated_kinds, violated_knots, minimum_violation_verdict,
-    warm_start_from, plan_within_limits}`` (the violation fields None where they do not apply;
+    warm_start_from, plan_within_limits, evidence}`` (the violation fields None where they do
+    not apply; ``evidence``: the whole-horizon SQP's statement of what its verdict rests on;
     ``plan_within_limits``: not converged, but a dynamically consistent plan within every limit
     that meets every task check except the solver status, e.g. after the minimum-violation
     solve's restoration: evidence for feasibility, still ``undecided``)."""
@@ -277,7 +278,14 @@ def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
         and all(k in viol for k in ("joint_position", "joint_velocity"))
         and (meta.get("max_dynamics_gap") is not None and meta["max_dynamics_gap"] < 1e-9)
         and errors and all(e.get("ok") for name, e in errors.items() if name != "status"))
+    # the whole-horizon SQP (wbto.solvers.sqp) states its verdict with its evidence; its
+    # `feasible` without a KKT point (a dynamically exact trajectory meeting every row) counts
+    # when the data agree: the plan within every limit and every task check met but the status
+    solver_verdict = (meta.get("diagnostics") or {}).get("verdict") or {}
+    out["evidence"] = solver_verdict.get("evidence")
     if within_limits(meta, tolerance):
+        out["verdict"] = "feasible"
+    elif out["plan_within_limits"] and solver_verdict.get("verdict") == "feasible":
         out["verdict"] = "feasible"
     elif (fz.get("verdict") == "infeasible" and mv.get("max_violation") is not None
           and mv["max_violation"] > tolerance):  # the certificate (the solver: infeasible)

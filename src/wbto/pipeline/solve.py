@@ -20,18 +20,22 @@ from ..problems import build_problem, initial_guess
 from ..provenance import provenance
 from ..robots import load_robot
 from ..native import BACKENDS
-from ..problems.native import native_problem
+from ..problems.native import native_problem, native_shooting_problem
 from ..solvers import BoxFDDP, SolverSettings
 from ..solvers.native_fddp import NativeBoxFDDP
 from ..simulation.clearance import obstacle_clearance
 from ..simulation.physics_check import newton_euler_residual
 from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
 from ..solvers.qp_backend import BUILD as QP_BUILD
+from ..solvers.sqp import SQPSettings, WholeHorizonSQP
 from .io import atomic_write, portable_path, write_json, write_npz, write_timing
 from . import continuation
 from .sequence import solve_sequence
 
 MODES = ("penalty", "constrained")
+#: the solvers of mode constrained: ``sqp`` (wbto.solvers.sqp, the default) and ``stagewise``
+#: (wbto.solvers.constrained, kept while the SQP is measured against it)
+ALGORITHMS = ("sqp", "stagewise")
 PENALTY_CONFIG = Path(__file__).resolve().parents[3] / "configs" / "solvers" / "penalty.yaml"
 
 
@@ -83,6 +87,22 @@ def al_penalty_rows(desc: dict, problem, floor: float = 1e-12) -> list | None:
     if len(out) != len(models) or any(r.shape[0] != m.nc for r, m in zip(out, models)):
         return None
     return out
+
+
+def solve_sqp(problem, solver_cfg: dict, xs0, us0):
+    """:class:`WholeHorizonSQP` of ``problem`` from (xs0, us0), one solve that owns its
+    globalisation (merit line search, restoration) and its verdict. The knots and the QP are
+    the compiled ones with ``backend: native`` (wbto.problems.native), the NumPy reference with
+    ``backend: python``."""
+    settings = SQPSettings.from_config(solver_cfg)
+    backend = solver_cfg.get("backend", "native")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: '{backend}' is not available (allowed: {list(BACKENDS)})")
+    settings.backend = backend
+    solved = native_shooting_problem(problem) if backend == "native" else problem
+    result = WholeHorizonSQP(solved, settings).solve(xs0, us0)
+    result.attempts, result.al_phase = [], None
+    return result
 
 
 def solve_constrained(problem, settings, al_rows, xs0, us0):
@@ -198,6 +218,14 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         info = {"from": "penalty", "solver": "penalty", "status": warm.status,
                 "iterations": warm.iterations, "solve_time_s": warm.timings["total"],
                 "from_file": False}
+    algorithm = solver_cfg.get("algorithm", "sqp")
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm: '{algorithm}' is not available (allowed: "
+                         f"{list(ALGORITHMS)})")
+    if algorithm == "sqp":
+        result = solve_sqp(problem, solver_cfg, xs0, us0)
+        result.warm_start = info
+        return robot, problem, result
     settings = ConstrainedSettings.from_config(solver_cfg)
     # cold start: the first AL subproblem is the penalty problem (rows without penalty weight
     # start at 1e-12); from a penalty solution those rows start at penalty_initial instead, so

@@ -77,6 +77,23 @@ class SQPSettings:
     # the whole-horizon QP: native (src/native/ipqp.cpp) or python (wbto.solvers.ipqp)
     backend: str = "native"
 
+    @classmethod
+    def from_config(cls, cfg: dict) -> "SQPSettings":
+        """From a mode-constrained solver config (configs/solvers/constrained.yaml): the
+        top-level ``max_iterations``, ``violation_tolerance``, ``verbose``, the block ``sqp``
+        (its keys are the fields here; ``qp`` those of :class:`IPSettings`)."""
+        block = dict(cfg.get("sqp") or {})
+        qp = IPSettings(**block.pop("qp", {}))
+        names = {f for f in cls.__dataclass_fields__ if f not in ("qp", "verbose")}
+        unknown = sorted(set(block) - names)
+        if unknown:
+            raise ValueError(f"sqp: unknown keys {unknown} (allowed: {sorted(names)})")
+        out = cls(qp=qp, **block)
+        out.max_iterations = int(cfg.get("max_iterations", out.max_iterations))
+        out.violation_tolerance = float(cfg.get("violation_tolerance", out.violation_tolerance))
+        out.verbose = bool(cfg.get("verbose", out.verbose))
+        return out
+
 
 class _Point:
     """A trajectory with every knot evaluated (calc and calc_diff)."""
@@ -189,6 +206,7 @@ class WholeHorizonSQP:
         lam = None
         dual = 0.0
         comp = 0.0
+        terms = 0.0  # the largest entry of the terms that cancel in dL/du
         for k in range(N, -1, -1):
             m, d = models[k], datas[k]
             gx = d.Lx.copy()
@@ -196,12 +214,15 @@ class WholeHorizonSQP:
                 gx = gx - d.Gx.T @ z_row[k]
             if k < N:
                 gu = d.Lu.copy()
+                parts = [d.Lu, z_box[k], d.Fu.T @ lam]
                 if m.nc:
-                    gu = gu - d.Gu.T @ z_row[k]
-                gu = gu - z_box[k] + d.Fu.T @ lam
+                    parts.append(d.Gu.T @ z_row[k])
+                    gu = gu - parts[-1]
+                gu = gu - z_box[k] + parts[2]
                 gx = gx + d.Fx.T @ lam
                 if m.nu:
                     dual = max(dual, float(np.max(np.abs(gu))))
+                    terms = max([terms] + [float(np.max(np.abs(v))) for v in parts])
                     lo, hi = np.asarray(m.u_lower), np.asarray(m.u_upper)
                     dist = np.where(z_box[k] > 0, pt.us[k] - lo, hi - pt.us[k])
                     dist = np.where(np.isfinite(dist), dist, 0.0)
@@ -219,9 +240,15 @@ class WholeHorizonSQP:
         count = sum(z.size for z in zs)
         zmean = float(sum(np.sum(z) for z in zs) / count) if count else 0.0
         scale = max(100.0, zmean) / 100.0
+        # the dual residual relative to the terms that cancel in it (the cost gradient, the
+        # costates through the dynamics, the row and box multipliers) when they exceed 1, as
+        # SNOPT scales its optimality test by the multipliers (on the Talos forward jump near
+        # its optimum they are below 1: measured, the test there is absolute)
+        dual_scale = max(1.0, terms)
         return dict(primal=primal, dual=dual, complementarity=comp, multiplier_scale=scale,
+                    dual_scale=dual_scale,
                     converged=bool(primal <= s.violation_tolerance
-                                   and dual <= s.dual_tolerance * scale
+                                   and dual <= s.dual_tolerance * max(scale, dual_scale)
                                    and comp <= s.complementarity_tolerance * scale))
 
     # ----- the step -----------------------------------------------------------------------------
@@ -417,7 +444,7 @@ class WholeHorizonSQP:
             pt = accepted
         elapsed = time.perf_counter() - t_start
         verdict = self._verdict(status, kkt, certificate)
-        return SolverResult(
+        result = SolverResult(
             status=status, xs=pt.xs, us=pt.us, K=K, k=[np.zeros(m.nu) for m in prob.stages],
             iterations=it, cost=pt.cost, stop=kkt.get("dual", np.inf), max_gap=pt.max_gap,
             timings=dict(timings, total=elapsed), history=history,
@@ -426,6 +453,27 @@ class WholeHorizonSQP:
                              qp_failures=qp_failures,
                              max_violation=pt.max_violation,
                              **({"certificate": certificate} if certificate else {})))
+        # the fields that the pipeline reports for mode constrained (wbto.pipeline.solve)
+        result.qp_iterations = qp_iterations
+        result.violation_per_kind = self.violation_per_kind(pt)
+        result.dual_infeasibility = float(kkt.get("dual", np.inf))
+        result.feasibility = dict(verdict=verdict["verdict"], evidence=verdict["evidence"])
+        if certificate:
+            result.feasibility["minimum_violation"] = dict(
+                max_violation=certificate["max_violation"],
+                per_kind=result.violation_per_kind,
+                violated_knots=sorted({r["knot"] for r in certificate["rows"]}))
+        return result
+
+    def violation_per_kind(self, pt: _Point) -> dict:
+        """``{kind: largest violation}`` of the rows at ``pt`` (kinds of ``g_kinds``)."""
+        prob = self.problem
+        out = {}
+        for m, v in zip(list(prob.stages) + [prob.terminal], pt.viol):
+            kinds = list(m.g_kinds) if m.nc and m.g_kinds else ["row"] * int(m.nc)
+            for kind, value in zip(kinds, v):
+                out[str(kind)] = max(out.get(str(kind), 0.0), float(value))
+        return dict(sorted(out.items()))
 
     def _certificate(self, pt: _Point, qp, kkt) -> dict:
         """The evidence of ``infeasible``: a gap-free point where the squared violation ``V`` of
