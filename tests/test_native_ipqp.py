@@ -17,7 +17,7 @@ from wbto.solvers.ipqp import IPSettings, solve_lq_qp
 pytestmark = pytest.mark.skipif(not available(), reason="wbto._native is not built")
 
 
-def agree(a, b, tol=1e-9, iterations=0):
+def agree(a, b, tol=1e-9, iterations=0, gains=True):
     assert a.status == b.status
     assert abs(a.iterations - b.iterations) <= iterations
     for name in ("dx", "du", "s", "z_row", "z_box", "costate"):
@@ -27,7 +27,7 @@ def agree(a, b, tol=1e-9, iterations=0):
     assert abs(a.objective - b.objective) <= tol * max(1.0, abs(a.objective))
     # the gains of the last factorisation, whose barrier weights z / t span up to 1e10 near
     # the solution: rounding moves them by up to 2e-5 (measured), the steps by 1e-15
-    for x, y in zip(a.K, b.K):
+    for x, y in zip(a.K if gains else [], b.K):
         assert np.max(np.abs(x - y), initial=0.0) <= 1e-3 * max(1.0, np.max(np.abs(x),
                                                                               initial=0.0))
 
@@ -37,6 +37,25 @@ def test_random_qps_agree(seed):
     from wbto.solvers.native_ipqp import solve_lq_qp_native
     knots = random_qp(np.random.default_rng(seed), tight=seed % 2 == 1, quadratic=seed % 3 == 2)
     agree(solve_lq_qp(knots), solve_lq_qp_native(knots))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_stalled_qps_agree(seed):
+    """A tolerance below rounding (1e-17) cannot be met: both stop as `stalled` once the
+    scaled residual has not halved for stall_iterations, at the same point (iterations within
+    one)."""
+    from wbto.solvers.native_ipqp import solve_lq_qp_native
+    knots = random_qp(np.random.default_rng(seed), tight=True)
+    st = IPSettings(tolerance=1e-17, stall_iterations=3, stall_tolerance=1e-6)
+    a, b = solve_lq_qp(knots, st), solve_lq_qp_native(knots, st)
+    assert a.status == "stalled" and a.iterations < st.max_iterations
+    # not the gains: with the centring target at 1e-17 the barrier weights reach 1e17 and the
+    # last factorisation's gains are not determined to 1e-3 (measured: 0.5 apart)
+    agree(a, b, iterations=1, gains=False)  # a halving at rounding level may flip by one
+    # the stalled point is the solution to the default tolerance's accuracy
+    ref = solve_lq_qp(knots)
+    assert ref.status == "solved"
+    assert abs(a.objective - ref.objective) <= 1e-7 * max(1.0, abs(ref.objective))
 
 
 def test_qps_of_a_robot_iteration_agree():

@@ -92,8 +92,10 @@ def test_pipeline_algorithm_sqp(tmp_path, scale, expected):
     if expected == "infeasible":
         assert meta["status"] == "infeasible"
         rows = meta["diagnostics"]["certificate"]["rows"]
-        assert rows and "joint_velocity" in {r["kind"] for r in rows}
-        assert v["smallest_violation"] > 1e-6 and "joint_velocity" in v["violated_kinds"]
+        kinds = {r["kind"] for r in rows}
+        assert rows and kinds <= {"joint_velocity", "joint_position", "touchdown", "rest",
+                                  "friction", "cop"}
+        assert v["smallest_violation"] > 1e-6 and set(v["violated_kinds"]) == kinds
         assert v["violated_knots"] == sorted({r["knot"] for r in rows})
     else:
         assert meta["status"] == "converged" and meta["max_dynamics_gap"] < 1e-9

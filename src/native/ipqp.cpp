@@ -226,6 +226,9 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
   Factor fac;
   bool have_fac = false;
   int it = 0;
+  // the scaled residual at its last halving, and that iteration (status stalled)
+  double ref = std::numeric_limits<double>::infinity();
+  int ref_it = 0;
   std::vector<VectorXd> rx, ru, rs;
   std::vector<ArrayXd> Wss(N + 1), Was(N + 1);
   std::vector<MatrixXd> Hxx(N + 1), Hxu(N + 1), Huu(N + 1);
@@ -257,6 +260,16 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
     if (r_primal < st.tolerance && r_dual < st.tolerance * scale &&
         r_dual_s < st.tolerance * price_scale && mu < st.tolerance * scale) {
       res.status = "solved";
+      it -= 1;
+      break;
+    }
+    const double r_scaled =
+        std::max({r_primal, r_dual / scale, r_dual_s / price_scale, mu / scale});
+    if (r_scaled < 0.5 * ref) {
+      ref = r_scaled;
+      ref_it = it;
+    } else if (it - ref_it >= st.stall_iterations && r_scaled <= st.stall_tolerance) {
+      res.status = "stalled";
       it -= 1;
       break;
     }

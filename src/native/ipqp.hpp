@@ -26,10 +26,12 @@ struct IPSettings {
   double boundary = 0.995;
   double regularisation = 1e-9;
   double big = 1e20;
+  int stall_iterations = 10;  // status stalled: see wbto.solvers.ipqp.IPSettings
+  double stall_tolerance = 1e-6;
 };
 
 struct IPResult {
-  std::string status;  // solved | max_iterations | failed
+  std::string status;  // solved | stalled | max_iterations | failed
   std::vector<Eigen::VectorXd> dx, du, s, z_row, z_box, costate;
   std::vector<Eigen::MatrixXd> K;
   int iterations = 0;

@@ -58,6 +58,10 @@ void bind_ipqp(nb::module_& m) {
         if (settings.contains("regularisation"))
           st.regularisation = nb::cast<double>(settings["regularisation"]);
         if (settings.contains("big")) st.big = nb::cast<double>(settings["big"]);
+        if (settings.contains("stall_iterations"))
+          st.stall_iterations = nb::cast<int>(settings["stall_iterations"]);
+        if (settings.contains("stall_tolerance"))
+          st.stall_tolerance = nb::cast<double>(settings["stall_tolerance"]);
         wbto::IPResult r;
         {
           nb::gil_scoped_release release;

@@ -73,11 +73,17 @@ class IPSettings:
     boundary: float = 0.995  # fraction to the boundary
     regularisation: float = 1e-9  # added to the slack block and to Quu (x100 while singular)
     big: float = 1e20  # bounds beyond this are open
+    # status "stalled": the largest scaled residual (primal, dual / scale, complementarity /
+    # scale) has not halved for stall_iterations and is below stall_tolerance (measured: RH5's
+    # QPs at a sweep point stop improving at a relative dual residual of 5e-8 and ran to
+    # max_iterations, 100 iterations and 6 s each)
+    stall_iterations: int = 10
+    stall_tolerance: float = 1e-6
 
 
 @dataclass
 class IPResult:
-    status: str  # solved | max_iterations | failed
+    status: str  # solved | stalled | max_iterations | failed
     dx: list
     du: list
     s: list
@@ -224,6 +230,7 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
     residuals = {}
     fac = None
     it = 0
+    ref, ref_it = np.inf, 0  # the scaled residual at its last halving, and that iteration
     for it in range(1, st.max_iterations + 1):
         # residuals of the current point
         a = [kn.G_x @ dx[k] + kn.G_u @ du[k] for k, kn in enumerate(knots)]
@@ -248,6 +255,13 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
         if r_primal < st.tolerance and r_dual < st.tolerance * scale \
                 and r_dual_s < st.tolerance * price_scale and mu < st.tolerance * scale:
             status = "solved"
+            it -= 1
+            break
+        r_scaled = max(r_primal, r_dual / scale, r_dual_s / price_scale, mu / scale)
+        if r_scaled < 0.5 * ref:
+            ref, ref_it = r_scaled, it
+        elif it - ref_it >= st.stall_iterations and r_scaled <= st.stall_tolerance:
+            status = "stalled"
             it -= 1
             break
         # Newton matrices: condensed row weights per knot

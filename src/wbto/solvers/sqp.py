@@ -18,14 +18,21 @@ dynamics, the torque box and the rows ``g_lower <= g_k(x_k, u_k) <= g_upper`` of
 - **The step** is a nonlinear rollout along the QP's step with its feedback gains, accepted by
   backtracking on the exact l1 merit ``cost + nu * sum |violation|`` (gaps closed as in FDDP).
 - **Restoration.** When the linearised rows cannot be met at all (the l1 feasibility QP
-  leaves slacks), the iterations minimise the squared violation ``V = 0.5 sum excess^2`` of
-  the rows alone (Gauss-Newton steps over the whole horizon: slacks priced ``0.5 s^2``, a
-  proximal trust region), until the linearised rows can be met again (then back to the cost)
-  or until ``V`` is stationary on a gap-free point: ``|P grad_u V|^2 <= stationarity * V``,
-  with the exact gradient of the adjoint recursion projected on the torque box. A stationary
-  ``V`` with a violation above ``violation_tolerance`` is the certificate of status
-  ``infeasible``; ``V``, the gradient and the rows and knots that carry the violation are in
-  ``diagnostics["certificate"]``.
+  leaves slacks), the iterations minimise the violation of the rows alone, until the
+  linearised rows can be met again (then back to the cost) or until the violation is
+  stationary on a gap-free point. ``restoration: l1`` (default): the l1 violation ``sum
+  |excess|`` by the l1 feasibility QP with a proximal trust region (Fletcher's Sl1QP);
+  stationary when the QP's row multipliers ``y`` are valid l1 multipliers (``|y| <= 1``,
+  ``y = sign(excess)`` on the violated rows, 0 on the rows strictly inside) and cancel the
+  gradient of the violated rows: ``|P grad(y'g)|^2 <= stationarity * |P grad(e'g)|^2`` (a
+  first-order certificate, invariant to scaling the rows or the controls). ``squared``:
+  ``V = 0.5 sum excess^2`` by Gauss-Newton steps (slacks priced ``0.5 s^2``); stationary when
+  ``|P grad_u V|^2 <= stationarity * V``. Gradients are exact, by the adjoint recursion through
+  the dynamics, projected on the torque box. A stationary violation above
+  ``violation_tolerance`` is the certificate of status ``infeasible``; the measure, the
+  gradients and the rows and knots that carry the violation are in
+  ``diagnostics["certificate"]``. Measured on Talos h = 0.3 m from its penalty plan: l1
+  certified in 26 iterations (94 s); squared was still far from stationary after 100.
 - **Gaps.** From a start with gaps the QP's full step is taken first (``close_gaps_first``,
   as FDDP closes them), whatever it does to the merit.
 - **Stopping**: primal (largest gap and row violation), dual (``max |dL/du_k|`` of the whole
@@ -69,6 +76,18 @@ class SQPSettings:
     armijo: float = 1e-4
     min_step: float = 1e-4
     restoration_prox: float = 1e-6  # proximal weight of the feasibility QP (its Hessian)
+    # the violation measure that restoration minimises: squared (V = 0.5 sum excess^2,
+    # Gauss-Newton steps) or l1 (sum |excess|, the l1 feasibility QP with a proximal trust
+    # region; stationary when the QP's multipliers cancel its gradient)
+    restoration: str = "l1"
+    # restoration also after `short_steps` iterations in a row whose step stayed below
+    # `short_step` with rows still violated (the linearised rows can be met, but the
+    # nonlinear rows do not follow the QP's step: Talos forward 0.5 m crept at steps of
+    # 0.03-0.06); from there back to the cost once the linearised rows can be met and the
+    # violation fell to `restoration_progress` of its value at the entry
+    short_step: float = 0.1
+    short_steps: int = 3
+    restoration_progress: float = 0.5
     # a start with gaps: take the QP's full step first (velocity-limited Talos jump at 0.8 of
     # the limits: feasible after 8 iterations instead of none in 150)
     close_gaps_first: bool = True
@@ -270,41 +289,93 @@ class WholeHorizonSQP:
         return _Point(prob, xs, us, self.masks)
 
     def _merit(self, pt: _Point, nu: float, restoration: bool) -> float:
+        if restoration and self.settings.restoration == "l1":
+            return pt.violation_l1 + pt.gap_l1
         if restoration:  # the squared violation V
             return pt.violation_sq + pt.gap_sq
         return pt.cost + nu * (pt.violation_l1 + pt.gap_l1)
 
-    def violation_gradient(self, pt: _Point) -> tuple:
-        """``(V, |P grad_u V|^2)``: the squared violation ``V = 0.5 sum excess^2`` of the rows
-        and the squared norm of its gradient in the controls through the dynamics (adjoint
-        recursion), projected on the torque box (a control at a bound keeps the component
-        that points outwards). Exact at ``pt``, no multiplier estimate."""
-        pt.diff()
+    def _excess(self, pt: _Point) -> list:
+        """Per knot (running, then terminal) the signed excess ``g - clip(g, lower, upper)``
+        of the changeable rows (0 elsewhere)."""
         prob, N = self.problem, self.problem.horizon
         models = list(prob.stages) + [prob.terminal]
         datas = pt.datas + [pt.tdata]
+        out = []
+        for k, (m, d) in enumerate(zip(models, datas)):
+            if not m.nc:
+                out.append(np.zeros(0))
+                continue
+            mask = self.masks[k] if k < N else np.ones(m.nc, bool)
+            out.append(np.where(mask, d.g - np.clip(d.g, m.g_lower, m.g_upper), 0.0))
+        return out
+
+    def _l1_multipliers(self, pt: _Point, qp, e) -> tuple:
+        """(valid, |P grad(y'g)|^2) with ``y = -z_row`` of the l1 feasibility QP, the
+        multipliers of the l1 violation: valid when |y| <= 1 (within 1e-6), every violated
+        row carries y = sign(excess) (within 1e-3), a row at its lower bound y <= 0 and at
+        its upper y >= 0, and rows strictly inside their bounds none (all within 1e-3 of the
+        price; the interior point leaves inactive ones about 1e-8)."""
+        prob, N = self.problem, self.problem.horizon
+        models = list(prob.stages) + [prob.terminal]
+        datas = pt.datas + [pt.tdata]
+        ys, valid = [], True
+        for k, (m, d) in enumerate(zip(models, datas)):
+            y = -np.asarray(qp.z_row[k], float) if m.nc else np.zeros(0)
+            if m.nc:
+                viol = np.abs(e[k]) > self.settings.violation_tolerance
+                valid &= bool(np.all(np.abs(y) <= 1.0 + 1e-6))
+                valid &= bool(np.all(np.abs(y[viol] - np.sign(e[k][viol])) <= 1e-3))
+                width = np.maximum(1.0, np.where(np.isfinite(m.g_upper - m.g_lower),
+                                                 m.g_upper - m.g_lower, 1.0))
+                near_lo = d.g - m.g_lower <= 1e-6 * width
+                near_hi = m.g_upper - d.g <= 1e-6 * width
+                mask = self.masks[k] if k < N else np.ones(m.nc, bool)
+                valid &= bool(np.all(np.abs(y[~near_lo & ~near_hi & mask]) <= 1e-3))
+                # a row at one bound only (not an equality): the sign of that bound's
+                # subgradient (y in [-1, 0] at the lower, [0, 1] at the upper)
+                valid &= bool(np.all(y[near_lo & ~near_hi & ~viol & mask] <= 1e-3))
+                valid &= bool(np.all(y[near_hi & ~near_lo & ~viol & mask] >= -1e-3))
+            ys.append(y)
+        return valid, self.weighted_gradient(pt, ys)[1]
+
+    def weighted_gradient(self, pt: _Point, weights) -> tuple:
+        """``(None, |P grad_u (sum_k w_k' g_k)|^2)``: the gradient in the controls through the
+        dynamics (adjoint recursion) of the rows weighted by ``weights`` (per knot), projected
+        on the torque box as in :meth:`violation_gradient`."""
+        prob, N = self.problem, self.problem.horizon
+        models = list(prob.stages) + [prob.terminal]
+        datas = pt.datas + [pt.tdata]
+        pt.diff()
         lam, total = None, 0.0
         for k in range(N, -1, -1):
             m, d = models[k], datas[k]
-            gx = np.zeros(prob.state.ndx)
-            e = np.zeros(m.nc)
-            if m.nc:
-                mask = self.masks[k] if k < N else np.ones(m.nc, bool)
-                e = np.where(mask, d.g - np.clip(d.g, m.g_lower, m.g_upper), 0.0)
-                gx = gx + d.Gx.T @ e
+            w = np.asarray(weights[k], float) if m.nc else np.zeros(0)
+            gx = d.Gx.T @ w if m.nc else np.zeros(prob.state.ndx)
             if k < N:
-                gu = d.Fu.T @ lam + (d.Gu.T @ e if m.nc else 0.0)
+                gu = d.Fu.T @ lam + (d.Gu.T @ w if m.nc else 0.0)
                 gx = gx + d.Fx.T @ lam
                 if m.nu:
-                    lo, hi = np.asarray(m.u_lower, float), np.asarray(m.u_upper, float)
-                    # the interior point leaves an active control within about 1e-8 of
-                    # its bound: active within 1e-6 of the box's width
-                    width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
-                    tol = 1e-6 * np.maximum(1.0, width)
-                    out = ((pt.us[k] <= lo + tol) & (gu > 0)) | ((pt.us[k] >= hi - tol) & (gu < 0))
-                    total += float(np.sum(np.where(out, 0.0, gu) ** 2))
+                    total += float(np.sum(self._project(pt.us[k], m, gu) ** 2))
             lam = gx
-        return pt.violation_sq, total
+        return None, total
+
+    @staticmethod
+    def _project(u, m, gu):
+        """``gu`` without the components that push a control at its bound outwards."""
+        lo, hi = np.asarray(m.u_lower, float), np.asarray(m.u_upper, float)
+        width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+        tol = 1e-6 * np.maximum(1.0, width)
+        out = ((u <= lo + tol) & (gu > 0)) | ((u >= hi - tol) & (gu < 0))
+        return np.where(out, 0.0, gu)
+
+    def violation_gradient(self, pt: _Point) -> tuple:
+        """``(V, |P grad_u V|^2)``: the squared violation ``V = 0.5 sum excess^2`` of the rows
+        and the squared norm of its gradient in the controls through the dynamics (adjoint
+        recursion), projected on the torque box (a control at a bound, within 1e-6 of the box's
+        width: the interior point leaves an active control about 1e-8 from it, keeps the
+        component that points outwards). Exact at ``pt``, no multiplier estimate."""
+        return pt.violation_sq, self.weighted_gradient(pt, self._excess(pt))[1]
 
     def _log(self, line: str) -> None:
         if self.settings.verbose:
@@ -321,6 +392,8 @@ class WholeHorizonSQP:
         prox = 0.0  # added to restoration_prox in the restoration QP
         qp_failures = 0
         restoration = False
+        entry = None  # the violation at a restoration entered after short steps
+        short = 0  # iterations in a row with a short step and rows violated
         history = []
         status, verdict, certificate = "max_iterations", {}, None
         z_row = [np.zeros(m.nc) for m in list(prob.stages) + [prob.terminal]]
@@ -337,13 +410,14 @@ class WholeHorizonSQP:
             feas = None
             if restoration and pt.max_violation <= s.violation_tolerance \
                     and pt.max_gap <= s.violation_tolerance:
-                restoration = False
-            elif restoration and pt.max_gap <= s.violation_tolerance:
+                restoration, entry = False, None
+            elif restoration and pt.max_gap <= s.violation_tolerance and \
+                    (entry is None or v0 <= s.restoration_progress * entry):
                 # back to the cost as soon as the linearised rows can all be met again
                 feas = self._solve_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
                 qp_iterations += feas.iterations
                 if feas.status != "failed" and feas.slack_sum <= s.violation_tolerance:
-                    restoration = False  # feas is then the steering's feasibility QP
+                    restoration, entry = False, None  # feas: the steering's feasibility QP
             if not restoration:
                 # the QP with the price nu; the feasibility QP only when it leaves slacks
                 while True:
@@ -372,7 +446,27 @@ class WholeHorizonSQP:
                         status = "converged"
                         z_row, z_box, K = qp.z_row, qp.z_box, qp.K
                         break
-            if restoration:
+            if restoration and s.restoration == "l1":
+                # the l1 feasibility QP with a proximal trust region (Fletcher's Sl1QP
+                # restoration); stationary when its row multipliers y (|y| <= 1) cancel the
+                # gradient of the violated rows: |P grad(y'g)|^2 <= stationarity |P grad(e'g)|^2
+                qp = self._solve_qp(self._qp_knots(pt, 1.0, prox, True), s.qp)
+                qp_iterations += qp.iterations
+                e = self._excess(pt)
+                _, grad_e = self.weighted_gradient(pt, [np.sign(v) for v in e])
+                valid, grad_y = self._l1_multipliers(pt, qp, e)
+                kkt = dict(primal=max(pt.max_gap, pt.max_violation),
+                           violation_sq=pt.violation_sq, violation_l1=pt.violation_l1,
+                           gradient_sq=grad_y, violated_gradient_sq=grad_e,
+                           multipliers_valid=valid, dual=float(np.sqrt(grad_y)),
+                           complementarity=0.0)
+                if pt.max_gap <= s.violation_tolerance and valid and \
+                        grad_y <= s.stationarity * grad_e and \
+                        pt.max_violation > s.violation_tolerance:
+                    status = "infeasible"
+                    certificate = self._certificate(pt, qp, kkt)
+                    break
+            elif restoration:
                 # the squared violation's Gauss-Newton step (as wbto.solvers.feasibility, here
                 # over the whole horizon): rows priced 0.5 s^2, a proximal trust region
                 qp = self._solve_qp(self._qp_knots(pt, 1.0, prox, True, squared=True), s.qp)
@@ -405,8 +499,12 @@ class WholeHorizonSQP:
             price = 1.0 if restoration else nu
             m0 = self._merit(pt, price, restoration)
             # the QP's model of the merit falls by pred (its gaps closed, its slacks left)
-            pred = (pt.violation_sq + pt.gap_sq - qp.elastic if restoration
-                    else nu * v0 - qp.objective)
+            if restoration and s.restoration == "l1":
+                pred = v0 - qp.elastic
+            elif restoration:
+                pred = pt.violation_sq + pt.gap_sq - qp.elastic
+            else:
+                pred = nu * v0 - qp.objective
             alpha, accepted = 1.0, None
             noise = 10.0 * np.finfo(float).eps * max(1.0, abs(m0)) * (N + 1)
             if pt.max_gap > s.violation_tolerance and (restoration or s.close_gaps_first):
@@ -437,6 +535,11 @@ class WholeHorizonSQP:
                     break
                 continue
             reg = max(s.reg_initial, reg / 10.0)
+            if not restoration:
+                short = short + 1 if (alpha < s.short_step
+                                      and pt.max_violation > s.violation_tolerance) else 0
+                if short >= s.short_steps:
+                    restoration, entry, short, prox = True, v0, 0, 0.0
             if restoration:  # a trust region on the violation's model (Levenberg-Marquardt)
                 prox = max(10.0 * prox, 1e-3) if alpha < 0.5 else (
                     max(0.0, prox / 10.0) if alpha == 1.0 else prox)
@@ -476,10 +579,13 @@ class WholeHorizonSQP:
         return dict(sorted(out.items()))
 
     def _certificate(self, pt: _Point, qp, kkt) -> dict:
-        """The evidence of ``infeasible``: a gap-free point where the squared violation ``V`` of
-        the rows is stationary (``|P grad_u V|^2 <= stationarity * V``) and positive; the rows
-        and knots that carry it with their violation and their multiplier in ``V`` (the signed
-        excess) and in the last restoration QP."""
+        """The evidence of ``infeasible`` at a gap-free point with a positive violation: with
+        ``restoration: l1`` the l1 violation is stationary (the l1 feasibility QP's multipliers
+        ``y``, valid for it, cancel the gradient of the violated rows: ``|P grad(y'g)|^2 <=
+        stationarity * |P grad(e'g)|^2``, ``e`` the signs of their excess); with ``squared``
+        the squared violation ``V`` is (``|P grad_u V|^2 <= stationarity * V``). The rows and
+        knots that carry the violation with their excess and their multiplier in the last
+        restoration QP."""
         prob = self.problem
         models = list(prob.stages) + [prob.terminal]
         datas = pt.datas + [pt.tdata]
@@ -490,9 +596,15 @@ class WholeHorizonSQP:
                 rows.append(dict(knot=k, row=int(i), kind=str(m.g_kinds[i]) if m.g_kinds
                                  else "row", violation=float(v[i]), excess=excess,
                                  qp_multiplier=float(z[i])))
-        return dict(violation_l1=pt.violation_l1, max_violation=pt.max_violation,
-                    violation_sq=kkt["violation_sq"], gradient_sq=kkt["gradient_sq"],
-                    stationarity=kkt["gradient_sq"] / kkt["violation_sq"], rows=rows)
+        out = dict(measure=self.settings.restoration, violation_l1=pt.violation_l1,
+                   max_violation=pt.max_violation, violation_sq=pt.violation_sq,
+                   gradient_sq=kkt["gradient_sq"], rows=rows)
+        if self.settings.restoration == "l1":
+            out.update(violated_gradient_sq=kkt["violated_gradient_sq"],
+                       stationarity=kkt["gradient_sq"] / kkt["violated_gradient_sq"])
+        else:
+            out.update(stationarity=kkt["gradient_sq"] / kkt["violation_sq"])
+        return out
 
     def _verdict(self, status, kkt, certificate) -> dict:
         s = self.settings
@@ -501,6 +613,13 @@ class WholeHorizonSQP:
                         f"primal {kkt['primal']:.1e}, dual {kkt['dual']:.1e}, complementarity "
                         f"{kkt['complementarity']:.1e}")
         if status == "infeasible":
+            if certificate["measure"] == "l1":
+                return dict(verdict="infeasible", evidence=(
+                    "stationary point of the l1 violation of the rows, without gaps: max "
+                    f"violation {certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}"
+                    f", l1 {certificate['violation_l1']:.3e}, multipliers valid, "
+                    f"|P grad(y'g)|^2 / |P grad(e'g)|^2 {certificate['stationarity']:.1e} <= "
+                    f"{s.stationarity:.0e}"))
             return dict(verdict="infeasible", evidence=(
                 "stationary point of the squared violation V of the rows, without gaps: max "
                 f"violation {certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}, "

@@ -1,0 +1,88 @@
+"""The whole-horizon SQP of mode constrained (wbto.solvers.sqp) on the limit study's sweep points.
+
+Usage (project venv, the compiled core built; the problems and penalty plans of the points built
+first, e.g. ``snakemake --cores 2 data/solutions/rh5/jump_vertical@height=0.3/penalty.json``)::
+
+    python benchmarks/bench_sqp_sweep.py --robots rh5 talos \
+        --points jump_vertical@height=0.05 jump_forward@length=0.1 \
+        [--restoration l1 squared] [--max-iterations 100] [--out benchmarks/sqp_sweep.csv]
+
+Each point is solved from its saved penalty plan (``data/solutions/{robot}/{point}/penalty.npz``)
+with the rows of mode constrained (every limit hard), the compiled knots and QP, in this
+process, one point after the other. One CSV row per solve: verdict, status, iterations, time,
+the largest violation, the kinds and knots carrying it at an infeasible verdict, the KKT
+residual reached and the load average (the machine may be shared).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+FIELDS = ("robot", "point", "restoration", "status", "verdict", "iterations", "time_s", "cost",
+          "max_violation", "violated_kinds", "violated_knots", "primal", "dual",
+          "stationarity", "qp_iterations", "loadavg_1min")
+
+
+def load_point(robot_name: str, point: str):
+    """(native problem, xs, us) of a sweep point from its problem JSON and penalty plan."""
+    from wbto.analysis.io import load_json, load_npz
+    from wbto.problems import build_problem
+    from wbto.problems.native import native_shooting_problem
+    from wbto.robots import load_robot
+    desc = load_json(ROOT / "data" / "problems" / robot_name / f"{point}.json")
+    plan = load_npz(ROOT / "data" / "solutions" / robot_name / point / "penalty.npz")
+    robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
+    prob = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
+    us = [u if st.nu else np.zeros(0) for u, st in zip(plan["us"], prob.stages)]
+    return native_shooting_problem(prob), list(plan["xs"]), us
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robots", nargs="+", default=["talos"])
+    ap.add_argument("--points", nargs="+", required=True)
+    ap.add_argument("--restoration", nargs="+", default=["l1"], choices=["l1", "squared"])
+    ap.add_argument("--max-iterations", type=int, default=100)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "sqp_sweep.csv")
+    args = ap.parse_args()
+    from wbto.solvers.sqp import SQPSettings, WholeHorizonSQP
+    with open(args.out, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, FIELDS)
+        writer.writeheader()
+        for robot in args.robots:
+            for point in args.points:
+                prob, xs, us = load_point(robot, point)
+                for restoration in args.restoration:
+                    settings = SQPSettings(max_iterations=args.max_iterations,
+                                           restoration=restoration)
+                    t0 = time.perf_counter()
+                    res = WholeHorizonSQP(prob, settings).solve(xs, us)
+                    elapsed = time.perf_counter() - t0
+                    kkt, cert = res.diagnostics["kkt"], res.diagnostics.get("certificate")
+                    rows = cert["rows"] if cert else []
+                    row = dict(robot=robot, point=point, restoration=restoration,
+                               status=res.status, verdict=res.diagnostics["verdict"]["verdict"],
+                               iterations=res.iterations, time_s=round(elapsed, 3),
+                               cost=res.cost, max_violation=res.diagnostics["max_violation"],
+                               violated_kinds=" ".join(sorted({r["kind"] for r in rows})),
+                               violated_knots=" ".join(str(k) for k in
+                                                       sorted({r["knot"] for r in rows})),
+                               primal=kkt.get("primal"), dual=kkt.get("dual"),
+                               stationarity=cert["stationarity"] if cert else None,
+                               qp_iterations=res.diagnostics["qp_iterations"],
+                               loadavg_1min=os.getloadavg()[0])
+                    writer.writerow(row)
+                    fh.flush()
+                    print(f"{robot} {point} {restoration}: {res.status} ({row['verdict']}), "
+                          f"{res.iterations} it., {elapsed:.1f} s, max violation "
+                          f"{row['max_violation']:.3g} {row['violated_kinds']}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
