@@ -74,9 +74,9 @@ class IPSettings:
     regularisation: float = 1e-9  # added to the slack block and to Quu (x100 while singular)
     big: float = 1e20  # bounds beyond this are open
     # status "stalled": the largest scaled residual (primal, dual / scale, complementarity /
-    # scale) has not halved for stall_iterations and is below stall_tolerance (measured: RH5's
-    # QPs at a sweep point stop improving at a relative dual residual of 5e-8 and ran to
-    # max_iterations, 100 iterations and 6 s each)
+    # scale) has not halved for stall_iterations and is below stall_tolerance (measured on
+    # ill-conditioned robot QPs, docs/solver.md: they stop improving at a relative dual
+    # residual of 5e-8 and ran to max_iterations)
     stall_iterations: int = 10
     stall_tolerance: float = 1e-6
 

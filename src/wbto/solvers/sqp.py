@@ -31,8 +31,8 @@ dynamics, the torque box and the rows ``g_lower <= g_k(x_k, u_k) <= g_upper`` of
   the dynamics, projected on the torque box. A stationary violation above
   ``violation_tolerance`` is the certificate of status ``infeasible``; the measure, the
   gradients and the rows and knots that carry the violation are in
-  ``diagnostics["certificate"]``. Measured on Talos h = 0.3 m from its penalty plan: l1
-  certified in 26 iterations (94 s); squared was still far from stationary after 100.
+  ``diagnostics["certificate"]``. Measured (docs/solver.md): l1 certified robot jumps in
+  26-44 iterations where squared was still far from stationary after 100.
 - **Gaps.** From a start with gaps the QP's full step is taken first (``close_gaps_first``,
   as FDDP closes them), whatever it does to the merit.
 - **Stopping**: primal (largest gap and row violation), dual (``max |dL/du_k|`` of the whole
@@ -82,14 +82,14 @@ class SQPSettings:
     restoration: str = "l1"
     # restoration also after `short_steps` iterations in a row whose step stayed below
     # `short_step` with rows still violated (the linearised rows can be met, but the
-    # nonlinear rows do not follow the QP's step: Talos forward 0.5 m crept at steps of
-    # 0.03-0.06); from there back to the cost once the linearised rows can be met and the
+    # nonlinear rows do not follow the QP's step: a far jump crept at steps of 0.03-0.06,
+    # docs/solver.md); from there back to the cost once the linearised rows can be met and the
     # violation fell to `restoration_progress` of its value at the entry
     short_step: float = 0.1
     short_steps: int = 3
     restoration_progress: float = 0.5
-    # a start with gaps: take the QP's full step first (velocity-limited Talos jump at 0.8 of
-    # the limits: feasible after 8 iterations instead of none in 150)
+    # a start with gaps: take the QP's full step first (a velocity-limited jump at 0.8 of
+    # the limits, docs/solver.md: feasible after 8 iterations instead of none in 150)
     close_gaps_first: bool = True
     qp: IPSettings = field(default_factory=IPSettings)
     verbose: bool = False
@@ -261,8 +261,8 @@ class WholeHorizonSQP:
         scale = max(100.0, zmean) / 100.0
         # the dual residual relative to the terms that cancel in it (the cost gradient, the
         # costates through the dynamics, the row and box multipliers) when they exceed 1, as
-        # SNOPT scales its optimality test by the multipliers (on the Talos forward jump near
-        # its optimum they are below 1: measured, the test there is absolute)
+        # SNOPT scales its optimality test by the multipliers (on the catalogue's forward
+        # jump near its optimum they are below 1: measured, the test there is absolute)
         dual_scale = max(1.0, terms)
         return dict(primal=primal, dual=dual, complementarity=comp, multiplier_scale=scale,
                     dual_scale=dual_scale,
