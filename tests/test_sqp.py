@@ -70,6 +70,7 @@ def test_settings_from_config():
     assert s.violation_tolerance == cfg["violation_tolerance"]
     assert s.dual_tolerance == cfg["sqp"]["dual_tolerance"]
     assert s.qp.tolerance == cfg["sqp"]["qp"]["tolerance"]
+    assert s.backend == cfg["backend"] and s.restoration == cfg["sqp"]["restoration"]
     with pytest.raises(ValueError, match="nu_start"):
         SQPSettings.from_config({"sqp": {"nu_start": 1.0}})
 

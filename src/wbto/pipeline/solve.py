@@ -94,12 +94,11 @@ def solve_sqp(problem, solver_cfg: dict, xs0, us0):
     globalisation (merit line search, restoration) and its verdict. The knots and the QP are
     the compiled ones with ``backend: native`` (wbto.problems.native), the NumPy reference with
     ``backend: python``."""
-    settings = SQPSettings.from_config(solver_cfg)
-    backend = solver_cfg.get("backend", "native")
-    if backend not in BACKENDS:
-        raise ValueError(f"backend: '{backend}' is not available (allowed: {list(BACKENDS)})")
-    settings.backend = backend
-    solved = native_shooting_problem(problem) if backend == "native" else problem
+    settings = SQPSettings.from_config(solver_cfg)  # its backend: that of the knots too
+    if settings.backend not in BACKENDS:
+        raise ValueError(f"backend: '{settings.backend}' is not available (allowed: "
+                         f"{list(BACKENDS)})")
+    solved = native_shooting_problem(problem) if settings.backend == "native" else problem
     result = WholeHorizonSQP(solved, settings).solve(xs0, us0)
     result.attempts, result.al_phase = [], None
     return result

@@ -99,7 +99,8 @@ class SQPSettings:
     @classmethod
     def from_config(cls, cfg: dict) -> "SQPSettings":
         """From a mode-constrained solver config (configs/solvers/constrained.yaml): the
-        top-level ``max_iterations``, ``violation_tolerance``, ``verbose``, the block ``sqp``
+        top-level ``max_iterations``, ``violation_tolerance``, ``verbose``, ``backend`` (the
+        compiled QP or the NumPy one, as for the knots), the block ``sqp``
         (its keys are the fields here; ``qp`` those of :class:`IPSettings`)."""
         block = dict(cfg.get("sqp") or {})
         qp = IPSettings(**block.pop("qp", {}))
@@ -111,6 +112,7 @@ class SQPSettings:
         out.max_iterations = int(cfg.get("max_iterations", out.max_iterations))
         out.violation_tolerance = float(cfg.get("violation_tolerance", out.violation_tolerance))
         out.verbose = bool(cfg.get("verbose", out.verbose))
+        out.backend = str(cfg.get("backend", out.backend))
         return out
 
 
@@ -192,7 +194,7 @@ class WholeHorizonSQP:
                 else:
                     R, S, r = np.zeros((0, 0)), np.zeros((ndx, 0)), np.zeros(0)
             if m.nc:
-                mask = self.masks[k] if k < N else np.ones(m.nc, bool)
+                mask = self._mask(k, m)
                 lo = np.where(mask, m.g_lower - d.g, -np.inf)
                 hi = np.where(mask, m.g_upper - d.g, np.inf)
                 Gx, Gu = d.Gx, (d.Gu if k < N else np.zeros((m.nc, 0)))
@@ -247,7 +249,7 @@ class WholeHorizonSQP:
                     dist = np.where(np.isfinite(dist), dist, 0.0)
                     comp = max(comp, float(np.max(np.abs(z_box[k]) * np.abs(dist), initial=0)))
             if m.nc:
-                mask = self.masks[k] if k < N else np.ones(m.nc, bool)
+                mask = self._mask(k, m)
                 dist = np.where(z_row[k] > 0, d.g - m.g_lower, m.g_upper - d.g)
                 dist = np.where(np.isfinite(dist) & mask, dist, 0.0)
                 comp = max(comp, float(np.max(np.abs(z_row[k]) * np.abs(dist), initial=0)))
@@ -295,10 +297,14 @@ class WholeHorizonSQP:
             return pt.violation_sq + pt.gap_sq
         return pt.cost + nu * (pt.violation_l1 + pt.gap_l1)
 
+    def _mask(self, k: int, m) -> np.ndarray:
+        """The rows of knot ``k`` that the controls can change (every terminal row)."""
+        return self.masks[k] if k < self.problem.horizon else np.ones(m.nc, bool)
+
     def _excess(self, pt: _Point) -> list:
         """Per knot (running, then terminal) the signed excess ``g - clip(g, lower, upper)``
         of the changeable rows (0 elsewhere)."""
-        prob, N = self.problem, self.problem.horizon
+        prob = self.problem
         models = list(prob.stages) + [prob.terminal]
         datas = pt.datas + [pt.tdata]
         out = []
@@ -306,7 +312,7 @@ class WholeHorizonSQP:
             if not m.nc:
                 out.append(np.zeros(0))
                 continue
-            mask = self.masks[k] if k < N else np.ones(m.nc, bool)
+            mask = self._mask(k, m)
             out.append(np.where(mask, d.g - np.clip(d.g, m.g_lower, m.g_upper), 0.0))
         return out
 
@@ -316,7 +322,7 @@ class WholeHorizonSQP:
         row carries y = sign(excess) (within 1e-3), a row at its lower bound y <= 0 and at
         its upper y >= 0, and rows strictly inside their bounds none (all within 1e-3 of the
         price; the interior point leaves inactive ones about 1e-8)."""
-        prob, N = self.problem, self.problem.horizon
+        prob = self.problem
         models = list(prob.stages) + [prob.terminal]
         datas = pt.datas + [pt.tdata]
         ys, valid = [], True
@@ -330,19 +336,19 @@ class WholeHorizonSQP:
                                                  m.g_upper - m.g_lower, 1.0))
                 near_lo = d.g - m.g_lower <= 1e-6 * width
                 near_hi = m.g_upper - d.g <= 1e-6 * width
-                mask = self.masks[k] if k < N else np.ones(m.nc, bool)
+                mask = self._mask(k, m)
                 valid &= bool(np.all(np.abs(y[~near_lo & ~near_hi & mask]) <= 1e-3))
                 # a row at one bound only (not an equality): the sign of that bound's
                 # subgradient (y in [-1, 0] at the lower, [0, 1] at the upper)
                 valid &= bool(np.all(y[near_lo & ~near_hi & ~viol & mask] <= 1e-3))
                 valid &= bool(np.all(y[near_hi & ~near_lo & ~viol & mask] >= -1e-3))
             ys.append(y)
-        return valid, self.weighted_gradient(pt, ys)[1]
+        return valid, self.weighted_gradient(pt, ys)
 
-    def weighted_gradient(self, pt: _Point, weights) -> tuple:
-        """``(None, |P grad_u (sum_k w_k' g_k)|^2)``: the gradient in the controls through the
-        dynamics (adjoint recursion) of the rows weighted by ``weights`` (per knot), projected
-        on the torque box as in :meth:`violation_gradient`."""
+    def weighted_gradient(self, pt: _Point, weights) -> float:
+        """``|P grad_u (sum_k w_k' g_k)|^2``: the squared norm of the gradient in the controls
+        through the dynamics (adjoint recursion) of the rows weighted by ``weights`` (per
+        knot), projected on the torque box as in :meth:`violation_gradient`."""
         prob, N = self.problem, self.problem.horizon
         models = list(prob.stages) + [prob.terminal]
         datas = pt.datas + [pt.tdata]
@@ -358,7 +364,7 @@ class WholeHorizonSQP:
                 if m.nu:
                     total += float(np.sum(self._project(pt.us[k], m, gu) ** 2))
             lam = gx
-        return None, total
+        return total
 
     @staticmethod
     def _project(u, m, gu):
@@ -375,7 +381,7 @@ class WholeHorizonSQP:
         recursion), projected on the torque box (a control at a bound, within 1e-6 of the box's
         width: the interior point leaves an active control about 1e-8 from it, keeps the
         component that points outwards). Exact at ``pt``, no multiplier estimate."""
-        return pt.violation_sq, self.weighted_gradient(pt, self._excess(pt))[1]
+        return pt.violation_sq, self.weighted_gradient(pt, self._excess(pt))
 
     def _log(self, line: str) -> None:
         if self.settings.verbose:
@@ -453,7 +459,7 @@ class WholeHorizonSQP:
                 qp = self._solve_qp(self._qp_knots(pt, 1.0, prox, True), s.qp)
                 qp_iterations += qp.iterations
                 e = self._excess(pt)
-                _, grad_e = self.weighted_gradient(pt, [np.sign(v) for v in e])
+                grad_e = self.weighted_gradient(pt, [np.sign(v) for v in e])
                 valid, grad_y = self._l1_multipliers(pt, qp, e)
                 kkt = dict(primal=max(pt.max_gap, pt.max_violation),
                            violation_sq=pt.violation_sq, violation_l1=pt.violation_l1,
