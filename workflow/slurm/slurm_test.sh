@@ -133,14 +133,28 @@ stop_one() {  # stop_one PIDFILE-NAME PROGRAM: TERM (then KILL after 15 s) the d
 # configless slurmd caches the configuration). While the test cluster runs, /run/slurm/conf links
 # to build/slurm/state (removed again on exit; nothing is written to /etc).
 RUN_CONF=/run/slurm/conf
+stale_link() {  # stale_link TARGET: TARGET is another checkout's test-cluster state, all daemons gone
+  case $1 in */build/slurm/state) ;; *) return 1;; esac
+  local pair pid
+  for pair in slurmctld:slurmctld slurmd:slurmd slurmdbd:slurmdbd mysqld:mariadbd munged:munged; do
+    pid=$(cat "$1/run/${pair%%:*}.pid" 2>/dev/null || true)
+    alive "${pair#*:}" "$pid" && return 1
+  done
+  return 0
+}
 link_conf() {
   if [ -e /etc/slurm/slurm.conf ]; then
     cannot "/etc/slurm/slurm.conf exists (a SLURM of this machine): srun inside the test's jobs" \
            "would use it instead of the test cluster's build/slurm/state/slurm.conf"
   fi
   if [ -e "$RUN_CONF" ] || [ -L "$RUN_CONF" ]; then
-    [ "$(readlink "$RUN_CONF")" = "$STATE" ] \
-      || cannot "$RUN_CONF exists (a configless slurmd of this machine): not replacing it"
+    local target; target=$(readlink "$RUN_CONF" || true)
+    if [ "$target" != "$STATE" ]; then
+      stale_link "$target" \
+        || cannot "$RUN_CONF exists (a configless slurmd of this machine, or the test cluster of" \
+                  "another checkout, still running): not replacing it"
+      say "replacing $RUN_CONF -> $target (left by an interrupted slurm-test; none of its daemons runs)"
+    fi
   fi
   mkdir -p "$(dirname "$RUN_CONF")"
   ln -sfn "$STATE" "$RUN_CONF"
