@@ -26,7 +26,18 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("robot", "point", "restoration", "status", "verdict", "iterations", "time_s", "cost",
           "max_violation", "violated_kinds", "violated_knots", "primal", "dual",
-          "stationarity", "qp_iterations", "loadavg_1min")
+          "stationarity", "rows_moved", "tightening", "qp_iterations", "loadavg_1min",
+          "revision")
+
+
+def revision() -> str:
+    """The git revision of the checkout (``+dirty`` with uncommitted changes)."""
+    import subprocess
+    def git(*a):
+        return subprocess.run(["git", *a], cwd=ROOT, capture_output=True, text=True).stdout
+    rev = git("rev-parse", "--short=12", "HEAD").strip() or "unknown"
+    return rev + ("+dirty" if git("status", "--porcelain", "--untracked-files=no").strip()
+                  else "")
 
 
 def load_point(robot_name: str, point: str):
@@ -52,6 +63,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "sqp_sweep.csv")
     args = ap.parse_args()
     from wbto.solvers.sqp import SQPSettings, WholeHorizonSQP
+    rev = revision()
     with open(args.out, "w", newline="") as fh:
         writer = csv.DictWriter(fh, FIELDS)
         writer.writeheader()
@@ -75,8 +87,10 @@ def main() -> None:
                                                        sorted({r["knot"] for r in rows})),
                                primal=kkt.get("primal"), dual=kkt.get("dual"),
                                stationarity=cert["stationarity"] if cert else None,
+                               rows_moved=cert.get("rows_moved") if cert else None,
+                               tightening=cert.get("tightening") if cert else None,
                                qp_iterations=res.diagnostics["qp_iterations"],
-                               loadavg_1min=os.getloadavg()[0])
+                               loadavg_1min=os.getloadavg()[0], revision=rev)
                     writer.writerow(row)
                     fh.flush()
                     print(f"{robot} {point} {restoration}: {res.status} ({row['verdict']}), "

@@ -101,3 +101,36 @@ def test_pipeline_algorithm_sqp(tmp_path, scale, expected):
     else:
         assert meta["status"] == "converged" and meta["max_dynamics_gap"] < 1e-9
         assert meta["physics_check"]["passed"]
+
+
+@pytest.mark.parametrize("active, valid", [(1e-2, True), (1e-5, False)])
+def test_l1_certificate_counts_rows_near_a_bound_at_it(active, valid):
+    """The l1 certificate's active set: a row violated by less than ``active_tolerance *
+    max violation`` carries no multiplier (the QP's step clears it) and a row inside its bound
+    by less than that carries one (the step takes it to the bound); both count as at the bound,
+    the inside one as a tightening of its bound by its distance. With a smaller tolerance the
+    same multipliers are not those of the l1 violation."""
+    from types import SimpleNamespace
+    from wbto.solvers.problem import changeable_rows
+    from wbto.solvers.sqp import _Point
+    v_max, dt = 0.2, 0.1
+    prob = reach(v_max)
+    # v_1 = v_max + 0.05 (violated), v_2 = v_max + 1e-5 (barely), v_3 = v_max - 2e-5 (inside,
+    # near the bound), then at rest: the target position is far from reached (violated)
+    v = [0.0, v_max + 0.05, v_max + 1e-5, v_max - 2e-5] + [0.0] * (N - 3)
+    us = [np.array([(v[k + 1] - v[k]) / dt]) for k in range(N)]
+    xs = prob.rollout(us)
+    sqp = WholeHorizonSQP(prob, SQPSettings(active_tolerance=active))
+    sqp.masks = changeable_rows(prob, xs[0], us[0])
+    pt = _Point(prob, xs, us, sqp.masks)
+    e = sqp._excess(pt)
+    assert pt.max_violation > 0.5  # the target position
+    # multipliers y: sign(excess) on the clearly violated rows, 0.5 on the row inside
+    ys = [np.where(np.abs(ek) > 1e-3, np.sign(ek), 0.0) for ek in e]
+    ys[3][0] = 0.5
+    got, _, (beyond, tightening, moved) = sqp._l1_multipliers(
+        pt, SimpleNamespace(z_row=[-y for y in ys]), e)
+    assert got is valid
+    if valid:
+        assert moved == 2 and tightening == pytest.approx(2e-5, rel=1e-6)
+        assert beyond == pytest.approx(pt.violation_l1 - 1e-5, rel=1e-9)

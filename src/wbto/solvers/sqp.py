@@ -71,6 +71,10 @@ class SQPSettings:
     nu_margin: float = 2.0
     steering: float = 0.1
     stationarity: float = 1e-6  # |P grad V|^2 <= stationarity * V: V stationary (infeasible)
+    # the l1 certificate's active set: a row within active_tolerance * (largest violation) of
+    # a bound, inside or outside, counts as at that bound (its bound moved to the row's value);
+    # the violation left on the other rows minus the bounds' tightening must stay positive
+    active_tolerance: float = 1e-3
     reg_initial: float = 1e-8
     reg_max: float = 1e6
     armijo: float = 1e-4
@@ -317,33 +321,49 @@ class WholeHorizonSQP:
         return out
 
     def _l1_multipliers(self, pt: _Point, qp, e) -> tuple:
-        """(valid, |P grad(y'g)|^2) with ``y = -z_row`` of the l1 feasibility QP, the
-        multipliers of the l1 violation: valid when |y| <= 1 (within 1e-6), every violated
-        row carries y = sign(excess) (within 1e-3), a row at its lower bound y <= 0 and at
-        its upper y >= 0, and rows strictly inside their bounds none (all within 1e-3 of the
-        price; the interior point leaves inactive ones about 1e-8)."""
+        """(valid, |P grad(y'g)|^2, moved) with ``y = -z_row`` of the l1 feasibility QP, the
+        multipliers of the l1 violation.
+
+        Rows within ``eps = active_tolerance * max violation`` of a bound, inside or outside,
+        count as at that bound: the certificate is that of the problem with those bounds moved
+        to the rows' values (outside: relaxed, inside: tightened by less than ``eps``). Valid
+        when |y| <= 1 (within 1e-6), every row violated by more than ``eps`` carries y =
+        sign(excess) (within 1e-3), a row at its lower bound y <= 0 and at its upper y >= 0,
+        and the other rows none (within 1e-3 of the price; the interior point leaves inactive
+        ones about 1e-8). ``moved``: ``(l1 violation of the rows beyond eps, total
+        tightening, rows moved)``; the moved problem's violation is a lower bound of this one's
+        up to the tightening: ``phi(x) >= phi_moved(x) - tightening`` for every ``x``."""
         prob = self.problem
         models = list(prob.stages) + [prob.terminal]
         datas = pt.datas + [pt.tdata]
+        eps = self.settings.active_tolerance * max(pt.max_violation,
+                                                   self.settings.violation_tolerance)
         ys, valid = [], True
+        beyond = tightening = 0.0
+        moved = 0
         for k, (m, d) in enumerate(zip(models, datas)):
             y = -np.asarray(qp.z_row[k], float) if m.nc else np.zeros(0)
             if m.nc:
-                viol = np.abs(e[k]) > self.settings.violation_tolerance
-                valid &= bool(np.all(np.abs(y) <= 1.0 + 1e-6))
-                valid &= bool(np.all(np.abs(y[viol] - np.sign(e[k][viol])) <= 1e-3))
-                width = np.maximum(1.0, np.where(np.isfinite(m.g_upper - m.g_lower),
-                                                 m.g_upper - m.g_lower, 1.0))
-                near_lo = d.g - m.g_lower <= 1e-6 * width
-                near_hi = m.g_upper - d.g <= 1e-6 * width
                 mask = self._mask(k, m)
-                valid &= bool(np.all(np.abs(y[~near_lo & ~near_hi & mask]) <= 1e-3))
+                major = (np.abs(e[k]) > eps) & mask
+                valid &= bool(np.all(np.abs(y) <= 1.0 + 1e-6))
+                valid &= bool(np.all(np.abs(y[major] - np.sign(e[k][major])) <= 1e-3))
+                near_lo = (d.g - m.g_lower <= eps) & ~major & mask
+                near_hi = (m.g_upper - d.g <= eps) & ~major & mask
+                valid &= bool(np.all(np.abs(y[~near_lo & ~near_hi & ~major & mask]) <= 1e-3))
                 # a row at one bound only (not an equality): the sign of that bound's
                 # subgradient (y in [-1, 0] at the lower, [0, 1] at the upper)
-                valid &= bool(np.all(y[near_lo & ~near_hi & ~viol & mask] <= 1e-3))
-                valid &= bool(np.all(y[near_hi & ~near_lo & ~viol & mask] >= -1e-3))
+                valid &= bool(np.all(y[near_lo & ~near_hi] <= 1e-3))
+                valid &= bool(np.all(y[near_hi & ~near_lo] >= -1e-3))
+                beyond += float(np.sum(np.abs(e[k][major])))
+                # a bound moved inwards (the row inside it, carrying a multiplier): tightened
+                inside = (near_lo | near_hi) & (np.abs(y) > 1e-3)
+                dist = np.minimum(d.g - m.g_lower, m.g_upper - d.g)
+                tightening += float(np.sum(np.clip(dist[inside], 0.0, None)))
+                moved += int(np.count_nonzero((near_lo | near_hi) & (np.abs(e[k]) > 0)
+                                              | inside & (dist > 0)))
             ys.append(y)
-        return valid, self.weighted_gradient(pt, ys)
+        return valid, self.weighted_gradient(pt, ys), (beyond, tightening, moved)
 
     def weighted_gradient(self, pt: _Point, weights) -> float:
         """``|P grad_u (sum_k w_k' g_k)|^2``: the squared norm of the gradient in the controls
@@ -460,11 +480,14 @@ class WholeHorizonSQP:
                 qp_iterations += qp.iterations
                 e = self._excess(pt)
                 grad_e = self.weighted_gradient(pt, [np.sign(v) for v in e])
-                valid, grad_y = self._l1_multipliers(pt, qp, e)
+                valid, grad_y, (beyond, tightening, moved) = self._l1_multipliers(pt, qp, e)
+                valid &= beyond - tightening > s.violation_tolerance
                 kkt = dict(primal=max(pt.max_gap, pt.max_violation),
                            violation_sq=pt.violation_sq, violation_l1=pt.violation_l1,
                            gradient_sq=grad_y, violated_gradient_sq=grad_e,
                            multipliers_valid=valid, dual=float(np.sqrt(grad_y)),
+                           violation_beyond_active=beyond, tightening=tightening,
+                           rows_moved=moved,
                            complementarity=0.0)
                 if pt.max_gap <= s.violation_tolerance and valid and \
                         grad_y <= s.stationarity * grad_e and \
@@ -528,11 +551,13 @@ class WholeHorizonSQP:
             timings["line_search"] += time.perf_counter() - t0
             history.append(dict(iteration=it, cost=pt.cost, violation=pt.max_violation,
                                 gap=pt.max_gap, nu=nu, alpha=alpha if accepted else 0.0,
-                                restoration=restoration, qp_iterations=qp.iterations, **kkt))
+                                restoration=restoration, qp_iterations=qp.iterations,
+                                predicted=float(pred), merit=float(m0), **kkt))
             self._log(f"{it:4d} cost {pt.cost:.6e} viol {pt.max_violation:.2e} gap "
                       f"{pt.max_gap:.2e} dual {kkt['dual']:.2e} comp "
                       f"{kkt['complementarity']:.2e} nu {nu:.1e} alpha "
-                      f"{alpha if accepted else 0:.3g}{' R' if restoration else ''}")
+                      f"{alpha if accepted else 0:.3g} merit {m0:.3e} pred {pred:.2e} "
+                      f"prox {prox:.0e} qp {qp.iterations}{' R' if restoration else ''}")
             z_row, z_box, K = qp.z_row, qp.z_box, qp.K
             if accepted is None:
                 reg *= 100.0
@@ -607,7 +632,10 @@ class WholeHorizonSQP:
                    gradient_sq=kkt["gradient_sq"], rows=rows)
         if self.settings.restoration == "l1":
             out.update(violated_gradient_sq=kkt["violated_gradient_sq"],
-                       stationarity=kkt["gradient_sq"] / kkt["violated_gradient_sq"])
+                       stationarity=kkt["gradient_sq"] / kkt["violated_gradient_sq"],
+                       active_tolerance=self.settings.active_tolerance,
+                       violation_beyond_active=kkt["violation_beyond_active"],
+                       tightening=kkt["tightening"], rows_moved=kkt["rows_moved"])
         else:
             out.update(stationarity=kkt["gradient_sq"] / kkt["violation_sq"])
         return out
@@ -625,7 +653,10 @@ class WholeHorizonSQP:
                     f"violation {certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}"
                     f", l1 {certificate['violation_l1']:.3e}, multipliers valid, "
                     f"|P grad(y'g)|^2 / |P grad(e'g)|^2 {certificate['stationarity']:.1e} <= "
-                    f"{s.stationarity:.0e}"))
+                    f"{s.stationarity:.0e}; {certificate['rows_moved']} rows within "
+                    f"{s.active_tolerance:.0e} x max violation of a bound counted at it: l1 "
+                    f"beyond them {certificate['violation_beyond_active']:.3e}, bounds "
+                    f"tightened by {certificate['tightening']:.1e} in all"))
             return dict(verdict="infeasible", evidence=(
                 "stationary point of the squared violation V of the rows, without gaps: max "
                 f"violation {certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}, "
