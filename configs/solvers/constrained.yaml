@@ -19,8 +19,8 @@ name: constrained
 # its KKT tolerance) against 33 / 9 s, and it did not decide Talos h = 0.3 in 100 (docs/solver.md).
 algorithm: stagewise          # stagewise | sqp
 sqp: {dual_tolerance: 1.0e-6, complementarity_tolerance: 1.0e-6, nu_initial: 10.0,
-      stationarity: 1.0e-6, restoration: l1, restoration_prox: 1.0e-6, close_gaps_first: true,
-      qp: {tolerance: 1.0e-9, max_iterations: 100}}
+      stationarity: 1.0e-6, active_tolerance: 1.0e-3, restoration: l1, restoration_prox: 1.0e-6,
+      close_gaps_first: true, qp: {tolerance: 1.0e-9, max_iterations: 100}}
 backend: native               # of its penalty warm start (Box-FDDP): native | python (NumPy reference)
 warm_start: penalty           # penalty | none
 max_iterations: 100
