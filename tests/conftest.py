@@ -127,11 +127,13 @@ def scaled(desc: dict, scale: float) -> dict:
 
 
 def solve_velocity_limited(base: dict, scale: float, folder: Path,
-                           algorithm: str | None = None) -> SimpleNamespace:
+                           algorithm: str | None = None, sweep: dict | None = None,
+                           **settings) -> SimpleNamespace:
     """``base`` (:func:`velocity_limited_description`) at ``scale`` of the velocity limits,
     solved in mode constrained (a new penalty warm start, at most 100 stagewise iterations,
     ``globalisation: none``: the verdicts, not the AL phase, are tested; ``algorithm``: that of
-    configs/solvers/constrained.yaml unless given) through the pipeline
+    configs/solvers/constrained.yaml unless given; ``sweep``: the description's sweep block, as
+    a sweep point has it; ``settings``: more top-level solver keys) through the pipeline
     stage ``solve.run``: problem JSON, solver config, solution npz + JSON in ``folder``.
 
     ``solve.run`` returns only the metadata; the solver's own result is needed as well, so
@@ -147,8 +149,11 @@ def solve_velocity_limited(base: dict, scale: float, folder: Path,
                globalisation={"method": "none"})
     if algorithm:
         cfg["algorithm"] = algorithm
+    cfg.update(settings)
     (folder / "constrained.yaml").write_text(yaml.safe_dump(cfg))
     desc = scaled(base, scale)
+    if sweep:
+        desc["sweep"] = sweep
     desc["provenance"] = {"config_sha256": f"scale-{scale}"}
     write_json(folder / f"{scale}.json", desc)
     real, returned = solve.solve_description, []

@@ -103,6 +103,29 @@ def test_pipeline_algorithm_sqp(tmp_path, scale, expected):
         assert meta["physics_check"]["passed"]
 
 
+def test_sweep_points_use_the_sweep_algorithm(tmp_path):
+    """`sweep_algorithm` applies to a description with a sweep block (the limit study's points)
+    and `algorithm` to every other: the same velocity-limited jump at 0.1 of its limits, as a
+    sweep point, is solved by the SQP (its certificate in the JSON) although `algorithm` is
+    stagewise, and the screening budgets of the stagewise solver are not applied to it."""
+    from conftest import solve_velocity_limited, velocity_limited_description
+    from wbto.pipeline.solve import for_description, screened
+    sweep = {"point": "jump_vertical@height=0.05", "experiment": "jump_vertical",
+             "key": "jump.height", "value": 0.05, "limits": ["joint_velocity"]}
+    s = solve_velocity_limited(velocity_limited_description(), 0.1, tmp_path, "stagewise",
+                               sweep=sweep, sweep_algorithm="sqp")
+    assert s.meta["sweep"] == sweep
+    assert s.meta["status"] == "infeasible" and "certificate" in s.meta["diagnostics"]
+    assert s.meta["diagnostics"]["verdict"]["verdict"] == "infeasible"
+    cfg = {"name": "constrained", "algorithm": "stagewise", "sweep_algorithm": "sqp",
+           "screening": {"max_iterations": 20, "max_inner_total": 400,
+                         "infeasibility_max_iterations": 200}}
+    assert for_description(cfg, {"experiment": "jump_vertical"})["algorithm"] == "stagewise"
+    point = for_description(cfg, {"sweep": sweep})
+    assert point["algorithm"] == "sqp" and screened(point, "x")[1] is None
+    assert screened(cfg, "x")[1] is not None
+
+
 @pytest.mark.parametrize("active, valid", [(1e-2, True), (1e-5, False)])
 def test_l1_certificate_counts_rows_near_a_bound_at_it(active, valid):
     """The l1 certificate's active set: a row violated by less than ``active_tolerance *

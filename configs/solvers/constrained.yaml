@@ -18,6 +18,11 @@ name: constrained
 # catalogue's Talos forward jump from the penalty plan it took 100 iterations / 165 s (not at
 # its KKT tolerance) against 33 / 9 s, and it did not decide Talos h = 0.3 in 100 (docs/solver.md).
 algorithm: stagewise          # stagewise | sqp
+# sweep_algorithm: the limit study's points (grid and bisection, a description with a `sweep`
+# block; wbto.pipeline.solve.for_description), where the verdict is the result: the SQP decides
+# 8 of the 10 points measured from their penalty plans against the stagewise solver's 4, in
+# 0.8-6 min per Talos point (docs/solver.md, benchmarks/sqp_sweep_*.csv); no screening budgets.
+sweep_algorithm: sqp          # stagewise | sqp
 sqp: {dual_tolerance: 1.0e-6, complementarity_tolerance: 1.0e-6, nu_initial: 10.0,
       stationarity: 1.0e-6, active_tolerance: 1.0e-3, restoration: l1, restoration_prox: 1.0e-6,
       close_gaps_first: true, qp: {tolerance: 1.0e-9, max_iterations: 100}}

@@ -486,6 +486,16 @@ def choose_warm_start(desc: dict, warm_start_solution=None, neighbours=None) -> 
     return warm
 
 
+def for_description(solver_cfg: dict, desc: dict) -> dict:
+    """``solver_cfg`` as it applies to ``desc``: a sweep point (its ``sweep`` block; the limit
+    study's grid and bisection points) in mode constrained is solved with ``sweep_algorithm``
+    when the config names one, every other problem with ``algorithm``."""
+    if solver_cfg.get("name") == "constrained" and desc.get("sweep") and \
+            "sweep_algorithm" in solver_cfg:
+        return dict(solver_cfg, algorithm=solver_cfg["sweep_algorithm"])
+    return solver_cfg
+
+
 def screened(solver_cfg: dict, after: str) -> tuple:
     """(settings, record) of a sweep point above the certified infeasible point ``after`` with
     no plan within limits between them: ``solver_cfg`` with its ``screening`` budgets
@@ -494,7 +504,8 @@ def screened(solver_cfg: dict, after: str) -> tuple:
     spend the full budgets (measured, docs/sweeps.md "Screening"); their verdicts keep their
     meaning (``infeasible`` only with the certificate, else ``undecided``)."""
     budget = solver_cfg.get("screening")
-    if not budget:
+    if not budget or solver_cfg.get("algorithm", "sqp") != "stagewise":
+        # the SQP decides such a point by its own restoration (its certificate)
         return solver_cfg, None
     cfg = dict(solver_cfg, max_iterations=int(budget["max_iterations"]))
     glob = cfg.get("globalisation", {})
@@ -522,6 +533,7 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     print(f"[solve] {desc['robot']['name']}/{name} mode {solver_cfg['name']}: "
           f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
     start = time.perf_counter()
+    solver_cfg = for_description(solver_cfg, desc)
     warm = None
     if solver_cfg["name"] == "constrained" and \
             solver_cfg.get("warm_start", "penalty") == "penalty":
