@@ -87,11 +87,14 @@ class SQPSettings:
     # restoration also after `short_steps` iterations in a row whose step stayed below
     # `short_step` with rows still violated (the linearised rows can be met, but the
     # nonlinear rows do not follow the QP's step: a far jump crept at steps of 0.03-0.06,
-    # docs/solver.md); from there back to the cost once the linearised rows can be met and the
-    # violation fell to `restoration_progress` of its value at the entry
+    # docs/solver.md). A restoration returns to the cost once the rows are met, or once the
+    # linearised rows can be met and the violation fell to `restoration_progress` of its value
+    # at the entry; 0 (default): only once the rows are met. (RH5 forward 0.1 m with 0.5: back
+    # to the cost at half the violation, steps of 0.004-0.06 there at nu = 1e5, restoration
+    # again, undecided after 60 iterations; with 0: certified in 16, docs/solver.md.)
     short_step: float = 0.1
     short_steps: int = 3
-    restoration_progress: float = 0.5
+    restoration_progress: float = 0.0
     # a start with gaps: take the QP's full step first (a velocity-limited jump at 0.8 of
     # the limits, docs/solver.md: feasible after 8 iterations instead of none in 150)
     close_gaps_first: bool = True
@@ -454,7 +457,8 @@ class WholeHorizonSQP:
                         feas = self._solve_qp(self._qp_knots(pt, 1.0, 0.0, True), s.qp)
                         qp_iterations += feas.iterations
                         if feas.slack_sum > s.violation_tolerance:
-                            restoration = True  # the linearised rows cannot all be met
+                            # the linearised rows cannot all be met
+                            restoration, entry = True, v0
                             break
                     reducible = v0 - (feas.slack_sum if feas is not None else 0.0)
                     steered = (qp.slack_sum <= s.violation_tolerance
