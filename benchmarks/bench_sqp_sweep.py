@@ -5,10 +5,12 @@ first, e.g. ``snakemake --cores 2 data/solutions/rh5/jump_vertical@height=0.3/pe
 
     python benchmarks/bench_sqp_sweep.py --robots rh5 talos \
         --points jump_vertical@height=0.05 jump_forward@length=0.1 \
-        [--restoration l1 squared] [--max-iterations 100] [--out benchmarks/sqp_sweep.csv]
+        [--restoration l1 squared] [--max-iterations 100] [--start penalty] \
+        [--out benchmarks/sqp_sweep.csv]
 
 Each point is solved from its saved penalty plan (``data/solutions/{robot}/{point}/penalty.npz``)
-with the rows of mode constrained (every limit hard), the compiled knots and QP, in this
+or, with ``--start ballistic`` (``nominal``, ``rollout``), cold from that initial guess (a second
+start for the same verdict), with the rows of mode constrained (every limit hard), the compiled knots and QP, in this
 process, one point after the other. One CSV row per solve: verdict, status, iterations, time,
 the largest violation, the kinds and knots carrying it at an infeasible verdict, the KKT
 residual reached and the load average (the machine may be shared).
@@ -24,34 +26,43 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-FIELDS = ("robot", "point", "restoration", "status", "verdict", "iterations", "time_s", "cost",
+FIELDS = ("robot", "point", "start", "restoration", "status", "verdict", "iterations", "time_s", "cost",
           "max_violation", "violated_kinds", "violated_knots", "primal", "dual",
           "stationarity", "rows_moved", "tightening", "qp_iterations", "loadavg_1min",
           "revision")
 
 
 def revision() -> str:
-    """The git revision of the checkout (``+dirty`` with uncommitted changes)."""
+    """The git revision of the checkout (``+dirty`` with uncommitted changes; the benchmark
+    CSVs, which a run beside this one may be writing, do not count)."""
     import subprocess
     def git(*a):
         return subprocess.run(["git", *a], cwd=ROOT, capture_output=True, text=True).stdout
     rev = git("rev-parse", "--short=12", "HEAD").strip() or "unknown"
-    return rev + ("+dirty" if git("status", "--porcelain", "--untracked-files=no").strip()
+    return rev + ("+dirty" if git("status", "--porcelain", "--untracked-files=no", "--", ".",
+                                   ":(exclude)benchmarks/*.csv").strip()
                   else "")
 
 
-def load_point(robot_name: str, point: str):
-    """(native problem, xs, us) of a sweep point from its problem JSON and penalty plan."""
+def load_point(robot_name: str, point: str, start: str = "penalty"):
+    """(native problem, xs, us) of a sweep point from its problem JSON and, with ``start``
+    ``penalty``, its penalty plan; else the initial guess ``start`` (ballistic | nominal |
+    rollout, :func:`wbto.problems.initial_guess`) of the penalised problem, a cold start."""
     from wbto.analysis.io import load_json, load_npz
-    from wbto.problems import build_problem
+    from wbto.problems import build_problem, initial_guess
     from wbto.problems.native import native_shooting_problem
     from wbto.robots import load_robot
     desc = load_json(ROOT / "data" / "problems" / robot_name / f"{point}.json")
-    plan = load_npz(ROOT / "data" / "solutions" / robot_name / point / "penalty.npz")
     robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
     prob = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
-    us = [u if st.nu else np.zeros(0) for u, st in zip(plan["us"], prob.stages)]
-    return native_shooting_problem(prob), list(plan["xs"]), us
+    if start == "penalty":
+        plan = load_npz(ROOT / "data" / "solutions" / robot_name / point / "penalty.npz")
+        xs, us = list(plan["xs"]), list(plan["us"])
+    else:
+        xs, us = initial_guess(desc, build_problem(desc, robot, roles=("cost", "penalty")),
+                               start)
+    us = [u if st.nu else np.zeros(0) for u, st in zip(us, prob.stages)]
+    return native_shooting_problem(prob), list(xs), us
 
 
 def main() -> None:
@@ -60,6 +71,9 @@ def main() -> None:
     ap.add_argument("--points", nargs="+", required=True)
     ap.add_argument("--restoration", nargs="+", default=["l1"], choices=["l1", "squared"])
     ap.add_argument("--max-iterations", type=int, default=100)
+    ap.add_argument("--start", default="penalty", choices=["penalty", "ballistic", "nominal",
+                                                          "rollout"],
+                    help="the point's penalty plan (default) or a cold start from that guess")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "sqp_sweep.csv")
     args = ap.parse_args()
     from wbto.solvers.sqp import SQPSettings, WholeHorizonSQP
@@ -69,7 +83,7 @@ def main() -> None:
         writer.writeheader()
         for robot in args.robots:
             for point in args.points:
-                prob, xs, us = load_point(robot, point)
+                prob, xs, us = load_point(robot, point, args.start)
                 for restoration in args.restoration:
                     settings = SQPSettings(max_iterations=args.max_iterations,
                                            restoration=restoration)
@@ -78,7 +92,8 @@ def main() -> None:
                     elapsed = time.perf_counter() - t0
                     kkt, cert = res.diagnostics["kkt"], res.diagnostics.get("certificate")
                     rows = cert["rows"] if cert else []
-                    row = dict(robot=robot, point=point, restoration=restoration,
+                    row = dict(robot=robot, point=point, start=args.start,
+                               restoration=restoration,
                                status=res.status, verdict=res.diagnostics["verdict"]["verdict"],
                                iterations=res.iterations, time_s=round(elapsed, 3),
                                cost=res.cost, max_violation=res.diagnostics["max_violation"],
@@ -93,7 +108,7 @@ def main() -> None:
                                loadavg_1min=os.getloadavg()[0], revision=rev)
                     writer.writerow(row)
                     fh.flush()
-                    print(f"{robot} {point} {restoration}: {res.status} ({row['verdict']}), "
+                    print(f"{robot} {point} {args.start} {restoration}: {res.status} ({row['verdict']}), "
                           f"{res.iterations} it., {elapsed:.1f} s, max violation "
                           f"{row['max_violation']:.3g} {row['violated_kinds']}", flush=True)
 
