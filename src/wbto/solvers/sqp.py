@@ -94,6 +94,11 @@ class SQPSettings:
     # again, undecided after 60 iterations; with 0: certified in 16, docs/solver.md.)
     short_step: float = 0.1
     short_steps: int = 3
+    # restoration also when the rows' violation (l1, with the gaps) has not fallen below
+    # stagnation_ratio of its value stagnation_iterations iterations back (RH5 h = 0.05 m:
+    # steps of 0.25-0.5 at nu = 1e3 for 20 iterations with the violation at 5.2e-3)
+    stagnation_iterations: int = 5
+    stagnation_ratio: float = 0.9
     restoration_progress: float = 0.0
     # a start with gaps: take the QP's full step first (a velocity-limited jump at 0.8 of
     # the limits, docs/solver.md: feasible after 8 iterations instead of none in 150)
@@ -423,7 +428,9 @@ class WholeHorizonSQP:
         restoration = False
         entry = None  # the violation at a restoration entered after short steps
         short = 0  # iterations in a row with a short step and rows violated
+        recent = []  # the violations of the last iterations on the cost (stagnation)
         history = []
+        best = None  # (point, gains, iteration) of the lowest-cost gap-free point in the rows
         status, verdict, certificate = "max_iterations", {}, None
         z_row = [np.zeros(m.nc) for m in list(prob.stages) + [prob.terminal]]
         z_box = [np.zeros(m.nu) for m in prob.stages]
@@ -458,7 +465,7 @@ class WholeHorizonSQP:
                         qp_iterations += feas.iterations
                         if feas.slack_sum > s.violation_tolerance:
                             # the linearised rows cannot all be met
-                            restoration, entry = True, v0
+                            restoration, entry, recent = True, v0, []
                             break
                     reducible = v0 - (feas.slack_sum if feas is not None else 0.0)
                     steered = (qp.slack_sum <= s.violation_tolerance
@@ -563,6 +570,10 @@ class WholeHorizonSQP:
                       f"{alpha if accepted else 0:.3g} merit {m0:.3e} pred {pred:.2e} "
                       f"prox {prox:.0e} qp {qp.iterations}{' R' if restoration else ''}")
             z_row, z_box, K = qp.z_row, qp.z_box, qp.K
+            if pt.max_gap <= s.violation_tolerance and \
+                    pt.max_violation <= s.violation_tolerance and \
+                    (best is None or pt.cost < best[0].cost):
+                best = (pt, K, it)  # the lowest-cost point within every row so far
             if accepted is None:
                 reg *= 100.0
                 if reg > s.reg_max:
@@ -573,13 +584,28 @@ class WholeHorizonSQP:
             if not restoration:
                 short = short + 1 if (alpha < s.short_step
                                       and pt.max_violation > s.violation_tolerance) else 0
-                if short >= s.short_steps:
-                    restoration, entry, short, prox = True, v0, 0, 0.0
+                # stagnation: rows still violated and their violation not reduced to
+                # stagnation_ratio of its value stagnation_iterations iterations back
+                v1 = accepted.violation_l1 + accepted.gap_l1
+                recent = (recent + [v0])[-s.stagnation_iterations:]
+                stagnant = (accepted.max_violation > s.violation_tolerance
+                            and len(recent) == s.stagnation_iterations
+                            and v1 > s.stagnation_ratio * recent[0])
+                if short >= s.short_steps or stagnant:
+                    restoration, entry, short, prox, recent = True, v0, 0, 0.0, []
             if restoration:  # a trust region on the violation's model (Levenberg-Marquardt)
                 prox = max(10.0 * prox, 1e-3) if alpha < 0.5 else (
                     max(0.0, prox / 10.0) if alpha == 1.0 else prox)
                 prox = min(max(prox, 0.0), 1e6)
             pt = accepted
+        feasible_end = pt.max_gap <= s.violation_tolerance and \
+            pt.max_violation <= s.violation_tolerance
+        if status not in ("converged", "infeasible") and best is not None and \
+                not (feasible_end and pt.cost <= best[0].cost):
+            # not at a KKT point: the plan returned is the best one within every row met on
+            # the way (the iterations may leave the feasible set again on the cost)
+            pt, K = best[0], best[1]
+            kkt = dict(kkt, primal=max(pt.max_gap, pt.max_violation), returned_iteration=best[2])
         elapsed = time.perf_counter() - t_start
         verdict = self._verdict(status, kkt, certificate)
         result = SolverResult(
@@ -666,12 +692,17 @@ class WholeHorizonSQP:
                 f"violation {certificate['max_violation']:.3e} > {s.violation_tolerance:.0e}, "
                 f"V {certificate['violation_sq']:.3e}, |P grad V|^2 / V "
                 f"{certificate['stationarity']:.1e} <= {s.stationarity:.0e}"))
-        if kkt.get("primal", np.inf) <= s.violation_tolerance and status != "numerical_failure":
+        returned = kkt.get("returned_iteration")
+        if kkt.get("primal", np.inf) <= s.violation_tolerance and \
+                (status != "numerical_failure" or returned is not None):
             # a dynamically exact trajectory that meets every row proves feasibility, without
             # being optimal
+            where = "" if returned is None else (
+                f" (the lowest-cost such point, of iteration {returned}; the dual residual is "
+                "the last iterate's)")
             return dict(verdict="feasible", evidence=(
                 f"status {status}: a trajectory with every gap and row violation below "
-                f"{s.violation_tolerance:.0e} (primal {kkt['primal']:.1e}), not a KKT point "
-                f"(dual {kkt.get('dual', np.inf):.1e})"), kkt=kkt)
+                f"{s.violation_tolerance:.0e} (primal {kkt['primal']:.1e}){where}, not a KKT "
+                f"point (dual {kkt.get('dual', np.inf):.1e})"), kkt=kkt)
         return dict(verdict="undecided", evidence=f"status {status}: neither a KKT point nor a "
                     "stationary violation was reached", kkt=kkt)
