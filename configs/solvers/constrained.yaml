@@ -20,8 +20,8 @@ name: constrained
 algorithm: stagewise          # stagewise | sqp
 # sweep_algorithm: the limit study's points (grid and bisection, a description with a `sweep`
 # block; wbto.pipeline.solve.for_description), where the verdict is the result: the SQP decides
-# 8 of the 10 points measured from their penalty plans against the stagewise solver's 4, in
-# 0.8-6 min per Talos point (docs/solver.md, benchmarks/sqp_sweep_*.csv); no screening budgets.
+# all 11 points measured from their penalty plans (the stagewise solver 5 of them), in 0.5-5.5
+# min per point (docs/solver.md, benchmarks/sqp_sweep_*.csv); no screening budgets.
 sweep_algorithm: sqp          # stagewise | sqp
 sqp: {dual_tolerance: 1.0e-6, complementarity_tolerance: 1.0e-6, nu_initial: 10.0,
       stationarity: 1.0e-6, active_tolerance: 1.0e-3, restoration: l1, restoration_prox: 1.0e-6,
