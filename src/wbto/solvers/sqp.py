@@ -89,14 +89,15 @@ class SQPSettings:
     # nonlinear rows do not follow the QP's step: a far jump crept at steps of 0.03-0.06,
     # docs/solver.md). A restoration returns to the cost once the rows are met, or once the
     # linearised rows can be met and the violation fell to `restoration_progress` of its value
-    # at the entry; 0 (default): only once the rows are met. (RH5 forward 0.1 m with 0.5: back
-    # to the cost at half the violation, steps of 0.004-0.06 there at nu = 1e5, restoration
-    # again, undecided after 60 iterations; with 0: certified in 16, docs/solver.md.)
+    # at the entry; 0 (default): only once the rows are met (with 0.5 a forward jump went back
+    # to the cost at half its violation, crept there at nu = 1e5 and re-entered restoration,
+    # undecided after 60 iterations; with 0 certified in 16: docs/solver.md)
     short_step: float = 0.1
     short_steps: int = 3
     # restoration also when the rows' violation (l1, with the gaps) has not fallen below
-    # stagnation_ratio of its value stagnation_iterations iterations back (RH5 h = 0.05 m:
-    # steps of 0.25-0.5 at nu = 1e3 for 20 iterations with the violation at 5.2e-3)
+    # stagnation_ratio of its value stagnation_iterations iterations back (a vertical jump
+    # took steps of 0.25-0.5 at nu = 1e3 for 20 iterations at a violation of 5.2e-3:
+    # docs/solver.md)
     stagnation_iterations: int = 5
     stagnation_ratio: float = 0.9
     restoration_progress: float = 0.0
