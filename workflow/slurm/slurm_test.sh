@@ -134,7 +134,7 @@ stop_one() {  # stop_one PIDFILE-NAME PROGRAM: TERM (then KILL after 15 s) the d
 # to build/slurm/state (removed again on exit; nothing is written to /etc).
 RUN_CONF=/run/slurm/conf
 stale_link() {  # stale_link TARGET: TARGET is another checkout's test-cluster state, all daemons gone
-  case $1 in */build/slurm/state) ;; *) return 1;; esac
+  case $1 in */build/slurm/state|/run/wbto-slurm-test/*) ;; *) return 1;; esac
   local pair pid
   for pair in slurmctld:slurmctld slurmd:slurmd slurmdbd:slurmdbd mysqld:mariadbd munged:munged; do
     pid=$(cat "$1/run/${pair%%:*}.pid" 2>/dev/null || true)
