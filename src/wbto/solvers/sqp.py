@@ -365,12 +365,13 @@ class WholeHorizonSQP:
                 valid &= bool(np.all(y[near_lo & ~near_hi] <= 1e-3))
                 valid &= bool(np.all(y[near_hi & ~near_lo] >= -1e-3))
                 beyond += float(np.sum(np.abs(e[k][major])))
-                # a bound moved inwards (the row inside it, carrying a multiplier): tightened
-                inside = (near_lo | near_hi) & (np.abs(y) > 1e-3)
+                near = near_lo | near_hi
                 dist = np.minimum(d.g - m.g_lower, m.g_upper - d.g)
-                tightening += float(np.sum(np.clip(dist[inside], 0.0, None)))
-                moved += int(np.count_nonzero((near_lo | near_hi) & (np.abs(e[k]) > 0)
-                                              | inside & (dist > 0)))
+                relaxed = near & (e[k] != 0)  # outside its bound by less than eps
+                # inside its bound by less than eps and carrying a multiplier: bound tightened
+                tightened = near & (np.abs(y) > 1e-3) & (dist > 0)
+                tightening += float(np.sum(dist[tightened]))
+                moved += int(np.count_nonzero(relaxed | tightened))
             ys.append(y)
         return valid, self.weighted_gradient(pt, ys), (beyond, tightening, moved)
 
@@ -412,6 +413,11 @@ class WholeHorizonSQP:
         component that points outwards). Exact at ``pt``, no multiplier estimate."""
         return pt.violation_sq, self.weighted_gradient(pt, self._excess(pt))
 
+    def _meets_rows(self, pt: _Point) -> bool:
+        """``pt`` is gap-free and within every row (to ``violation_tolerance``)."""
+        tol = self.settings.violation_tolerance
+        return pt.max_gap <= tol and pt.max_violation <= tol
+
     def _log(self, line: str) -> None:
         if self.settings.verbose:
             print(line, file=sys.stderr, flush=True)
@@ -445,8 +451,7 @@ class WholeHorizonSQP:
             t0 = time.perf_counter()
             v0 = pt.violation_l1 + pt.gap_l1
             feas = None
-            if restoration and pt.max_violation <= s.violation_tolerance \
-                    and pt.max_gap <= s.violation_tolerance:
+            if restoration and self._meets_rows(pt):
                 restoration, entry = False, None
             elif restoration and pt.max_gap <= s.violation_tolerance and \
                     (entry is None or v0 <= s.restoration_progress * entry):
@@ -571,9 +576,7 @@ class WholeHorizonSQP:
                       f"{alpha if accepted else 0:.3g} merit {m0:.3e} pred {pred:.2e} "
                       f"prox {prox:.0e} qp {qp.iterations}{' R' if restoration else ''}")
             z_row, z_box, K = qp.z_row, qp.z_box, qp.K
-            if pt.max_gap <= s.violation_tolerance and \
-                    pt.max_violation <= s.violation_tolerance and \
-                    (best is None or pt.cost < best[0].cost):
+            if self._meets_rows(pt) and (best is None or pt.cost < best[0].cost):
                 best = (pt, K, it)  # the lowest-cost point within every row so far
             if accepted is None:
                 reg *= 100.0
@@ -599,10 +602,8 @@ class WholeHorizonSQP:
                     max(0.0, prox / 10.0) if alpha == 1.0 else prox)
                 prox = min(max(prox, 0.0), 1e6)
             pt = accepted
-        feasible_end = pt.max_gap <= s.violation_tolerance and \
-            pt.max_violation <= s.violation_tolerance
         if status not in ("converged", "infeasible") and best is not None and \
-                not (feasible_end and pt.cost <= best[0].cost):
+                not (self._meets_rows(pt) and pt.cost <= best[0].cost):
             # not at a KKT point: the plan returned is the best one within every row met on
             # the way (the iterations may leave the feasible set again on the cost)
             pt, K = best[0], best[1]
