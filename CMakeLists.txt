@@ -41,10 +41,17 @@ execute_process(
   OUTPUT_VARIABLE proxsuite_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 message(STATUS "wbto: Pinocchio ${pinocchio_VERSION}, ProxSuite ${proxsuite_VERSION}")
 
+# -DWBTO_NATIVE_SYMBOLS=ON keeps the symbols (profiling with perf; nanobind strips them otherwise)
+option(WBTO_NATIVE_SYMBOLS "keep the extension's symbols" OFF)
+set(WBTO_STRIP "")
+if(WBTO_NATIVE_SYMBOLS)
+  set(WBTO_STRIP NOSTRIP)
+endif()
 nanobind_add_module(
-  _native NB_STATIC
+  _native NB_STATIC ${WBTO_STRIP}
   src/native/module.cpp
   src/native/box_qp.cpp
+  src/native/dense_kernels.cpp
   src/native/fddp.cpp
   src/native/robot_knots.cpp
   src/native/dynamics_contact.cpp
@@ -54,6 +61,20 @@ nanobind_add_module(
   src/native/wbc_bindings.cpp
   src/native/ipqp.cpp
   src/native/ipqp_bindings.cpp)
+# the AVX2 + FMA build of the dense knot kernels (src/native/dense_kernels.hpp), chosen at run
+# time on CPUs that have them; on other compilers and CPUs only the generic build exists
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag("-mavx2 -mfma" WBTO_COMPILER_HAS_AVX2)
+if(WBTO_COMPILER_HAS_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  target_sources(_native PRIVATE src/native/dense_kernels_avx2.cpp)
+  set_source_files_properties(src/native/dense_kernels_avx2.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(src/native/dense_kernels.cpp PROPERTIES
+                              COMPILE_DEFINITIONS WBTO_HAVE_AVX2_KERNELS=1)
+  message(STATUS "wbto: dense knot kernels: generic + avx2-fma")
+else()
+  message(STATUS "wbto: dense knot kernels: generic only")
+endif()
 target_include_directories(_native PRIVATE src/native "${WBTO_PROXSUITE_INCLUDE}")
 target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
 target_compile_definitions(_native PRIVATE WBTO_PINOCCHIO_VERSION="${pinocchio_VERSION}"

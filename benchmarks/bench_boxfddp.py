@@ -15,6 +15,9 @@ sides start from). Runs, interleaved per repeat, each a fresh process with one B
 
 - ``wbto``: ``BoxFDDP`` with ``configs/solvers/penalty.yaml`` (stop 1e-7 on the squared
   projected control gradient, regularisation from 0.1, at most 500 iterations);
+- ``wbto_native`` / ``wbto_native_generic``: the compiled core (``backend: native``), with its
+  dense backward-pass kernels in the build this CPU selects (``avx2-fma`` where available) or
+  forced to the ``generic`` one (``WBTO_NATIVE_ISA=generic``, src/native/dense_kernels.hpp);
 - ``crocoddyl``: ``crocoddyl.SolverBoxFDDP`` on croc_problem's ``penalty`` build
   (``benchmarks/peers/solve_boxfddp.py``; stop ``th_stop`` 1e-7 on its own measure, the same
   initial regularisation and budget).
@@ -49,6 +52,7 @@ from timing import median_ms
 ROOT = Path(__file__).resolve().parents[1]
 WORK = ROOT / "benchmarks" / "results" / "boxfddp"
 SWEEPS = ("calc", "calc_diff", "backward", "forward")
+NATIVE_SOLVERS = ("wbto_native", "wbto_native_generic")
 FIELDS = (["robot", "experiment", "knots", "solver", "guess", "repeat", "status", "iterations",
            "solve_time_s", "ms_per_iteration", "cost", "stop", "same_test_iterations",
            "same_test_time_s", "within_1e-6_iterations", "within_1e-6_time_s"]
@@ -240,9 +244,11 @@ def run_one(solver: str, desc: Path, guess: Path, sweeps: int, max_seconds: floa
         cmd = [str(PEER_PYTHON), str(PEERS / "solve_boxfddp.py"), "--description", str(desc),
                "--init-npz", str(guess), "--sweeps", str(sweeps), "--same-test",
                "--save-iterates", str(iterates)]
-    else:  # wbto (the NumPy reference) or wbto_native (the compiled core)
+    else:  # wbto (the NumPy reference) or wbto_native[_generic] (the compiled core)
         cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(desc), str(guess),
-               str(sweeps), "native" if solver == "wbto_native" else "python"]
+               str(sweeps), "native" if solver.startswith("wbto_native") else "python"]
+        if solver == "wbto_native_generic":  # its dense kernels in the generic build
+            env["WBTO_NATIVE_ISA"] = "generic"
     load = os.getloadavg()[0]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=max_seconds,
@@ -288,7 +294,7 @@ def summary(rows) -> str:
               "|---|---|---|---|---|---|---|---|---|---|"]
     for (robot, exp, n), by in sorted(groups.items()):
         med = {}
-        for solver in ("wbto", "wbto_native", "crocoddyl"):
+        for solver in NATIVE_SOLVERS + ("wbto", "crocoddyl"):
             rs = [r for r in by.get(solver, []) if r.get("status") not in ("error", "timeout")]
             if not rs:
                 continue
@@ -307,7 +313,7 @@ def summary(rows) -> str:
                        f"{'' if solver == 'crocoddyl' else format(m['floor_ms'], '.1f')} | "
                        f"{m['cost']:.6f} |")
         c = med.get("crocoddyl")
-        for solver in ("wbto", "wbto_native"):
+        for solver in ("wbto",) + NATIVE_SOLVERS:
             w = med.get(solver)
             if w is None or c is None:
                 continue
@@ -379,7 +385,9 @@ def main(argv=None) -> int:
                     "(default: the jumps and the dynamic walk of Talos, and RH5's with "
                     "WBTO_RH5_DIR)")
     ap.add_argument("--solvers", nargs="*", default=["wbto_native", "crocoddyl", "wbto"],
-                    help="wbto_native (compiled core), wbto (NumPy reference), crocoddyl")
+                    help="wbto_native (compiled core), wbto_native_generic (the compiled core "
+                    "with its dense kernels' generic build, WBTO_NATIVE_ISA=generic), wbto "
+                    "(NumPy reference), crocoddyl")
     ap.add_argument("--guess", choices=("ballistic", "nominal", "rollout"),
                     help="initial guess of both sides (default: configs/solvers/penalty.yaml)")
     ap.add_argument("--max-run-seconds", type=float, default=600.0)

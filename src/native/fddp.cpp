@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "box_qp.hpp"
+#include "dense_kernels.hpp"
 
 namespace wbto {
 
@@ -124,19 +125,24 @@ double BoxFDDP::backward(const std::vector<Vec>& us, const std::vector<Vec>& fs,
   dg = dq = 0.0;
   double stop = 0.0;
   BoxQPResult qp;
-  Mat Vxx_reg, FxTV, Qxx, FuTV, Quu, Qux;
-  Vec Qx, Qu;
+  Mat Qxx, Quu, Qux;
+  Vec Qx, Qu, work;
+  // the matrix-matrix products (dense_kernels.hpp): Qxx, Qux, Quu and the value Hessian
+  const dense::Kernels& dense_ops = dense::kernels();
   for (int t = N - 1; t >= 0; --t) {
     const KnotData& d = *datas_[t];
     const Knot& knot = *problem_.knots[t];
-    Vxx_reg = Vxx_[t + 1];
-    if (reg > 0) Vxx_reg.diagonal().array() += reg;
-    FxTV.noalias() = d.Fx.transpose() * Vxx_reg;
+    const int nu = knot.nu;
+    const int ndx = static_cast<int>(d.Fx.rows());
     Qx = d.Lx;
     Qx.noalias() += d.Fx.transpose() * Vx_[t + 1];
-    Qxx = d.Lxx;
-    Qxx.noalias() += FxTV * d.Fx;
-    const int nu = knot.nu;
+    Qxx.resize(ndx, ndx);
+    Quu.resize(nu, nu);
+    Qux.resize(nu, ndx);
+    work.resize((2 * ndx + nu) * ndx);
+    dense_ops.q_blocks(ndx, nu, Vxx_[t + 1].data(), reg, d.Fx.data(), d.Fu.data(), d.Lxx.data(),
+                       d.Lxu.data(), d.Luu.data(), Qxx.data(), Qux.data(), Quu.data(),
+                       work.data());
     if (nu == 0) {
       Vx_[t] = Qx;
       Vxx_[t] = 0.5 * (Qxx + Qxx.transpose());
@@ -145,12 +151,7 @@ double BoxFDDP::backward(const std::vector<Vec>& us, const std::vector<Vec>& fs,
     } else {
       Qu = d.Lu;
       Qu.noalias() += d.Fu.transpose() * Vx_[t + 1];
-      FuTV.noalias() = d.Fu.transpose() * Vxx_reg;
-      Quu = d.Luu;
-      Quu.noalias() += FuTV * d.Fu;
       Quu.diagonal().array() += reg;
-      Qux = d.Lxu.transpose();
-      Qux.noalias() += FuTV * d.Fx;
       Check()("Qu", col(Qu))("Quu", Quu)("Qux", Qux).raise("backward", t);
       try {
         solve_box_qp(Quu, Qu, knot.u_lower - us[t], knot.u_upper - us[t], qp);
@@ -161,20 +162,26 @@ double BoxFDDP::backward(const std::vector<Vec>& us, const std::vector<Vec>& fs,
       }
       k_[t] = qp.du;
       Mat& Kt = K_[t];
-      Kt.setZero(nu, Qx.size());
-      if (!qp.free.empty()) {
+      if (static_cast<int>(qp.free.size()) == nu) {  // no bound active: K = -Quu^-1 Qux
+        Kt = Qux;
+        qp.chol.solveInPlace(Kt);
+        Kt = -Kt;
+      } else if (!qp.free.empty()) {
+        Kt.setZero(nu, Qx.size());
         const int m = static_cast<int>(qp.free.size());
         Mat rhs(m, Qx.size());
         for (int i = 0; i < m; ++i) rhs.row(i) = Qux.row(qp.free[i]);
         const Mat sol = qp.chol.solve(rhs);
         for (int i = 0; i < m; ++i) Kt.row(qp.free[i]) = -sol.row(i);
+      } else {
+        Kt.setZero(nu, Qx.size());
       }
       // value gradient and Hessian along the closed-loop policy (Crocoddyl's form)
       Vx_[t] = Qx;
       Vx_[t].noalias() += Kt.transpose() * Qu;
-      Mat Vxx_t = Qxx;
-      Vxx_t.noalias() += Qux.transpose() * Kt;
-      Vxx_[t] = 0.5 * (Vxx_t + Vxx_t.transpose());
+      Vxx_[t].resize(ndx, ndx);
+      dense_ops.value_hessian(ndx, nu, Qxx.data(), Qux.data(), Kt.data(), Vxx_[t].data(),
+                              work.data());
       const Vec& kt = k_[t];
       dg += Qu.dot(kt);
       dq += kt.dot(Quu * kt);

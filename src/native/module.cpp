@@ -11,6 +11,7 @@
 #include <pinocchio/serialization/model.hpp>
 
 #include "box_qp.hpp"
+#include "dense_kernels.hpp"
 #include "fddp.hpp"
 #include "robot_knots.hpp"
 
@@ -286,6 +287,47 @@ NB_MODULE(_native, m) {
         return nb::make_tuple(r.du, r.free, r.iterations);
       },
       "H"_a, "g"_a, "lb"_a, "ub"_a);
+
+  // the dense knot kernels (dense_kernels.hpp): the build in use, the builds available, and
+  // each build's products (tests compare them)
+  m.def("dense_isa", []() { return std::string(dense::kernels().isa); },
+        "the build of the dense knot kernels in use (WBTO_NATIVE_ISA forces one)");
+  m.def("dense_isas", []() {
+    std::vector<std::string> out{"generic"};
+    if (dense::avx2_available()) out.emplace_back("avx2-fma");
+    return out;
+  });
+  m.def(
+      "q_blocks",
+      [](const std::string& isa, const Mat& V, double reg, const Mat& Fx, const Mat& Fu,
+         const Mat& Lxx, const Mat& Lxu, const Mat& Luu) {
+        const int ndx = static_cast<int>(Fx.rows()), nu = static_cast<int>(Fu.cols());
+        const bool ok = V.rows() == ndx && V.cols() == ndx && Fx.cols() == ndx &&
+                        Fu.rows() == ndx && Lxx.rows() == ndx && Lxx.cols() == ndx &&
+                        Lxu.rows() == ndx && Lxu.cols() == nu && Luu.rows() == nu &&
+                        Luu.cols() == nu;
+        if (!ok) throw std::invalid_argument("q_blocks: inconsistent dimensions");
+        Mat Qxx(ndx, ndx), Qux(nu, ndx), Quu(nu, nu);
+        Vec work((2 * ndx + nu) * ndx);
+        dense::kernels(isa).q_blocks(ndx, nu, V.data(), reg, Fx.data(), Fu.data(), Lxx.data(),
+                                     Lxu.data(), Luu.data(), Qxx.data(), Qux.data(),
+                                     Quu.data(), work.data());
+        return nb::make_tuple(Qxx, Qux, Quu);
+      },
+      "isa"_a, "V"_a, "reg"_a, "Fx"_a, "Fu"_a, "Lxx"_a, "Lxu"_a, "Luu"_a);
+  m.def(
+      "value_hessian",
+      [](const std::string& isa, const Mat& Qxx, const Mat& Qux, const Mat& K) {
+        const int ndx = static_cast<int>(Qxx.rows()), nu = static_cast<int>(Qux.rows());
+        if (Qxx.cols() != ndx || Qux.cols() != ndx || K.rows() != nu || K.cols() != ndx)
+          throw std::invalid_argument("value_hessian: inconsistent dimensions");
+        Mat Vxx(ndx, ndx);
+        Vec work(ndx * ndx);
+        dense::kernels(isa).value_hessian(ndx, nu, Qxx.data(), Qux.data(), K.data(), Vxx.data(),
+                                          work.data());
+        return Vxx;
+      },
+      "isa"_a, "Qxx"_a, "Qux"_a, "K"_a);
 
   bind_wbc(m);
   bind_ipqp(m);

@@ -48,3 +48,16 @@ def available() -> bool:
 
 
 BACKENDS = ("native", "python")
+
+
+def native_isa(backend: str = "native") -> str | None:
+    """The build of the compiled dense kernels that a solve with ``backend`` uses: ``avx2-fma``
+    on CPUs with AVX2 and FMA, else ``generic`` (``WBTO_NATIVE_ISA=generic`` forces it); None
+    for the Python reference. Results are byte-identical run to run within one build; the two
+    builds differ in the last digits."""
+    if backend != "native":
+        return None
+    try:
+        return load().dense_isa()
+    except ValueError as err:  # WBTO_NATIVE_ISA names a build this machine cannot run
+        raise ValueError(f"WBTO_NATIVE_ISA: {err}") from None

@@ -19,7 +19,7 @@ from ..config import load_config
 from ..problems import build_problem, initial_guess
 from ..provenance import provenance
 from ..robots import load_robot
-from ..native import BACKENDS
+from ..native import BACKENDS, native_isa
 from ..problems.native import native_problem, native_shooting_problem
 from ..solvers import BoxFDDP, SolverSettings
 from ..solvers.native_fddp import NativeBoxFDDP
@@ -286,6 +286,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         "experiment": desc["experiment"], "chapter": desc["chapter"], "solver": solver_cfg["name"],
         # the Box-FDDP backend (mode penalty, and the warm start of mode constrained)
         "backend": solver_cfg.get("backend", SolverSettings.backend),
+        # the build of the compiled dense kernels (bits differ between builds, not between runs)
+        "native_isa": native_isa(solver_cfg.get("backend", SolverSettings.backend)),
         "dt": desc["dt"], "knots": N,
         "dual_infeasibility": getattr(result, "dual_infeasibility", float(np.sqrt(result.stop))),
         "touchdown": touchdown_report(robot, desc, xs),
