@@ -1,8 +1,8 @@
 // The dense products of a backward-pass knot, behind one interface with two builds of the same
 // source (dense_kernels_impl.hpp): the extension's own ISA (SSE2 on x86-64, as the pin wheel) and,
-// on x86-64 CPUs that have them, AVX2 + FMA. The products of a Riccati knot are 52 x 52 and
-// 20 x 52 matrix-matrix products (Talos): most of a backward pass's time, and 3-4x faster with
-// four-wide fused multiply-adds.
+// on x86-64 CPUs that have them, AVX2 + FMA. They are matrix-matrix products of ndx x ndx and
+// nu x ndx blocks (52 and 20 for 26 velocity dofs): most of a backward pass's time, about 1.5x
+// faster with four-wide fused multiply-adds (docs/solver.md, "The backward pass's dense kernels").
 //
 // Why a raw-pointer interface and a renamed Eigen: the rest of the extension must keep the
 // pin wheel's Eigen ABI (16-byte alignment, its allocator: objects cross into
