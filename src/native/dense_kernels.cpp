@@ -12,7 +12,7 @@ namespace wbto::dense {
 namespace avx2 {
 void q_blocks(int, int, const double*, double, const double*, const double*, const double*,
               const double*, const double*, double*, double*, double*, double*);
-void value_hessian(int, int, const double*, const double*, const double*, double*, double*);
+void value_hessian(int, int, const double*, const double*, const double*, double*);
 }  // namespace avx2
 #endif
 

@@ -27,10 +27,9 @@ using QBlocks = void (*)(int ndx, int nu, const double* V, double reg, const dou
                          const double* Fu, const double* Lxx, const double* Lxu,
                          const double* Luu, double* Qxx, double* Qux, double* Quu,
                          double* work);
-// value Hessian along the closed-loop policy: Vxx = sym(Qxx + Qux' K), K nu x ndx;
-// work holds ndx x ndx doubles
+// value Hessian along the closed-loop policy: Vxx = sym(Qxx + Qux' K), K nu x ndx
 using ValueHessian = void (*)(int ndx, int nu, const double* Qxx, const double* Qux,
-                              const double* K, double* Vxx, double* work);
+                              const double* K, double* Vxx);
 
 struct Kernels {
   const char* isa;  // "avx2-fma" or "generic"

@@ -41,8 +41,7 @@ void q_blocks(int ndx, int nu, const double* V, double reg, const double* Fx, co
 // Vxx = Qxx + Qux' K on the lower triangle, mirrored (Qux' K = -Qux_f' Quu_ff^-1 Qux_f is
 // symmetric, as Qxx is)
 void value_hessian(int ndx, int nu, const double* Qxx, const double* Qux, const double* K,
-                   double* Vxx, double* work) {
-  (void)work;
+                   double* Vxx) {
   MMap vxx(Vxx, ndx, ndx);
   vxx.template triangularView<Eigen::Lower>() = CMap(Qxx, ndx, ndx);
   if (nu > 0)

@@ -145,7 +145,7 @@ double BoxFDDP::backward(const std::vector<Vec>& us, const std::vector<Vec>& fs,
                        work.data());
     if (nu == 0) {
       Vx_[t] = Qx;
-      Vxx_[t] = 0.5 * (Qxx + Qxx.transpose());
+      Vxx_[t] = Qxx;  // symmetric as the kernel returns it
       k_[t].resize(0);
       K_[t].resize(0, Qx.size());
     } else {
@@ -162,26 +162,25 @@ double BoxFDDP::backward(const std::vector<Vec>& us, const std::vector<Vec>& fs,
       }
       k_[t] = qp.du;
       Mat& Kt = K_[t];
-      if (static_cast<int>(qp.free.size()) == nu) {  // no bound active: K = -Quu^-1 Qux
+      const int m = static_cast<int>(qp.free.size());
+      if (m == nu) {  // no bound active: K = -Quu^-1 Qux
         Kt = Qux;
         qp.chol.solveInPlace(Kt);
         Kt = -Kt;
-      } else if (!qp.free.empty()) {
-        Kt.setZero(nu, Qx.size());
-        const int m = static_cast<int>(qp.free.size());
-        Mat rhs(m, Qx.size());
-        for (int i = 0; i < m; ++i) rhs.row(i) = Qux.row(qp.free[i]);
-        const Mat sol = qp.chol.solve(rhs);
-        for (int i = 0; i < m; ++i) Kt.row(qp.free[i]) = -sol.row(i);
-      } else {
-        Kt.setZero(nu, Qx.size());
+      } else {  // rows of the free controls only; the clamped ones get no feedback
+        Kt.setZero(nu, ndx);
+        if (m > 0) {
+          Mat rhs(m, ndx);
+          for (int i = 0; i < m; ++i) rhs.row(i) = Qux.row(qp.free[i]);
+          const Mat sol = qp.chol.solve(rhs);
+          for (int i = 0; i < m; ++i) Kt.row(qp.free[i]) = -sol.row(i);
+        }
       }
       // value gradient and Hessian along the closed-loop policy (Crocoddyl's form)
       Vx_[t] = Qx;
       Vx_[t].noalias() += Kt.transpose() * Qu;
       Vxx_[t].resize(ndx, ndx);
-      dense_ops.value_hessian(ndx, nu, Qxx.data(), Qux.data(), Kt.data(), Vxx_[t].data(),
-                              work.data());
+      dense_ops.value_hessian(ndx, nu, Qxx.data(), Qux.data(), Kt.data(), Vxx_[t].data());
       const Vec& kt = k_[t];
       dg += Qu.dot(kt);
       dq += kt.dot(Quu * kt);

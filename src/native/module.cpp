@@ -322,9 +322,7 @@ NB_MODULE(_native, m) {
         if (Qxx.cols() != ndx || Qux.cols() != ndx || K.rows() != nu || K.cols() != ndx)
           throw std::invalid_argument("value_hessian: inconsistent dimensions");
         Mat Vxx(ndx, ndx);
-        Vec work(ndx * ndx);
-        dense::kernels(isa).value_hessian(ndx, nu, Qxx.data(), Qux.data(), K.data(), Vxx.data(),
-                                          work.data());
+        dense::kernels(isa).value_hessian(ndx, nu, Qxx.data(), Qux.data(), K.data(), Vxx.data());
         return Vxx;
       },
       "isa"_a, "Qxx"_a, "Qux"_a, "K"_a);

@@ -245,6 +245,7 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
 def results(desc, solver_cfg, robot, problem, result) -> tuple:
     """(arrays, metadata) of a solve."""
     nu, N = robot.nu, problem.horizon
+    backend = solver_cfg.get("backend", SolverSettings.backend)
     xs, us = result.xs, result.us
     kinds = [s.kind for s in problem.stages]
     t = np.concatenate([[0.0], np.cumsum([s.dt for s in problem.stages])])
@@ -285,9 +286,9 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         "robot": {"name": desc["robot"]["name"], "reduction": desc["robot"]["reduction"]},
         "experiment": desc["experiment"], "chapter": desc["chapter"], "solver": solver_cfg["name"],
         # the Box-FDDP backend (mode penalty, and the warm start of mode constrained)
-        "backend": solver_cfg.get("backend", SolverSettings.backend),
+        "backend": backend,
         # the build of the compiled dense kernels (bits differ between builds, not between runs)
-        "native_isa": native_isa(solver_cfg.get("backend", SolverSettings.backend)),
+        "native_isa": native_isa(backend),
         "dt": desc["dt"], "knots": N,
         "dual_infeasibility": getattr(result, "dual_infeasibility", float(np.sqrt(result.stop))),
         "touchdown": touchdown_report(robot, desc, xs),
