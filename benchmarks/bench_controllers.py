@@ -4,7 +4,7 @@ Usage (project venv)::
 
     python benchmarks/bench_controllers.py --roots data/solutions [more roots]
         [--controllers pd feedback wbc] [--solver penalty] [--push 0.1]
-        [--out benchmarks/controllers.csv]
+        [--loops rollout steps] [--out benchmarks/controllers.csv]
 
 For every ``{root}/{robot}/{experiment}/{solver}.npz`` (sweep points excluded) and every
 controller config ``configs/controllers/{name}.yaml``, one simulation with
@@ -12,6 +12,9 @@ controller config ``configs/controllers/{name}.yaml``, one simulation with
 ``F`` x the weight for 0.1 s along +y, 0.5 s into the hold. One row per run: upright, fall
 time, joint RMSE over the plan, final base drift, largest base deviation, wall time, real-time
 factor and the controller's own cost per 1 ms step (all simulation stages otherwise equal).
+``--loops``: the simulation loop setting (``rollout`` in configs/simulation.yaml: true for
+``rollout``, false for ``steps``), each run once per loop, interleaved; the ``loop`` column is
+the loop that ran (a state-dependent controller or obstacles: always ``steps``).
 """
 from __future__ import annotations
 
@@ -30,7 +33,7 @@ from wbto.simulation.run import simulate_plan
 ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ["robot", "experiment", "solver", "controller", "push_weight_fraction", "upright",
           "fallen_at_s", "joint_rmse_plan", "final_base_drift_m", "max_base_deviation_m",
-          "wall_s", "real_time_factor", "controller_us_per_step", "qp_failures"]
+          "loop", "wall_s", "real_time_factor", "controller_us_per_step", "qp_failures"]
 
 
 def plans(roots, solver):
@@ -46,6 +49,7 @@ def main(argv=None) -> int:
     ap.add_argument("--controllers", nargs="+", default=["pd", "feedback", "wbc"])
     ap.add_argument("--solver", default="penalty")
     ap.add_argument("--push", type=float, default=None)
+    ap.add_argument("--loops", nargs="+", choices=["rollout", "steps"], default=["rollout"])
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "controllers.csv"))
     args = ap.parse_args(argv)
     sim_cfg = load_config(ROOT / "configs" / "simulation.yaml", "simulation")
@@ -65,8 +69,8 @@ def main(argv=None) -> int:
         plan = load_plan(npz)
         pushes = [None] + ([args.push] if args.push is not None else [])
         for ctrl_name, ctrl in controllers.items():
-            for push in pushes:
-                cfg = dict(sim_cfg)
+            for push, loop in ((p, lp) for p in pushes for lp in args.loops):
+                cfg = dict(sim_cfg, rollout=loop == "rollout")
                 if push is not None:
                     cfg["push"] = {"weight_fraction": push, "duration_s": 0.1,
                                    "direction": [0, 1, 0], "at": "hold", "delay_s": 0.5}
@@ -79,6 +83,7 @@ def main(argv=None) -> int:
                        "joint_rmse_plan": summary["joint_rmse"]["plan"],
                        "final_base_drift_m": summary["final_base_drift_m"],
                        "max_base_deviation_m": summary["max_base_deviation"],
+                       "loop": summary["loop"],
                        "wall_s": wall, "real_time_factor": summary["real_time_factor"],
                        "controller_us_per_step": summary["controller_us_per_step"],
                        "qp_failures": summary["gains"].get("qp_failures")}

@@ -9,8 +9,9 @@ One plan per robot: ``--experiment`` (default ``jump_vertical``; ``--short``: th
 tests/conftest.py, 0.15 s ground, 3 cm flight) generated and solved in mode penalty through
 the pipeline stages, cached in ``benchmarks/results/wbc/{robot}/``; Talos, and RH5 when
 ``WBTO_RH5_DIR`` is set. Each plan is validated in MuJoCo (configs/simulation.yaml, 3 s hold)
-with the wbc controller on both backends and with the pd controller, the three interleaved in
-every repeat (so that a change of the machine's load hits them alike). Per run: the
+with the wbc controller on both backends and with the pd controller on both simulation loops
+(the Python step loop and mujoco.rollout, ``backend`` column ``steps`` / ``rollout``), the four
+interleaved in every repeat (so that a change of the machine's load hits them alike). Per run: the
 controller's own cost per step (``controller_us_per_step`` of the summary: the time of
 ``controller(k, q, v)`` around the call in the simulation loop, i.e. including the
 Python-side call overhead) and the real-time factor of the whole loop; for the native step
@@ -45,7 +46,8 @@ FIELDS = ["robot", "experiment", "repeat", "controller", "backend", "steps", "us
           "real_time_factor", "wall_s", "upright", "joint_rmse_plan", "final_base_drift_m",
           "qp_failures", "mean_qp_iterations", "model_us", "qp_setup_us", "qp_solve_us",
           "loadavg_1min"]
-RUNS = (("wbc", "python"), ("wbc", "native"), ("pd", None))
+#: (controller, backend): for pd the simulation loop (configs/simulation.yaml ``rollout``)
+RUNS = (("wbc", "python"), ("wbc", "native"), ("pd", "steps"), ("pd", "rollout"))
 
 
 def plan_for(robot_name: str, experiment: str, short: bool, folder: Path):
@@ -122,7 +124,8 @@ def main(argv=None) -> int:
         for repeat in range(args.repeats):
             for kind, backend in RUNS:
                 ctrl = pd if kind == "pd" else dict(wbc, backend=backend)
-                _, summary = simulate_plan(robot, plan, ctrl, sim_cfg)
+                cfg = dict(sim_cfg, rollout=backend == "rollout")
+                _, summary = simulate_plan(robot, plan, ctrl, cfg)
                 row = {"robot": name, "experiment": label, "repeat": repeat,
                        "controller": kind, "backend": backend or "",
                        "steps": round(summary["duration_s"] / summary["sim_dt"]),
@@ -162,6 +165,11 @@ def main(argv=None) -> int:
         if (name, "wbc", "native") in medians:
             ratio = medians[(name, "wbc", "python")] / medians[(name, "wbc", "native")]
             print(f"| {name} | wbc python / native | {ratio:.1f}x | |")
+        rtf = {b: statistics.median(r["real_time_factor"] for r in rows if r["robot"] == name
+                                    and r["controller"] == "pd" and r["backend"] == b)
+               for b in ("steps", "rollout")}
+        print(f"| {name} | pd rollout / steps (real-time factor) | | "
+              f"{rtf['rollout'] / rtf['steps']:.1f}x |")
     return 0
 
 

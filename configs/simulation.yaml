@@ -16,6 +16,9 @@ controls: cubic           # planned torques and gains between knots: cubic | lin
                           # (states are always cubic splines, piecewise between impulses)
 meshes: true              # load visual meshes (only inertias matter for dynamics)
 joint_limits: true        # enforce URDF joint position limits in MuJoCo
+rollout: true             # a controller whose ctrl does not depend on the measured state (pd
+                          # with implicit damping) runs in mujoco.rollout, MuJoCo's own C loop;
+                          # false: the Python step loop (the reference; identical arrays)
 progress_interval: 0.25   # s of simulated time between progress lines on stderr
 contact:                  # sole boxes vs ground plane (the only collisions)
   condim: 3               # point contacts with tangential friction (mu from the robot config)

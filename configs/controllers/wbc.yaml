@@ -15,6 +15,7 @@ min_normal_force: 5.0         # N, per foot in contact
 contact_damping: 10.0         # 1/s, feet in contact: J_c a + dJ_c v = -contact_damping J_c v
 touchdown_height: 0.005       # m, a planned contact counts once the sole is this close to z = 0
 anchor_to_feet: true          # CoM reference moved with the measured feet in contact (x, y)
+qp_warm_start: true           # each step's QP starts from the last solution of its contact set (ProxQP warm start)
 accelerations: knots          # reference accelerations: the plan's own per knot (knots) or the spline's (spline)
 tasks:
   com: {weight: 10.0, kp: 100.0}

@@ -84,6 +84,9 @@ WbcStep::Slot& WbcStep::slot(int nc) {
     sl.qp->settings.eps_rel = 0.0;
     sl.qp->settings.max_iter = s_.qp_max_iter;
     sl.qp->settings.verbose = false;
+    if (s_.qp_warm_start)
+      sl.qp->settings.initial_guess =
+          proxsuite::proxqp::InitialGuessStatus::WARM_START_WITH_PREVIOUS_RESULT;
     sl.H.resize(n, n);
     sl.g.resize(n);
     sl.A.resize(n_eq, n);

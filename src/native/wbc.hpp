@@ -30,6 +30,7 @@ struct WbcSettings {
   bool anchor = true;
   double qp_eps = 1e-8;
   int qp_max_iter = 1000;
+  bool qp_warm_start = true;  // ProxQP WARM_START_WITH_PREVIOUS_RESULT
 };
 
 // the per-sample references (M rows) that the Python class computes at construction

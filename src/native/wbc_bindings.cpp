@@ -38,6 +38,7 @@ WbcSettings settings(const nb::dict& d) {
   s.anchor = nb::cast<bool>(d["anchor"]);
   s.qp_eps = nb::cast<double>(d["qp_eps"]);
   s.qp_max_iter = nb::cast<int>(d["qp_max_iter"]);
+  s.qp_warm_start = nb::cast<bool>(d["qp_warm_start"]);
   return s;
 }
 

@@ -644,7 +644,7 @@ _CONTROLLER_KEYS = {
     "feedback": {"gain_scale"},
     "wbc": {"friction_margin", "cop_margin", "min_normal_force", "contact_damping",
             "touchdown_height", "anchor_to_feet", "accelerations", "qp_tolerance",
-            "qp_max_iterations", "tasks", "backend"},
+            "qp_max_iterations", "qp_warm_start", "tasks", "backend"},
 }
 
 

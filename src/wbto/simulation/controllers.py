@@ -114,6 +114,12 @@ class Controller:
     def __call__(self, k: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
+    def open_loop_controls(self) -> np.ndarray | None:
+        """(M, nu) ``ctrl`` of every sample when it does not depend on the measured state (the
+        simulation then runs them in ``mujoco.rollout``), row k equal to ``self(k, q, v)`` bit
+        for bit; None when it does."""
+        return None
+
 
 class PDController(Controller):
     """``tau = u_ff + Kp (q_ref - q) + Kd (v_ref - v)`` on the actuated joints."""
@@ -143,6 +149,14 @@ class PDController(Controller):
             return self.feedforward * ref.u[k] + self.kp * ref.q[k, 7:] + self.kd * ref.v[k, 6:]
         return (self.feedforward * ref.u[k] + self.kp * (ref.q[k, 7:] - q[7:])
                 + self.kd * (ref.v[k, 6:] - v[6:]))
+
+    def open_loop_controls(self):
+        """With implicit damping MuJoCo applies the state feedback: the ``ctrl`` of every
+        sample at once (the same elementwise operations as :meth:`__call__`)."""
+        if not self.implicit:
+            return None
+        ref = self.reference
+        return self.feedforward * ref.u + self.kp * ref.q[:, 7:] + self.kd * ref.v[:, 6:]
 
 
 class FeedbackController(Controller):

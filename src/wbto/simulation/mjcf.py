@@ -68,6 +68,17 @@ class MujocoRobot:
     leg_geoms: dict = field(default_factory=dict)
 
     @cached_property
+    def actuator_force_sensor(self) -> int:
+        """Address in ``sensordata`` of the actuator forces (nu,), in actuator order (MuJoCo's
+        ``actuatorfrc`` sensors, one per actuator: ``data.actuator_force`` of the step)."""
+        adr = [int(self.model.sensor_adr[mujoco.mj_name2id(
+            self.model, mujoco.mjtObj.mjOBJ_SENSOR, f"actuator_force_{i}")])
+            for i in range(self.model.nu)]
+        if adr and adr != list(range(adr[0], adr[0] + len(adr))):
+            raise ValueError("the actuator force sensors are not contiguous")
+        return adr[0] if adr else 0
+
+    @cached_property
     def sole_sensors(self) -> dict:
         """"left"/"right" -> address in ``sensordata`` of the floor force on that sole (3,)."""
         return {side: int(self.model.sensor_adr[mujoco.mj_name2id(
@@ -421,6 +432,10 @@ def build_model(robot, sim_cfg: dict | None = None, boxes=()) -> MujocoRobot:
                         objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=FLOOR_NAME,
                         reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=name,
                         intprm=[1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), _NETFORCE, 1])
+    # each actuator's force (data.actuator_force), for the records of a rollout
+    for i, actuator in enumerate(spec.actuators):
+        spec.add_sensor(name=f"actuator_force_{i}", type=mujoco.mjtSensor.mjSENS_ACTUATORFRC,
+                        objtype=mujoco.mjtObj.mjOBJ_ACTUATOR, objname=actuator.name)
 
     mj_model = spec.compile()
     return MujocoRobot(

@@ -4,8 +4,10 @@ from __future__ import annotations
 import math
 import sys
 import time
+from dataclasses import dataclass
 
 import mujoco
+import mujoco.rollout
 import numpy as np
 
 from .controllers import controller_kind, make_controller
@@ -15,8 +17,13 @@ from .mjcf import build_model, obstacle_contacts, sole_contact_forces
 
 
 def _tilt(q: np.ndarray) -> float:
-    """Angle (rad) between the base z axis and the world vertical."""
-    x, y, z, w = q[3:7].tolist()
+    """Angle (rad) between the base z axis and the world vertical (Pinocchio ``q``)."""
+    return _tilt_of_quaternion(q[3:7])
+
+
+def _tilt_of_quaternion(quat: np.ndarray) -> float:
+    """:func:`_tilt` of the base quaternion (x, y, z, w)."""
+    x, y, z, w = quat.tolist()
     zz = 1.0 - 2.0 * (x * x + y * y) / (x * x + y * y + z * z + w * w)  # R[2, 2]
     return math.acos(min(1.0, max(-1.0, zz)))
 
@@ -87,6 +94,159 @@ def _obstacle_summary(mj, hits: list, t: np.ndarray, in_plan: np.ndarray) -> dic
     }
 
 
+@dataclass
+class _LoopSetup:
+    """What a simulation loop reads: the models, the controller, the reference (M samples),
+    the push (``window`` (start, end) s, ``push_force`` (3,) N on ``base_body``), the fall
+    thresholds and the progress interval (s of simulated time)."""
+
+    robot: object
+    mj: object
+    data: mujoco.MjData
+    smap: StateMap
+    controller: object
+    reference: object
+    dt: float
+    window: tuple
+    push_force: np.ndarray
+    base_body: int
+    min_height: float
+    max_tilt: float
+    progress: float
+
+
+@dataclass
+class _Records:
+    """Per step k of the M steps: ``out`` q_sim / v_sim (joints) and tau (applied torques), the
+    base position and quaternion (Pinocchio order), the tilt (rad), the floor force on each
+    sole, all of the state of step k; obstacle ``hits``; the fall time; wall times (s)."""
+
+    out: dict
+    base: np.ndarray
+    quat: np.ndarray
+    tilt: np.ndarray
+    forces: dict
+    hits: list
+    fallen_at: float | None
+    wall: float
+    controller_wall: float
+
+
+def _empty_records(setup: _LoopSetup) -> _Records:
+    m, nu = len(setup.reference), setup.robot.nu
+    return _Records(out={key: np.zeros((m, nu)) for key in ("q_sim", "v_sim", "tau")},
+                    base=np.zeros((m, 3)), quat=np.zeros((m, 4)), tilt=np.zeros(m),
+                    forces={side: np.zeros((m, 3)) for side in setup.mj.sole_geoms}, hits=[],
+                    fallen_at=None, wall=0.0, controller_wall=0.0)
+
+
+def _report(setup: _LoopSetup, sim_t: float, next_report: float) -> float:
+    """Print a progress line when ``sim_t`` reached ``next_report``; the next report time."""
+    if setup.progress > 0 and sim_t >= next_report - 1e-9:
+        print(f"[simulate] {setup.robot.name}: t = {sim_t:.2f} / "
+              f"{len(setup.reference) * setup.dt:.2f} s", file=sys.stderr, flush=True)
+        next_report += setup.progress
+    return next_report
+
+
+def _step_loop(setup: _LoopSetup) -> _Records:
+    """The simulation loop one ``mj_step`` at a time, the controller called at every step with
+    the measured state: the reference of :func:`_rollout_loop`, and the loop of every
+    controller whose torques depend on the state."""
+    rec = _empty_records(setup)
+    mj, data, smap, controller, reference = (setup.mj, setup.data, setup.smap,
+                                             setup.controller, setup.reference)
+    model, out, window = mj.model, rec.out, setup.window
+    next_report = setup.progress
+    wall0 = time.perf_counter()
+    for k in range(len(reference)):
+        q, v = smap.to_pinocchio(data.qpos, data.qvel)
+        c0 = time.perf_counter()
+        data.ctrl[:] = controller(k, q, v)
+        rec.controller_wall += time.perf_counter() - c0
+        pushing = window[0] - 1e-9 <= reference.t[k] < window[1] - 1e-9
+        data.xfrc_applied[setup.base_body, :3] = setup.push_force if pushing else 0.0
+        mujoco.mj_step(model, data)
+        # mj_step evaluated the actuators at the state of step k: the torques applied over it
+        out["q_sim"][k], out["v_sim"][k], out["tau"][k] = q[7:], v[6:], data.actuator_force
+        rec.base[k], rec.quat[k] = q[:3], q[3:7]
+        rec.tilt[k] = _tilt(q)
+        # contacts of the state of step k (mj_step ran mj_forward on it)
+        for side, f in sole_contact_forces(mj, data).items():
+            rec.forces[side][k] = f
+        if mj.box_geoms:
+            rec.hits.append(obstacle_contacts(mj, data))
+        if rec.fallen_at is None and (q[2] < setup.min_height or rec.tilt[k] > setup.max_tilt):
+            rec.fallen_at = float(reference.t[k])
+        next_report = _report(setup, (k + 1) * setup.dt, next_report)
+        if not np.all(np.isfinite(data.qpos)):
+            raise FloatingPointError(f"MuJoCo state diverged at t = {reference.t[k]:.3f} s")
+    rec.wall = time.perf_counter() - wall0
+    return rec
+
+
+def _rollout_loop(setup: _LoopSetup, controls: np.ndarray) -> _Records:
+    """:func:`_step_loop` for a controller whose ``ctrl`` does not depend on the measured state
+    (``controls`` (M, nu), :meth:`.Controller.open_loop_controls`): the steps run in
+    ``mujoco.rollout`` (MuJoCo's own C loop, one thread), in chunks of ``progress_interval``;
+    the records are computed from the states it returns. The same ``mj_step`` calls on the same
+    inputs as the step loop: identical arrays (tests/test_simulation_rollout.py)."""
+    rec = _empty_records(setup)
+    mj, data, smap, reference = setup.mj, setup.data, setup.smap, setup.reference
+    model, m, nu = mj.model, len(reference), setup.robot.nu
+    c0 = time.perf_counter()
+    spec_in = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+    ncontrol = mujoco.mj_stateSize(model, spec_in)
+    inputs = np.zeros((m, ncontrol))
+    inputs[:, :nu] = controls
+    pushing = ((setup.window[0] - 1e-9 <= reference.t) & (reference.t < setup.window[1] - 1e-9))
+    column = mujoco.mj_stateSize(model, int(mujoco.mjtState.mjSTATE_CTRL)) + 6 * setup.base_body
+    inputs[pushing, column:column + 3] = setup.push_force
+    rec.controller_wall = time.perf_counter() - c0
+    spec_state = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    nstate = mujoco.mj_stateSize(model, spec_state)
+    state0 = np.zeros(nstate)
+    mujoco.mj_getState(model, data, state0, spec_state)
+    states = np.zeros((m + 1, nstate))  # states[k]: the state of step k
+    states[0] = state0
+    sensors = np.zeros((m, model.nsensordata))
+    chunk = max(1, round(setup.progress / setup.dt)) if setup.progress > 0 else m
+    # FULLPHYSICS: time, then qpos, qvel, ... (in the order of the mjtState bits)
+    start = mujoco.mj_stateSize(model, int(mujoco.mjtState.mjSTATE_TIME))
+    warmstart = data.qacc_warmstart.copy()
+    next_report = setup.progress
+    wall0 = time.perf_counter()
+    for k0 in range(0, m, chunk):
+        k1 = min(m, k0 + chunk)
+        state, sensordata = mujoco.rollout.rollout(
+            model, data, states[k0], inputs[None, k0:k1], control_spec=spec_in,
+            initial_warmstart=warmstart[None])
+        states[k0 + 1:k1 + 1], sensors[k0:k1] = state[0], sensordata[0]
+        warmstart = data.qacc_warmstart.copy()
+        next_report = _report(setup, k1 * setup.dt, next_report)
+        bad = ~np.all(np.isfinite(state[0][:, start:start + model.nq]), axis=1)
+        if bad.any():
+            k = k0 + int(np.argmax(bad))
+            raise FloatingPointError(f"MuJoCo state diverged at t = {reference.t[k]:.3f} s")
+    rec.wall = time.perf_counter() - wall0
+    qpos = states[:m, start:start + model.nq]
+    qvel = states[:m, start + model.nq:start + model.nq + model.nv]
+    out = rec.out
+    out["q_sim"][:] = qpos[:, smap.qpos_adr]
+    out["v_sim"][:] = qvel[:, smap.qvel_adr]
+    out["tau"][:] = sensors[:, mj.actuator_force_sensor:mj.actuator_force_sensor + nu]
+    rec.base[:] = qpos[:, :3]
+    rec.quat[:] = qpos[:, [4, 5, 6, 3]]
+    for k in range(m):
+        rec.tilt[k] = _tilt_of_quaternion(rec.quat[k])
+        if rec.fallen_at is None and (rec.base[k, 2] < setup.min_height
+                                      or rec.tilt[k] > setup.max_tilt):
+            rec.fallen_at = float(reference.t[k])
+    for side, adr in mj.sole_sensors.items():
+        rec.forces[side][:] = sensors[:, adr:adr + 3]
+    return rec
+
+
 def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=()) -> tuple:
     """Track ``plan`` in MuJoCo, then hold its last reference for ``hold_s``; (arrays, summary).
 
@@ -147,46 +307,17 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
     fall_cfg = sim_cfg.get("fall") or {}
     min_height = float(fall_cfg.get("min_base_height_fraction", 0.5)) * float(robot.q_nominal[2])
     max_tilt = np.deg2rad(float(fall_cfg.get("max_tilt_deg", 45.0)))
-    progress = float(sim_cfg.get("progress_interval", 0.25))
 
     m = len(reference)
-    out = {key: np.zeros((m, nu)) for key in ("q_sim", "v_sim", "tau")}
-    base_sim = np.zeros((m, 3))
-    quat_sim = np.zeros((m, 4))
-    tilt = np.zeros(m)
-    forces = {side: np.zeros((m, 3)) for side in mj.sole_geoms}
-    hits = []
-    fallen_at = None
-    next_report = progress
-    wall0 = time.perf_counter()
-    controller_wall = 0.0
-    for k in range(m):
-        q, v = smap.to_pinocchio(data.qpos, data.qvel)
-        c0 = time.perf_counter()
-        data.ctrl[:] = controller(k, q, v)
-        controller_wall += time.perf_counter() - c0
-        pushing = window[0] - 1e-9 <= reference.t[k] < window[1] - 1e-9
-        data.xfrc_applied[base_body, :3] = push_force if pushing else 0.0
-        mujoco.mj_step(model, data)
-        # mj_step evaluated the actuators at the state of step k: the torques applied over it
-        out["q_sim"][k], out["v_sim"][k], out["tau"][k] = q[7:], v[6:], data.actuator_force
-        base_sim[k], quat_sim[k] = q[:3], q[3:7]
-        tilt[k] = _tilt(q)
-        # contacts of the state of step k (mj_step ran mj_forward on it)
-        for side, f in sole_contact_forces(mj, data).items():
-            forces[side][k] = f
-        if mj.box_geoms:
-            hits.append(obstacle_contacts(mj, data))
-        if fallen_at is None and (q[2] < min_height or tilt[k] > max_tilt):
-            fallen_at = float(reference.t[k])
-        sim_t = (k + 1) * dt
-        if progress > 0 and sim_t >= next_report - 1e-9:
-            print(f"[simulate] {robot.name}: t = {sim_t:.2f} / {m * dt:.2f} s",
-                  file=sys.stderr, flush=True)
-            next_report += progress
-        if not np.all(np.isfinite(data.qpos)):
-            raise FloatingPointError(f"MuJoCo state diverged at t = {reference.t[k]:.3f} s")
-    wall = time.perf_counter() - wall0
+    loop = _LoopSetup(robot, mj, data, smap, controller, reference, dt, window, push_force,
+                      base_body, min_height, max_tilt, float(sim_cfg.get("progress_interval",
+                                                                         0.25)))
+    controls_ahead = controller.open_loop_controls() if sim_cfg.get("rollout", True) else None
+    # obstacle contacts are read from each step's contact list: the step loop
+    loop_kind = "rollout" if controls_ahead is not None and not mj.box_geoms else "steps"
+    rec = _rollout_loop(loop, controls_ahead) if loop_kind == "rollout" else _step_loop(loop)
+    out, base_sim, quat_sim, tilt, forces = rec.out, rec.base, rec.quat, rec.tilt, rec.forces
+    hits, fallen_at, wall, controller_wall = rec.hits, rec.fallen_at, rec.wall, rec.controller_wall
 
     q_ref, v_ref = reference.q[:, 7:], reference.v[:, 6:]
     base_ref = reference.q[:, :3]
@@ -233,6 +364,7 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
         "wall_time_s": float(wall),
         "controller_us_per_step": 1e6 * controller_wall / m,  # -> timing file
         "sim_dt": dt,
+        "loop": loop_kind,  # rollout (mujoco.rollout) or steps (the Python step loop)
         "integrator": str(sim_cfg.get("integrator", "implicitfast")),
         "duration_s": float(m * dt),
         "plan_duration_s": float(np.ptp(np.asarray(plan["t"], float))),

@@ -35,7 +35,9 @@ References: ``q_ref, v_ref`` and ``a_ref`` (the derivative of the velocity splin
 :class:`.interpolation.Reference`; the CoM and feet references are computed from them once at
 construction. Contact schedule: a foot is in contact when the plan has it in contact at the
 current knot *and* its measured sole is within ``touchdown_height`` of the floor (a late
-touchdown stays a swing until the foot arrives). A QP that ProxQP does not solve falls back to
+touchdown stays a swing until the foot arrives). With ``qp_warm_start`` (the default) ProxQP
+starts each step from the last solution of the same contact set (1.4 instead of 2.9 iterations
+per step on the Talos vertical jump). A QP that ProxQP does not solve falls back to
 the torques of the previous step (counted in :meth:`gains_summary`, ``qp_failures``).
 
 Backends (``backend`` in the config): ``native`` (the default) runs the step in the compiled
@@ -110,6 +112,9 @@ class WholeBodyQPController(Controller):
         self.kd_contact = float(cfg.get("contact_damping", 10.0))
         self.touchdown_height = float(cfg.get("touchdown_height", 0.005))
         self.anchor = bool(cfg.get("anchor_to_feet", True))
+        #: each step's QP starts from the last solution of the same contact set (ProxQP's
+        #: WARM_START_WITH_PREVIOUS_RESULT) instead of the equality-constrained guess
+        self.qp_warm_start = bool(cfg.get("qp_warm_start", True))
         self.sole = [(robot.feet[s].length, robot.feet[s].width) for s in self.sides]
         self.schedule = contact_schedule(plan, reference.t)
         self.w_ref = planned_wrenches(plan, reference.t)
@@ -143,7 +148,8 @@ class WholeBodyQPController(Controller):
                     "fz_min": self.fz_min, "kd_contact": self.kd_contact,
                     "touchdown_height": self.touchdown_height, "anchor": self.anchor,
                     "qp_eps": float(self.cfg.get("qp_tolerance", 1e-8)),
-                    "qp_max_iter": int(self.cfg.get("qp_max_iterations", 1000))}
+                    "qp_max_iter": int(self.cfg.get("qp_max_iterations", 1000)),
+                    "qp_warm_start": self.qp_warm_start}
         ref = self.reference
         feet = [{"translation": np.array([p.translation for p in self.foot_pose[j]]),
                  "rotation": np.array([p.rotation.reshape(9) for p in self.foot_pose[j]]),
@@ -233,6 +239,8 @@ class WholeBodyQPController(Controller):
             qp.settings.eps_rel = 0.0
             qp.settings.max_iter = int(self.cfg.get("qp_max_iterations", 1000))
             qp.settings.verbose = False
+            if self.qp_warm_start:
+                qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             self._qps[key] = [qp, False]
         return self._qps[key]
 
