@@ -99,3 +99,29 @@ def test_actuator_force_sensors_are_the_actuator_forces(talos):
     adr = mj.actuator_force_sensor
     np.testing.assert_array_equal(data.sensordata[adr:adr + mj.model.nu], data.actuator_force)
     assert np.abs(data.actuator_force).max() > 1.0
+
+
+@pytest.mark.parametrize("damping", ["implicit", "explicit"])  # rollout loop, step loop
+def test_stop_at_fall_gives_the_whole_runs_verdict_and_prefix(talos, damping):
+    """A push that topples Talos: stopped at the fall, the same fall time and the whole run's
+    arrays up to it; without a fall the run is not cut."""
+    pd = dict(load(CONFIGS / "controllers" / "pd.yaml"), damping=damping)
+    plan = standing_plan(talos, 0.1)
+    for fraction, falls in ((1.0, True), (0.05, False)):
+        push = {"weight_fraction": fraction, "duration_s": 0.1, "direction": [0, 1, 0],
+                "at": "hold", "delay_s": 0.1}
+        sim = dict(load(CONFIGS / "simulation.yaml"), meshes=False, hold_s=1.2,
+                   progress_interval=0, push=push)
+        a_full, s_full = simulate_plan(talos, plan, pd, sim)
+        a_cut, s_cut = simulate_plan(talos, plan, pd, sim, stop_at_fall=True)
+        assert s_cut["loop"] == ("rollout" if damping == "implicit" else "steps")
+        assert s_full["upright"] is s_cut["upright"] is (not falls)
+        assert s_cut["fallen_at_s"] == s_full["fallen_at_s"]
+        assert s_cut["stopped_at_fall"] is falls and "stopped_at_fall" not in s_full
+        m = len(a_cut["t"])
+        if falls:
+            assert a_cut["t"][-1] == s_full["fallen_at_s"] and m < len(a_full["t"]) - 300
+        else:
+            assert m == len(a_full["t"])
+        for key in a_cut:
+            np.testing.assert_array_equal(a_cut[key], a_full[key][:m], err_msg=key)

@@ -14,10 +14,12 @@ from .run import simulate_plan
 
 def survives(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, push: dict,
              fraction: float, boxes=()) -> tuple:
-    """(upright, summary) of one simulation with ``push`` scaled to ``fraction`` of the weight."""
+    """(upright, summary) of one simulation with ``push`` scaled to ``fraction`` of the weight;
+    it stops where the robot falls (``stop_at_fall``: the verdict and the fall time are those of
+    the whole run, the summary's other numbers cover the steps up to the fall)."""
     cfg = copy.deepcopy(sim_cfg)
     cfg["push"] = dict(push, weight_fraction=float(fraction))
-    _, summary = simulate_plan(robot, plan, controller_cfg, cfg, boxes=boxes)
+    _, summary = simulate_plan(robot, plan, controller_cfg, cfg, boxes=boxes, stop_at_fall=True)
     return bool(summary["upright"]), summary
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+import dataclasses
 from dataclasses import dataclass
 
 import mujoco
@@ -94,6 +95,15 @@ def _obstacle_summary(mj, hits: list, t: np.ndarray, in_plan: np.ndarray) -> dic
     }
 
 
+def _first_samples(reference, m: int):
+    """``reference`` cut to its first ``m`` samples."""
+    cut = {name: getattr(reference, name)[:m] for name in ("t", "q", "v", "u", "in_plan")}
+    for name in ("K", "a"):
+        value = getattr(reference, name)
+        cut[name] = None if value is None else value[:m]
+    return dataclasses.replace(reference, **cut)
+
+
 @dataclass
 class _LoopSetup:
     """What a simulation loop reads: the models, the controller, the reference (M samples),
@@ -113,6 +123,7 @@ class _LoopSetup:
     min_height: float
     max_tilt: float
     progress: float
+    stop_at_fall: bool = False
 
 
 @dataclass
@@ -130,6 +141,7 @@ class _Records:
     fallen_at: float | None
     wall: float
     controller_wall: float
+    steps: int = 0  # steps simulated: M, or up to the fall with stop_at_fall
 
 
 def _empty_records(setup: _LoopSetup) -> _Records:
@@ -137,7 +149,7 @@ def _empty_records(setup: _LoopSetup) -> _Records:
     return _Records(out={key: np.zeros((m, nu)) for key in ("q_sim", "v_sim", "tau")},
                     base=np.zeros((m, 3)), quat=np.zeros((m, 4)), tilt=np.zeros(m),
                     forces={side: np.zeros((m, 3)) for side in setup.mj.sole_geoms}, hits=[],
-                    fallen_at=None, wall=0.0, controller_wall=0.0)
+                    fallen_at=None, wall=0.0, controller_wall=0.0, steps=m)
 
 
 def _report(setup: _LoopSetup, sim_t: float, next_report: float) -> float:
@@ -178,6 +190,9 @@ def _step_loop(setup: _LoopSetup) -> _Records:
             rec.hits.append(obstacle_contacts(mj, data))
         if rec.fallen_at is None and (q[2] < setup.min_height or rec.tilt[k] > setup.max_tilt):
             rec.fallen_at = float(reference.t[k])
+            if setup.stop_at_fall:
+                rec.steps = k + 1
+                break
         next_report = _report(setup, (k + 1) * setup.dt, next_report)
         if not np.all(np.isfinite(data.qpos)):
             raise FloatingPointError(f"MuJoCo state diverged at t = {reference.t[k]:.3f} s")
@@ -242,12 +257,15 @@ def _rollout_loop(setup: _LoopSetup, controls: np.ndarray) -> _Records:
         if rec.fallen_at is None and (rec.base[k, 2] < setup.min_height
                                       or rec.tilt[k] > setup.max_tilt):
             rec.fallen_at = float(reference.t[k])
+            if setup.stop_at_fall:
+                rec.steps = k + 1
     for side, adr in mj.sole_sensors.items():
         rec.forces[side][:] = sensors[:, adr:adr + 3]
     return rec
 
 
-def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=()) -> tuple:
+def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=(),
+                  stop_at_fall: bool = False) -> tuple:
     """Track ``plan`` in MuJoCo, then hold its last reference for ``hold_s``; (arrays, summary).
 
     ``plan`` holds the solution arrays (``t``, ``xs``, ``us``, optional ``K``, ``knot_kind``) of
@@ -266,6 +284,10 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
     with a robot-box contact, plan + hold), ``in_plan_steps``, ``first_time_s`` (None: none),
     ``max_penetration_m``, steps per box (``boxes``) and the robot bodies that touched one.
     Without boxes the summary has no such key.
+
+    ``stop_at_fall``: the simulation ends at the step where the robot falls (a fall is final:
+    ``upright`` and ``fallen_at_s`` are those of the whole run); arrays and summary then cover
+    the steps up to it, and the summary has ``stopped_at_fall`` (the push bisection uses it).
 
     ``sim_cfg["push"]`` (optional, None: no push): a force of ``weight_fraction`` x the robot's
     weight along ``direction`` (world frame, normalised) on the base body's centre of mass for
@@ -310,14 +332,21 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
 
     m = len(reference)
     loop = _LoopSetup(robot, mj, data, smap, controller, reference, dt, window, push_force,
-                      base_body, min_height, max_tilt, float(sim_cfg.get("progress_interval",
-                                                                         0.25)))
+                      base_body, min_height, max_tilt,
+                      float(sim_cfg.get("progress_interval", 0.25)), stop_at_fall)
     controls_ahead = controller.open_loop_controls() if sim_cfg.get("rollout", True) else None
     # obstacle contacts are read from each step's contact list: the step loop
     loop_kind = "rollout" if controls_ahead is not None and not mj.box_geoms else "steps"
     rec = _rollout_loop(loop, controls_ahead) if loop_kind == "rollout" else _step_loop(loop)
     out, base_sim, quat_sim, tilt, forces = rec.out, rec.base, rec.quat, rec.tilt, rec.forces
     hits, fallen_at, wall, controller_wall = rec.hits, rec.fallen_at, rec.wall, rec.controller_wall
+    if rec.steps < m:  # stopped at the fall: what was simulated
+        m = rec.steps
+        reference = _first_samples(reference, m)
+        out = {key: value[:m] for key, value in out.items()}
+        base_sim, quat_sim, tilt = base_sim[:m], quat_sim[:m], tilt[:m]
+        forces = {side: f[:m] for side, f in forces.items()}
+        hits = hits[:m]
 
     q_ref, v_ref = reference.q[:, 7:], reference.v[:, 6:]
     base_ref = reference.q[:, :3]
@@ -378,6 +407,8 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
             "per_joint": dict(zip(robot.actuated_joints, flip_fraction.tolist()))},
         "dropped_meshes": list(mj.dropped_meshes),
     }
+    if stop_at_fall:
+        summary["stopped_at_fall"] = fallen_at is not None
     if mj.box_geoms:
         summary["obstacle_contacts"] = _obstacle_summary(mj, hits, reference.t, in_plan)
     if push:
