@@ -37,6 +37,9 @@ class StateMap:
         #: MuJoCo qpos / qvel address of each actuated joint, in Pinocchio (actuated) order
         self.qpos_adr = np.array(qadr, dtype=int)
         self.qvel_adr = np.array(vadr, dtype=int)
+        # Pinocchio q / v as one gather from qpos / qvel (the base velocity is rotated after)
+        self._q_from_qpos = np.concatenate([[0, 1, 2, 4, 5, 6, 3], self.qpos_adr])
+        self._v_from_qvel = np.concatenate([np.arange(6), self.qvel_adr])
         for name, idx_q in zip(self.joint_names, range(7, self.nq)):
             pin_idx = robot.model.joints[robot.model.getJointId(name)].idx_q
             if pin_idx != idx_q:
@@ -71,21 +74,16 @@ class StateMap:
         return out
 
     def q(self, qpos: np.ndarray) -> np.ndarray:
-        """Pinocchio ``q`` of a MuJoCo ``qpos``."""
-        qpos = np.asarray(qpos, float)
-        out = np.zeros(self.nq)
-        out[:3] = qpos[:3]
-        out[3:7] = [qpos[4], qpos[5], qpos[6], qpos[3]]
-        out[7:] = qpos[self.qpos_adr]
-        return out
+        """Pinocchio ``q`` of a MuJoCo ``qpos``: position, quaternion (w, x, y, z) -> (x, y, z, w),
+        the joints in Pinocchio order."""
+        return np.asarray(qpos, float)[self._q_from_qpos]
 
     def v(self, qpos: np.ndarray, qvel: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
-        """Pinocchio ``v`` of a MuJoCo ``(qpos, qvel)`` (``q``: its Pinocchio ``q``, if known)."""
+        """Pinocchio ``v`` of a MuJoCo ``(qpos, qvel)`` (``q``: its Pinocchio ``q``, if known):
+        the linear base velocity rotated into the base frame, the joints in Pinocchio order."""
         qvel = np.asarray(qvel, float)
-        out = np.zeros(self.nv)
+        out = qvel[self._v_from_qvel]
         out[:3] = self.base_rotation(self.q(qpos) if q is None else q).T @ qvel[:3]
-        out[3:6] = qvel[3:6]
-        out[6:] = qvel[self.qvel_adr]
         return out
 
     def to_mujoco(self, q: np.ndarray, v: np.ndarray) -> tuple:

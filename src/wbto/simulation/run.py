@@ -14,7 +14,7 @@ import numpy as np
 from .controllers import controller_kind, make_controller
 from .interpolation import first_double_support_after_step, interpolate_plan
 from .mapping import StateMap
-from .mjcf import build_model, obstacle_contacts, sole_contact_forces
+from .mjcf import build_model, obstacle_contacts
 
 
 def _tilt(q: np.ndarray) -> float:
@@ -169,6 +169,7 @@ def _step_loop(setup: _LoopSetup) -> _Records:
     mj, data, smap, controller, reference = (setup.mj, setup.data, setup.smap,
                                              setup.controller, setup.reference)
     model, out, window = mj.model, rec.out, setup.window
+    sole_sensors = list(mj.sole_sensors.items())  # sole_contact_forces, without its copies
     next_report = setup.progress
     wall0 = time.perf_counter()
     for k in range(len(reference)):
@@ -184,8 +185,8 @@ def _step_loop(setup: _LoopSetup) -> _Records:
         rec.base[k], rec.quat[k] = q[:3], q[3:7]
         rec.tilt[k] = _tilt(q)
         # contacts of the state of step k (mj_step ran mj_forward on it)
-        for side, f in sole_contact_forces(mj, data).items():
-            rec.forces[side][k] = f
+        for side, adr in sole_sensors:
+            rec.forces[side][k] = data.sensordata[adr:adr + 3]
         if mj.box_geoms:
             rec.hits.append(obstacle_contacts(mj, data))
         if rec.fallen_at is None and (q[2] < setup.min_height or rec.tilt[k] > setup.max_tilt):
@@ -194,7 +195,7 @@ def _step_loop(setup: _LoopSetup) -> _Records:
                 rec.steps = k + 1
                 break
         next_report = _report(setup, (k + 1) * setup.dt, next_report)
-        if not np.all(np.isfinite(data.qpos)):
+        if not np.isfinite(data.qpos).all():
             raise FloatingPointError(f"MuJoCo state diverged at t = {reference.t[k]:.3f} s")
     rec.wall = time.perf_counter() - wall0
     return rec
