@@ -37,7 +37,7 @@ construction. Contact schedule: a foot is in contact when the plan has it in con
 current knot *and* its measured sole is within ``touchdown_height`` of the floor (a late
 touchdown stays a swing until the foot arrives). With ``qp_warm_start`` (the default) ProxQP
 starts each step from the last solution of the same contact set (1.4 instead of 2.9 iterations
-per step on the Talos vertical jump). A QP that ProxQP does not solve falls back to
+per step on a vertical jump). A QP that ProxQP does not solve falls back to
 the torques of the previous step (counted in :meth:`gains_summary`, ``qp_failures``).
 
 Backends (``backend`` in the config): ``native`` (the default) runs the step in the compiled
