@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 import dataclasses
+import time
 from dataclasses import dataclass
 
 import mujoco
@@ -107,8 +107,8 @@ def _first_samples(reference, m: int):
 @dataclass
 class _LoopSetup:
     """What a simulation loop reads: the models, the controller, the reference (M samples),
-    the push (``window`` (start, end) s, ``push_force`` (3,) N on ``base_body``), the fall
-    thresholds and the progress interval (s of simulated time)."""
+    the push (``pushing`` (M,) bool: the samples inside its window, ``push_force`` (3,) N on
+    ``base_body``), the fall thresholds and the progress interval (s of simulated time)."""
 
     robot: object
     mj: object
@@ -117,13 +117,17 @@ class _LoopSetup:
     controller: object
     reference: object
     dt: float
-    window: tuple
+    pushing: np.ndarray
     push_force: np.ndarray
     base_body: int
     min_height: float
     max_tilt: float
     progress: float
     stop_at_fall: bool = False
+
+    def fallen(self, base_height: float, tilt: float) -> bool:
+        """The fall test of one step: base below ``min_height`` or tilted beyond ``max_tilt``."""
+        return base_height < self.min_height or tilt > self.max_tilt
 
 
 @dataclass
@@ -168,7 +172,7 @@ def _step_loop(setup: _LoopSetup) -> _Records:
     rec = _empty_records(setup)
     mj, data, smap, controller, reference = (setup.mj, setup.data, setup.smap,
                                              setup.controller, setup.reference)
-    model, out, window = mj.model, rec.out, setup.window
+    model, out, pushing = mj.model, rec.out, setup.pushing
     sole_sensors = list(mj.sole_sensors.items())  # sole_contact_forces, without its copies
     next_report = setup.progress
     wall0 = time.perf_counter()
@@ -177,8 +181,7 @@ def _step_loop(setup: _LoopSetup) -> _Records:
         c0 = time.perf_counter()
         data.ctrl[:] = controller(k, q, v)
         rec.controller_wall += time.perf_counter() - c0
-        pushing = window[0] - 1e-9 <= reference.t[k] < window[1] - 1e-9
-        data.xfrc_applied[setup.base_body, :3] = setup.push_force if pushing else 0.0
+        data.xfrc_applied[setup.base_body, :3] = setup.push_force if pushing[k] else 0.0
         mujoco.mj_step(model, data)
         # mj_step evaluated the actuators at the state of step k: the torques applied over it
         out["q_sim"][k], out["v_sim"][k], out["tau"][k] = q[7:], v[6:], data.actuator_force
@@ -189,7 +192,7 @@ def _step_loop(setup: _LoopSetup) -> _Records:
             rec.forces[side][k] = data.sensordata[adr:adr + 3]
         if mj.box_geoms:
             rec.hits.append(obstacle_contacts(mj, data))
-        if rec.fallen_at is None and (q[2] < setup.min_height or rec.tilt[k] > setup.max_tilt):
+        if rec.fallen_at is None and setup.fallen(q[2], rec.tilt[k]):
             rec.fallen_at = float(reference.t[k])
             if setup.stop_at_fall:
                 rec.steps = k + 1
@@ -215,9 +218,8 @@ def _rollout_loop(setup: _LoopSetup, controls: np.ndarray) -> _Records:
     ncontrol = mujoco.mj_stateSize(model, spec_in)
     inputs = np.zeros((m, ncontrol))
     inputs[:, :nu] = controls
-    pushing = ((setup.window[0] - 1e-9 <= reference.t) & (reference.t < setup.window[1] - 1e-9))
     column = mujoco.mj_stateSize(model, int(mujoco.mjtState.mjSTATE_CTRL)) + 6 * setup.base_body
-    inputs[pushing, column:column + 3] = setup.push_force
+    inputs[setup.pushing, column:column + 3] = setup.push_force
     rec.controller_wall = time.perf_counter() - c0
     spec_state = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
     nstate = mujoco.mj_stateSize(model, spec_state)
@@ -255,8 +257,7 @@ def _rollout_loop(setup: _LoopSetup, controls: np.ndarray) -> _Records:
     rec.quat[:] = qpos[:, [4, 5, 6, 3]]
     for k in range(m):
         rec.tilt[k] = _tilt_of_quaternion(rec.quat[k])
-        if rec.fallen_at is None and (rec.base[k, 2] < setup.min_height
-                                      or rec.tilt[k] > setup.max_tilt):
+        if rec.fallen_at is None and setup.fallen(rec.base[k, 2], rec.tilt[k]):
             rec.fallen_at = float(reference.t[k])
             if setup.stop_at_fall:
                 rec.steps = k + 1
@@ -332,7 +333,9 @@ def simulate_plan(robot, plan: dict, controller_cfg: dict, sim_cfg: dict, boxes=
     max_tilt = np.deg2rad(float(fall_cfg.get("max_tilt_deg", 45.0)))
 
     m = len(reference)
-    loop = _LoopSetup(robot, mj, data, smap, controller, reference, dt, window, push_force,
+    # the samples inside the push window (the same comparisons for both loops)
+    pushing = (window[0] - 1e-9 <= reference.t) & (reference.t < window[1] - 1e-9)
+    loop = _LoopSetup(robot, mj, data, smap, controller, reference, dt, pushing, push_force,
                       base_body, min_height, max_tilt,
                       float(sim_cfg.get("progress_interval", 0.25)), stop_at_fall)
     controls_ahead = controller.open_loop_controls() if sim_cfg.get("rollout", True) else None
