@@ -33,9 +33,11 @@ push_study:
 sweep_solvers: [penalty]
 # The feasibility boundary (mode constrained, workflow/rules/sweeps.smk): between the largest
 # feasible and the smallest infeasible grid value, bisect until the interval is at most
-# `tolerance` wide (m); at most `max_solves` midpoints per robot and sweep. `experiments`
+# `tolerance` wide (m; `tolerances`: per sweep); where no grid point is feasible, halve the
+# smallest infeasible value towards 0 first, and where all are, step past the largest feasible
+# one (docs/sweeps.md); at most `max_solves` solves per robot and sweep. `experiments`
 # (optional): the sweeps to bisect (default: every sweep with at least two values).
-sweep_boundary: {tolerance: 0.01, max_solves: 10}
+sweep_boundary: {tolerance: 0.01, tolerances: {jump_forward: 0.02}, max_solves: 10}
 sweeps:
   jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30],            # (m)
                   limits: [joint_position, joint_velocity]}

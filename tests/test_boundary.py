@@ -144,14 +144,10 @@ def test_boundary_json_bracketed():
 
 def test_boundary_json_without_bracket():
     solve = fake(1.0)
-    out = boundary(grid(v0_05="feasible", v0_1="feasible"), 0.01, solve, META)
-    assert out["case"] == "above_grid" and out["largest_feasible"] == 0.1
-    assert out["bisection"] == [] and out["interval"] is None and not out["resolved"]
-    out = boundary(grid(v0_05="infeasible", v0_1="infeasible"), 0.01, solve, META)
-    assert out["case"] == "below_grid" and out["largest_feasible"] is None
-    assert out["smallest_infeasible"] == 0.05
     out = boundary(grid(v0_05="feasible", v0_1="undecided"), 0.01, solve, META)
     assert out["case"] == "undecided" and out["largest_feasible"] == 0.05
+    assert out["bisection"] == [] and out["interval"] is None and not out["resolved"]
+    assert out["past_grid"] is None
     assert solve.calls == []  # no bisection without a bracket
 
 
@@ -255,3 +251,52 @@ def test_boundary_stage_with_fake_solves(tmp_path, monkeypatch):
     assert json.loads((tmp_path / "timing.json").read_text())["solves"][0]["value"] == 0.075
     bd.run(*args, tmp_path / "b.json", tmp_path / "solves", 0.01, 10, None, None)
     assert (tmp_path / "b.json").read_bytes() == first
+
+
+def test_search_below_the_grid_halves_towards_zero_then_bisects():
+    """No grid point feasible: the smallest infeasible value is halved until one is feasible
+    (solved without a feasible plan to start from), then the bracket is bisected."""
+    from wbto.pipeline.boundary import search_below
+
+    solve = fake(0.03)
+    res = search_below(0.1, 0.01, solve)
+    assert [s["value"] for s in res["solves"]] == [0.05, 0.025, 0.0375, 0.03125]
+    assert [s.get("kind") for s in res["solves"]] == ["search", "search", None, None]
+    assert [s["step"] for s in res["solves"]] == [1, 2, 3, 4]
+    assert solve.calls[:2] == [(0.05, None), (0.025, None)]
+    assert solve.calls[2] == (0.0375, 0.025)  # the bisection from the feasible value found
+    assert (res["lo"], res["hi"], res["stopped"]) == (0.025, 0.03125, "tolerance")
+    # infeasible all the way down to the tolerance: the boundary lies in [0, hi]
+    res = search_below(0.1, 0.02, fake(-1.0))
+    assert [s["value"] for s in res["solves"]] == [0.05, 0.025, 0.0125]
+    assert res["lo"] is None and res["hi"] == 0.0125 and res["stopped"] == "tolerance"
+    # an undecided probe stops it
+    res = search_below(0.1, 0.01, fake(0.03, undecided=(0.05,)))
+    assert res["stopped"] == "undecided probe" and res["lo"] is None
+
+
+def test_search_above_the_grid_steps_doubling_then_bisects():
+    from wbto.pipeline.boundary import search_above
+
+    solve = fake(0.52)
+    res = search_above(0.3, 0.1, 0.01, solve)
+    # 0.4, 0.6 (doubled step from 0.4) infeasible, then bisection of [0.4, 0.6]
+    assert [s["value"] for s in res["solves"]][:2] == [0.4, 0.6]
+    assert solve.calls[:2] == [(0.4, 0.3), (0.6, 0.4)]
+    assert res["lo"] <= 0.52 < res["hi"] and res["hi"] - res["lo"] <= 0.01
+    assert res["stopped"] == "tolerance"
+    res = search_above(0.3, 0.1, 0.01, fake(10.0), max_solves=3)
+    assert res["stopped"] == "max_solves" and res["hi"] is None and res["lo"] == 1.0
+
+
+def test_boundary_json_searches_past_the_grid():
+    out = boundary(grid(v0_1="infeasible", v0_2="infeasible"), 0.02, fake(-1.0), META)
+    assert out["case"] == "below_grid" and out["past_grid"] == "below"
+    assert out["largest_feasible"] is None and out["smallest_infeasible"] == 0.0125
+    assert out["interval"] == [0.0, 0.0125] and out["resolved"] is True
+    out = boundary(grid(v0_1="infeasible", v0_2="infeasible"), 0.01, fake(0.07), META)
+    assert out["largest_feasible"] <= 0.07 < out["smallest_infeasible"]
+    assert out["interval_width"] <= 0.01 and out["resolved"]
+    out = boundary(grid(v0_1="feasible", v0_2="feasible"), 0.01, fake(0.25), META)
+    assert out["past_grid"] == "above" and out["resolved"]
+    assert out["largest_feasible"] <= 0.25 < out["smallest_infeasible"]

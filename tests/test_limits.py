@@ -234,6 +234,15 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
     brow, = hard_table.boundary_rows([b])
     assert brow[1] == "vertical, $h = 0.12$ m (bisection)"
     assert brow[5] == "infeasible: smallest violation 0.5 (joint_velocity)"
+    # a search past the grid: its rows say so, the cell names the value found
+    search = dict(b, case="below_grid", bracket_grid={"feasible": None, "infeasible": 0.1},
+                  largest_feasible=0.025, smallest_infeasible=0.03125,
+                  bisection=[dict(b["bisection"][0], value=0.05, kind="search")])
+    assert hard_table.boundary_rows([search])[0][1].endswith("(search past the grid)")
+    assert "searched below the grid's 0.10" in hard_table.largest_cell(None, search)
+    assert hard_table.largest_cell(None, dict(search, largest_feasible=None,
+                                              smallest_infeasible=0.0125)).startswith(
+        "$<$ 0.013 m (infeasible down to")
     for case, cell in (("above_grid", "above the grid"), ("below_grid", "below the grid")):
         c = dict(b, case=case, largest_feasible=0.3 if case == "above_grid" else None,
                  smallest_infeasible=0.01)

@@ -190,3 +190,48 @@ def test_sequence_warm_start_from_one_saved_solution_is_counted_once():
     assert SequenceResult(["a", "b", "c"], parts).max_violation == 3e-7
     assert [s["segment"] for s in joined.warm_start["segments"]] == ["a", "b", "c"]
     assert joined.qp_iterations == 15
+
+
+def _segment(verdict, knots=()):
+    feas = {"verdict": verdict, "evidence": f"its {verdict} evidence"}
+    if verdict == "infeasible":
+        feas["minimum_violation"] = {"max_violation": 0.02, "per_kind": {"touchdown": 0.02},
+                                     "violated_knots": list(knots)}
+    return SimpleNamespace(status="converged" if verdict == "feasible" else verdict,
+                           xs=[np.zeros(2)] * 3, us=[np.zeros(1)] * 2,
+                           K=[np.zeros((1, 2))] * 2, k=[np.zeros(1)] * 2, iterations=1,
+                           cost=1.0, stop=0.0, max_gap=0.0, message="", timings={},
+                           history=[], diagnostics={"verdict": feas}, feasibility=feas)
+
+
+def test_sequence_verdict_rests_on_its_first_segment_or_on_all():
+    """A sequence is feasible when every segment is, infeasible only when its first segment is
+    certified (it starts from the sequence's own state; the certificate's knots counted in the
+    whole plan), undecided when a later segment fails: its start is one plan of the segment
+    before among others."""
+    from wbto.analysis.limits import verdict
+    from wbto.analysis.limits import sequence_verdict
+
+    names = ["jump1", "jump2", "jump3"]
+    ok = sequence_verdict(names, [_segment("feasible").feasibility] * 3, [0, 146, 292])
+    assert ok["verdict"] == "feasible" and "jump3: its feasible evidence" in ok["evidence"]
+    bad = SequenceResult(names, [_segment("infeasible", [74]), _segment("undecided"),
+                                 _segment("feasible")], [0, 146, 292])
+    assert bad.feasibility["verdict"] == "infeasible"
+    assert bad.feasibility["minimum_violation"]["violated_knots"] == [74]
+    assert bad.diagnostics["verdict"]["verdict"] == "infeasible"
+    assert "jump1" in bad.feasibility["evidence"]
+    meta = {"status": bad.status, "feasibility": bad.feasibility,
+            "diagnostics": bad.diagnostics, "max_violation": {"joint_velocity": 0.02}}
+    v = verdict(meta)
+    assert v["verdict"] == "infeasible" and v["smallest_violation"] == 0.02
+    # a JSON with the segments' verdicts only (written before the sequence had its own)
+    old = dict(meta, sequence=[{"name": n} for n in names], diagnostics={},
+               feasibility={n: _segment(v, [74]).feasibility for n, v in
+                            zip(names, ("infeasible", "undecided", "feasible"))})
+    assert verdict(old)["verdict"] == "infeasible" and verdict(old)["violated_knots"] == [74]
+    later = sequence_verdict(names, [_segment(v, [3]).feasibility for v in
+                                     ("feasible", "infeasible", "feasible")], [0, 146, 292])
+    assert later["verdict"] == "undecided" and "conditional" in later["evidence"]
+    assert later["segments"] == {"jump1": "feasible", "jump2": "infeasible",
+                                 "jump3": "feasible"}

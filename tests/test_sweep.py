@@ -137,6 +137,9 @@ def test_each_point_is_its_own_target():
     ({"tolerance": 0.01, "experiments": ["jump_obstacles"]}, "sweep_boundary.experiments[0]",
      ["at least two values"]),
     ({"tol": 0.01}, "sweep_boundary", []),
+    ({"tolerance": 0.01, "tolerances": {"jump_sideways": 0.02}},
+     "sweep_boundary.tolerances.jump_sideways", ["must be one of sweeps"]),
+    ({"tolerance": 0.01, "tolerances": {"jump_forward": 0}}, "sweep_boundary", []),
 ])
 def test_bad_sweep_boundary_is_rejected_with_its_key(tmp_path, boundary, key, words):
     configs = copy_configs(tmp_path)

@@ -24,7 +24,9 @@ rule sweep_boundary:
         solves=directory("data/sweeps/{robot}/{experiment}_boundary"),
     params:
         spec=lambda w: sweep_spec(w.experiment),
-        tolerance=SWEEP_BOUNDARY.get("tolerance", 0.01),  # (m) width of the final interval
+        # (m) width of the final interval: `tolerances` of the experiment, else `tolerance`
+        tolerance=lambda w: (SWEEP_BOUNDARY.get("tolerances") or {}).get(
+            w.experiment, SWEEP_BOUNDARY.get("tolerance", 0.01)),
         max_solves=SWEEP_BOUNDARY.get("max_solves", 10),  # bisection solves at most
         violation_tolerance=1.0e-6,  # within every limit: violation <= this (as the hard table)
         # run times stay out of the boundary JSON (byte-identical rebuilds)

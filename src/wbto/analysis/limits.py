@@ -245,6 +245,48 @@ def within_limits(meta: dict, tolerance: float = TOLERANCE) -> bool:
             and all(k in viol for k in ("joint_position", "joint_velocity")))
 
 
+def sequence_verdict(names, feasibilities, first_knots=None) -> dict:
+    """The verdict of a sequence (``jump_obstacles``, solved segment by segment) from its
+    segments' ``feasibility`` dicts (``verdict``, ``evidence``, ``minimum_violation``; None
+    where a segment has none), with its evidence:
+
+    * ``feasible``: every segment feasible (a plan within every row for each, in order);
+    * ``infeasible``: the **first** segment is certified infeasible. It starts from the
+      sequence's own initial state and its rows (its terminal rest included) are those the
+      sequence puts on its first jump, so no plan of the sequence meets them. The
+      certificate's knots are counted in the whole plan (``first_knots``);
+    * ``undecided`` otherwise, also when a later segment is certified infeasible: it starts
+      from the end of the segment before, one plan of it among others, so that certificate is
+      conditional on it.
+
+    Returns ``{verdict, evidence, segments: {name: verdict}}`` (+ ``minimum_violation`` when
+    infeasible)."""
+    first_knots = list(first_knots) if first_knots is not None else [0] * len(names)
+    feas = [f or {} for f in feasibilities]
+    verdicts = [f.get("verdict", "undecided") for f in feas]
+    out = {"segments": dict(zip(names, verdicts))}
+    if all(v == "feasible" for v in verdicts):
+        out.update(verdict="feasible", evidence="every segment is feasible: " + "; ".join(
+            f"{n}: {f.get('evidence')}" for n, f in zip(names, feas)))
+        return out
+    i = next(j for j, v in enumerate(verdicts) if v != "feasible")
+    mv = feas[i].get("minimum_violation")
+    if i == 0 and verdicts[0] == "infeasible" and mv:
+        out.update(verdict="infeasible", evidence=(
+            f"segment {names[0]}, the first jump from the sequence's initial state with the "
+            f"rows the sequence puts on it (its terminal rest included), is certified "
+            f"infeasible: "
+            f"{feas[0].get('evidence')}"),
+            minimum_violation=dict(mv, violated_knots=sorted(
+                int(k) + int(first_knots[0]) for k in mv.get("violated_knots") or [])))
+        return out
+    cond = (" (conditional on the plan of the segments before it, which fixes its start)"
+            if verdicts[i] == "infeasible" else "")
+    out.update(verdict="undecided", evidence=f"segment {names[i]} is {verdicts[i]}{cond}")
+    return out
+
+
+
 def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
     """The verdict of one constrained solution JSON with its evidence: ``feasible`` (within
     every limit, :func:`within_limits`), ``infeasible`` (the minimum-violation solve's
@@ -261,6 +303,10 @@ def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
     kinds = [k for k in HARD_KINDS if viol.get(k) is not None]
     worst_kind = max(kinds, key=lambda k: viol[k], default=None)
     fz = meta.get("feasibility") or {}
+    if meta.get("sequence") and "verdict" not in fz and fz:
+        # a sequence whose JSON holds its segments' verdicts only: decided from them
+        names = [s["name"] for s in meta["sequence"]]
+        fz = sequence_verdict(names, [fz.get(n) for n in names])
     mv = fz.get("minimum_violation") or {}
     out = {"verdict": "undecided", "status": meta.get("status"),
            "task_achieved": meta.get("task_achieved"), "iterations": meta.get("iterations"),
@@ -281,7 +327,8 @@ def verdict(meta: dict, tolerance: float = TOLERANCE) -> dict:
     # the whole-horizon SQP (wbto.solvers.sqp) states its verdict with its evidence; its
     # `feasible` without a KKT point (a dynamically exact trajectory meeting every row) counts
     # when the data agree: the plan within every limit and every task check met but the status
-    solver_verdict = (meta.get("diagnostics") or {}).get("verdict") or {}
+    solver_verdict = (meta.get("diagnostics") or {}).get("verdict") or (
+        fz if meta.get("sequence") else {})
     out["evidence"] = solver_verdict.get("evidence")
     if within_limits(meta, tolerance):
         out["verdict"] = "feasible"

@@ -873,6 +873,10 @@ def _check_sweeps(project: dict, experiments: dict, cdir: Path, file) -> list:
         if names.count(p["point"]) > 1:
             _fail(file, f"sweeps.{p['experiment']}.values", p["value"],
                   f"two values give the same point name {p['point']}")
+    for name in (project.get("sweep_boundary") or {}).get("tolerances") or {}:
+        if name not in sweeps:
+            _fail(file, f"sweep_boundary.tolerances.{name}", name, "must be one of sweeps: "
+                  + (", ".join(sweeps) or "none"))
     return points
 
 

@@ -19,7 +19,10 @@ it (cases ``bracketed``, ``above_grid``: every decided point feasible, the bound
 the grid; ``below_grid``: none feasible; ``undecided``: no infeasible point above the largest
 feasible one, or no decided point at all). :func:`bisect` halves the bracket until its width is
 at most ``tolerance`` (config.yaml ``sweep_boundary.tolerance``), each midpoint solved by a
-caller-given function from the last feasible plan; an undecided midpoint stops it.
+caller-given function from the last feasible plan; an undecided midpoint stops it. Where the
+grid does not bracket the boundary, :func:`search_below` (``below_grid``: halving the smallest
+infeasible value towards 0) and :func:`search_above` (``above_grid``: steps past the largest
+feasible value, doubling) go past the grid until a bracket exists, then bisect it.
 :func:`boundary` puts it together into the JSON of ``data/sweeps/{robot}/{experiment}_boundary
 .json`` (keys: docs/sweeps.md); it holds no run times (byte-identical rebuilds).
 """
@@ -101,11 +104,86 @@ def bisect(lo: float, hi: float, tolerance: float, solve, max_solves: int = 20) 
     return {"lo": lo, "hi": hi, "width": round(hi - lo, 9), "solves": solves, "stopped": stopped}
 
 
+def _probe(solve, value, warm_from, solves) -> dict:
+    """Solve one point past the grid and record it in ``solves`` (``kind``: search)."""
+    rec = dict(solve(value, warm_from))
+    solves.append({"step": len(solves) + 1, "value": value, "warm_from": warm_from,
+                   "kind": "search", **rec})
+    return rec
+
+
+def _then_bisect(lo, hi, tolerance, solve, max_solves, solves, stopped) -> dict:
+    """Bisect ``[lo, hi]`` after the search ``solves`` (numbered on) when it found a bracket."""
+    if lo is None or hi is None or stopped != "bracketed":
+        width = None if hi is None else round(hi - (lo or 0.0), 9)
+        return {"lo": lo, "hi": hi, "width": width, "solves": solves, "stopped": stopped}
+    res = bisect(lo, hi, tolerance, solve, max_solves - len(solves))
+    for s in res["solves"]:
+        s["step"] += len(solves)
+    res["solves"] = solves + res["solves"]
+    return res
+
+
+def search_below(hi: float, tolerance: float, solve, max_solves: int = 20) -> dict:
+    """No grid value is feasible, the smallest infeasible one is ``hi``: halve it towards 0
+    until a value is feasible (then bisect between it and the infeasible value above it) or
+    the infeasible value is at most ``tolerance`` (the boundary then lies in ``[0, hi]``:
+    ``lo`` None, ``stopped`` = ``tolerance``). Each value is solved with ``solve(value,
+    None)`` (no feasible plan to start from). ``stopped``: as :func:`bisect`, or ``undecided
+    probe``. Returns the dict of :func:`bisect`, the search solves first (``kind`` search)."""
+    if not tolerance > 0:
+        raise ValueError(f"sweep_boundary.tolerance: {tolerance!r} must be > 0")
+    solves, lo, stopped = [], None, "tolerance"
+    while hi > tolerance * (1 + 1e-9):
+        if len(solves) >= max_solves:
+            stopped = "max_solves"
+            break
+        value = round(0.5 * hi, 6)
+        rec = _probe(solve, value, None, solves)
+        if rec["verdict"] == "feasible":
+            lo, stopped = value, "bracketed"
+            break
+        if rec["verdict"] != "infeasible":
+            stopped = "undecided probe"
+            break
+        hi = value
+    if lo is None and stopped == "tolerance":
+        return {"lo": None, "hi": hi, "width": round(hi, 9), "solves": solves,
+                "stopped": stopped}
+    return _then_bisect(lo, hi, tolerance, solve, max_solves, solves, stopped)
+
+
+def search_above(lo: float, step: float, tolerance: float, solve, max_solves: int = 20) -> dict:
+    """Every decided grid value is feasible, the largest is ``lo``: try ``lo + step``, then
+    steps doubling (``lo + 2 step``, ``lo + 4 step``, ... from the last feasible value), each
+    from the last feasible plan (``solve(value, warm_from)``), until one is infeasible; then
+    bisect. ``step``: the grid's last spacing. Returns the dict of :func:`bisect`, the search
+    solves first (``kind`` search); ``stopped`` also ``undecided probe``."""
+    if not step > 0:
+        raise ValueError(f"the search step above the grid must be > 0, got {step!r}")
+    solves, hi, stopped = [], None, "max_solves"
+    while len(solves) < max_solves:
+        value = round(lo + step, 6)
+        rec = _probe(solve, value, lo, solves)
+        if rec["verdict"] == "infeasible":
+            hi, stopped = value, "bracketed"
+            break
+        if rec["verdict"] != "feasible":
+            stopped = "undecided probe"
+            break
+        lo, step = value, 2.0 * step
+    return _then_bisect(lo, hi, tolerance, solve, max_solves, solves, stopped)
+
+
 def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 20) -> dict:
     """The boundary JSON of one robot and swept experiment. ``grid``: ``[{value, point,
-    **verdict}]`` of the grid points; ``solve``: as in :func:`bisect` (run only when the grid
-    brackets the boundary); ``meta``: ``{robot, experiment, key}`` and anything else to keep
-    (e.g. the violation tolerance). Keys: docs/sweeps.md, "The boundary JSON"."""
+    **verdict}]`` of the grid points; ``solve``: as in :func:`bisect`, with ``warm_from`` None
+    for a value below every feasible one (no plan to start from); ``meta``: ``{robot,
+    experiment, key}`` and anything else to keep (e.g. the violation tolerance). ``case`` is the
+    grid's (:func:`grid_bracket`); ``bracketed`` is bisected, ``below_grid`` and
+    ``above_grid`` are searched past the grid first (``past_grid``: below | above, the search
+    solves first in ``bisection`` with ``kind`` search). Keys: docs/sweeps.md, "The boundary
+    JSON"."""
     br = grid_bracket(grid)
     out = dict(meta)
     out.update({"tolerance": float(tolerance), "case": br["case"], "case_text": br["text"],
@@ -113,23 +191,31 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
                 "bracket_grid": {"feasible": br["largest_feasible_grid"],
                                  "infeasible": br["smallest_infeasible_grid"]},
                 "undecided_in_bracket": br["undecided_in_bracket"],
-                "infeasible_below_feasible": br["infeasible_below_feasible"]})
+                "infeasible_below_feasible": br["infeasible_below_feasible"],
+                "past_grid": None})
+    lo, hi = br["largest_feasible_grid"], br["smallest_infeasible_grid"]
     if br["case"] == "bracketed":
-        res = bisect(br["largest_feasible_grid"], br["smallest_infeasible_grid"], tolerance,
-                     solve, max_solves)
-        out.update(bisection=res["solves"], bisection_stopped=res["stopped"],
-                   largest_feasible=res["lo"], smallest_infeasible=res["hi"],
-                   interval=[res["lo"], res["hi"]], interval_width=res["width"],
-                   resolved=res["stopped"] == "tolerance")
+        res = bisect(lo, hi, tolerance, solve, max_solves)
+    elif br["case"] == "below_grid":
+        out["past_grid"] = "below"
+        res = search_below(hi, tolerance, solve, max_solves)
+    elif br["case"] == "above_grid":
+        values = [float(p["value"]) for p in out["grid"]]
+        step = values[-1] - values[-2] if len(values) > 1 else values[-1]
+        out["past_grid"] = "above"
+        res = search_above(lo, step, tolerance, solve, max_solves)
     else:
-        lo = br["largest_feasible_grid"]
-        hi = br["smallest_infeasible_grid"]
-        out.update(bisection=[], bisection_stopped=f"not run ({br['case']})",
-                   largest_feasible=lo, smallest_infeasible=hi,
-                   interval=[lo, hi] if lo is not None and hi is not None else None,
-                   interval_width=round(hi - lo, 9) if lo is not None and hi is not None
-                   else None,
-                   resolved=False)
+        res = {"lo": lo, "hi": hi, "solves": [], "stopped": f"not run ({br['case']})",
+               "width": round(hi - lo, 9) if lo is not None and hi is not None else None}
+    lo, hi = res["lo"], res["hi"]
+    if hi is not None and lo is None and res["stopped"] == "tolerance":
+        interval = [0.0, hi]  # infeasible down to hi <= tolerance: the boundary is below it
+    else:
+        interval = [lo, hi] if lo is not None and hi is not None else None
+    out.update(bisection=res["solves"], bisection_stopped=res["stopped"],
+               largest_feasible=lo, smallest_infeasible=hi, interval=interval,
+               interval_width=res["width"] if interval is not None else None,
+               resolved=res["stopped"] == "tolerance")
     return out
 
 
@@ -206,14 +292,16 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
         folder = solves_dir / point
         folder.mkdir(parents=True, exist_ok=True)
         write_json(folder / "problem.json", desc)
-        print(f"[boundary] {name}/{point}: solving (warm start: the plan at {warm_from:g})",
+        print(f"[boundary] {name}/{point}: solving (warm start: "
+              + (f"the plan at {warm_from:g})" if warm_from is not None else
+                 "its own penalty plan: no feasible value below it)"),
               file=sys.stderr, flush=True)
         start = time.perf_counter()
         meta = solve_stage.run(
             folder / "problem.json", solver_cfg_path, folder / "constrained.npz",
             folder / "constrained.json", warm_start_cfg_path=penalty_cfg_path,
             timing_json=(Path(timing_dir) / f"{point}.json") if timing_dir else None,
-            warm_start_neighbours=[plans[warm_from]])
+            warm_start_neighbours=[plans[warm_from]] if warm_from is not None else None)
         rec = {"point": point, **verdict(meta, violation_tolerance)}
         timings.append({"point": point, "value": float(value),
                         "wall_s": time.perf_counter() - start,

@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 
+from ..analysis.limits import sequence_verdict
 from ..problems import build_problem
 
 
@@ -54,7 +55,7 @@ class SequenceResult:
     first segment that did not; ``cost`` the sum, ``stop`` / ``max_gap`` the largest, timings
     and iterations summed; ``segments`` one summary per segment."""
 
-    def __init__(self, names, results):
+    def __init__(self, names, results, first_knots=None):
         self.segments = [{"name": name, "status": r.status, "iterations": r.iterations,
                           "cost": r.cost, "stop": r.stop, "max_gap": r.max_gap,
                           "message": r.message} for name, r in zip(names, results)]
@@ -91,7 +92,12 @@ class SequenceResult:
             self.warm_start = self._warm_starts(names, results)
         feas = {name: r.feasibility for name, r in zip(names, results)
                 if getattr(r, "feasibility", None)}
-        self.feasibility = feas or None
+        self.feasibility = sequence_verdict(
+            names, [getattr(r, "feasibility", None) for r in results], first_knots) \
+            if feas else None
+        if self.feasibility is not None:
+            self.diagnostics["verdict"] = {k: self.feasibility[k] for k in ("verdict",
+                                                                            "evidence")}
 
     @staticmethod
     def _warm_starts(names, results) -> dict:
@@ -141,4 +147,5 @@ def solve_sequence(desc: dict, solve_one, solver_cfg: dict, penalty_cfg: dict | 
     roles = ({} if solver_cfg["name"] == "penalty" else
              {"roles": ("cost",), "constraint_roles": ("penalty",)})
     problem = build_problem(desc, robot, **roles)
-    return robot, problem, SequenceResult(names, results)
+    return robot, problem, SequenceResult(names, results,
+                                          [s["first_knot"] for s in desc["segments"]])

@@ -104,6 +104,11 @@ class SQPSettings:
     # a start with gaps: take the QP's full step first (a velocity-limited jump at 0.8 of
     # the limits, docs/solver.md: feasible after 8 iterations instead of none in 150)
     close_gaps_first: bool = True
+    # ... unless the full step's rollout diverges: the gap-closing step is then the largest of
+    # 1, 1/2, 1/4, ... whose l1 violation (rows and gaps) stays below gap_close_growth x the
+    # start's (a cold forward jump's full step reached 1e29-1e31: docs/solver.md); none down to
+    # min_step: the merit line search
+    gap_close_growth: float = 1e3
     qp: IPSettings = field(default_factory=IPSettings)
     verbose: bool = False
     # the whole-horizon QP: native (src/native/ipqp.cpp) or python (wbto.solvers.ipqp)
@@ -555,8 +560,20 @@ class WholeHorizonSQP:
             noise = 10.0 * np.finfo(float).eps * max(1.0, abs(m0)) * (N + 1)
             if pt.max_gap > s.violation_tolerance and (restoration or s.close_gaps_first):
                 # first close the gaps: the full step of the QP (as FDDP's first full step),
-                # whatever it does to the merit
-                accepted = self._trial(pt, qp, 1.0)
+                # whatever it does to the merit, as long as its rollout does not diverge
+                bound = s.gap_close_growth * max(1.0, v0)
+                while accepted is None and alpha >= s.min_step:
+                    trial = self._trial(pt, qp, alpha)
+                    v1 = trial.violation_l1 + trial.gap_l1
+                    if np.isfinite(v1) and np.isfinite(trial.cost) and v1 <= bound:
+                        accepted = trial
+                        break
+                    alpha *= 0.5
+                if accepted is None:
+                    alpha = 1.0  # every gap-closing step diverged: the merit decides
+                elif alpha < 1.0:
+                    self._log(f"     gap-closing step cut to {alpha:.3g}: the full step's "
+                              "rollout diverged")
             while accepted is None and alpha >= s.min_step:
                 trial = self._trial(pt, qp, alpha)
                 m1 = self._merit(trial, price, restoration)

@@ -63,7 +63,7 @@ def boundary_marks(boundaries: list) -> dict:
         lo, case = b.get("largest_feasible"), b.get("case")
         if lo is None:
             continue
-        if case == "bracketed":
+        if b.get("smallest_infeasible") is not None:
             label = (f"largest feasible {lo:.3f} m (bisected, infeasible "
                      f"{b['smallest_infeasible']:.3f})")
             style = "-"

@@ -86,7 +86,8 @@ def boundary_rows(boundaries: list) -> list:
                  "mv_verdict": s.get("minimum_violation_verdict"),
                  "plan_within_limits": s.get("plan_within_limits")}
             worst = s.get("largest_violation")
-            rows.append([b["robot"], point_label(sweep) + " (bisection)", str(s["status"]),
+            kind = "search past the grid" if s.get("kind") == "search" else "bisection"
+            rows.append([b["robot"], point_label(sweep) + f" ({kind})", str(s["status"]),
                          worst, None if worst is None else s["worst_kind"], verdict_cell(r)])
         log.info("%s %s boundary (%s): %s", b["robot"], b["experiment"], leaf, b["case_text"])
     return rows
@@ -99,14 +100,19 @@ def largest_cell(value, b: dict | None) -> str:
         return "--" if value is None else f"{value:.2f} m (grid)"
     lo, hi = b.get("largest_feasible"), b.get("smallest_infeasible")
     case = b["case"]
-    if case == "bracketed":
-        g = b["bracket_grid"]
+    g = b["bracket_grid"]
+    grid = {"bracketed": lambda: f"grid {g['feasible']:.2f}--{g['infeasible']:.2f}",
+            "below_grid": lambda: f"searched below the grid's {g['infeasible']:.2f}",
+            "above_grid": lambda: f"searched above the grid's {g['feasible']:.2f}"}
+    if lo is not None and hi is not None and case in grid:
         text = (f"{lo:.3f} m (bisected to {latex.num(b['interval_width'])} m: "
-                f"feasible {lo:.3f}, infeasible {hi:.3f}; grid {g['feasible']:.2f}--"
-                f"{g['infeasible']:.2f})")
+                f"feasible {lo:.3f}, infeasible {hi:.3f}; {grid[case]()})")
         if not b.get("resolved"):
             text += f", stopped: {b['bisection_stopped']}"
         return text
+    if case == "below_grid" and hi is not None and b.get("resolved"):
+        return (f"$<$ {hi:.3f} m (infeasible down to {hi:.3f} m, "
+                f"{grid[case]()}: no feasible value)")
     if case == "above_grid":
         return f"$\\ge$ {lo:.2f} m (every grid point feasible: above the grid)"
     if case == "below_grid":
