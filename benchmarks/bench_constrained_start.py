@@ -10,7 +10,7 @@ Starts: ``penalty`` = the workflow's warm start (Box-FDDP with ``configs/solvers
 from its initial guess, then the constrained solve from that solution; the penalty time is
 reported separately); ``nominal`` / ``rollout`` = cold start (``warm_start: none``) from
 ``initial_guess(desc, penalised, start)``. Each run is the workflow's own
-``wbto.pipeline.solve.solve_description`` (AL start values, the retry of ``solve_constrained``).
+``wbto.pipeline.solve.solve_description`` (AL start values, the restart of ``wbto.solvers.restart.solve_with_restart``).
 Each run is a fresh Python process with one BLAS thread. ``iterations`` counts the stagewise-QP
 iterations; a cold start adds the AL phase (``al_outer`` outer iterations, ``al_inner_iterations``
 Box-FDDP iterations, ``al_time_s``, included in ``solve_time_s``). A sequence (``jump_obstacles``)
@@ -59,7 +59,7 @@ def one_run(robot: str, experiment: str, start: str, solver_cfg_path: str | None
     row = {"robot": robot, "experiment": experiment, "start": start}
     t0 = time.perf_counter()
     # the workflow's own path (wbto.pipeline.solve): the penalty solve for the warm start, the
-    # AL start values, the retry with the AL phase of solve_constrained
+    # AL start values, the restart with the AL phase (wbto.solvers.restart)
     if desc.get("segments"):  # jump_obstacles: its jumps in order, as the workflow solves them
         _, _, res = solve_sequence(desc, solve_description, cfg, pen_cfg)
     else:

@@ -1,5 +1,5 @@
 """The first subproblem of the augmented-Lagrangian phase (``lambda = 0``, ``rho`` = the penalty
-weights, ``wbto.pipeline.solve.al_penalty_rows``) is the penalty problem: equal stage costs and
+weights, ``wbto.problems.penalty_rows.al_penalty_rows``) is the penalty problem: equal stage costs and
 Gauss-Newton derivatives (docs/solver.md, "Cold start"). On the nominal guess of the vertical
 jump the touchdown placement rows (equality rows) are met exactly (the robot lands where it
 stands); their curvature ``rho G'G`` must be kept there, as the penalty's weighted quadratic
@@ -8,7 +8,7 @@ penalty solve and stalled (docs/solver.md, "Measured: cold vs warm start")."""
 import numpy as np
 
 from test_constrained_cold import short_jump_description
-from wbto.pipeline.solve import al_penalty_rows
+from wbto.problems.penalty_rows import al_penalty_rows
 from wbto.problems import build_problem, initial_guess
 from wbto.robots import load_robot
 from wbto.solvers.augmented import ALStage, ALTerminal, Multipliers

@@ -75,7 +75,10 @@ def test_settings_from_config():
         SQPSettings.from_config({"sqp": {"nu_start": 1.0}})
 
 
-@pytest.mark.parametrize("scale,expected", [(1.0, "feasible"), (0.1, "infeasible")])
+# 0.5: feasible (88 s, a plan within every row; measured 2026-12-24, docs/solver.md), too long
+# for the suite
+@pytest.mark.parametrize("scale,expected", [(1.0, "feasible"), (0.3, "infeasible"),
+                                            (0.1, "infeasible")])
 def test_pipeline_algorithm_sqp(tmp_path, scale, expected):
     """`algorithm: sqp` through the pipeline stage solve.run (compiled knots and QP): the
     velocity-limited short Talos jump (joint position limits too, as the sweeps apply them) keeps

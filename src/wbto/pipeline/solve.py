@@ -5,7 +5,6 @@ import json
 import math
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ from ..analysis.solution import (final_state_report, jump_report, kinematics, li
                                  touchdown_report)
 from ..config import load_config
 from ..problems import build_problem, initial_guess
+from ..problems.penalty_rows import al_penalty_rows
 from ..provenance import provenance
 from ..robots import load_robot
 from ..native import BACKENDS, native_isa
@@ -25,7 +25,8 @@ from ..solvers import BoxFDDP, SolverSettings
 from ..solvers.native_fddp import NativeBoxFDDP
 from ..simulation.clearance import obstacle_clearance
 from ..simulation.physics_check import newton_euler_residual
-from ..solvers.constrained import ConstrainedFDDP, ConstrainedSettings
+from ..solvers.constrained import ConstrainedSettings
+from ..solvers.restart import solve_with_restart
 from ..solvers.qp_backend import BUILD as QP_BUILD
 from ..solvers.sqp import SQPSettings, WholeHorizonSQP
 from .io import atomic_write, portable_path, write_json, write_npz, write_timing
@@ -61,34 +62,6 @@ def load_warm_start(npz_path, json_path, desc: dict) -> dict:
     return {"xs": arrays["xs"], "us": arrays["us"], "meta": meta}
 
 
-def al_penalty_rows(desc: dict, problem, floor: float = 1e-12) -> list | None:
-    """Start values of the AL penalty parameters per constraint row (docs/solver.md, "Cold
-    start"): the weights that the penalty formulation gives the same rows, ``weight * dt *
-    activation weight`` on running knots, ``weight * activation weight`` on the impulse and
-    terminal knots (``floor`` where that weight is smaller, 1e-12 by default), so that the first
-    AL subproblem is the penalty problem up to those rows. ``None`` when the rows do not match
-    the problem's."""
-    def rows(terms, scale):
-        out = []
-        for t in terms:
-            if t["role"] != "penalty":
-                continue
-            act = t["activation"]
-            n = len(act.get("weights") or act.get("lower") or [])
-            w = act.get("weights") or [1.0] * n
-            # rows without weight (e.g. the touchdown orientation): a small start value
-            out += [max(float(t["weight"]) * scale * float(v), floor) for v in w]
-        return np.array(out, float)
-
-    out = [rows(k["terms"], 1.0 if k["kind"] == "impulse" else float(k["dt"]))
-           for k in desc["knots"]]
-    out.append(rows(desc["terminal"]["terms"], 1.0))
-    models = list(problem.stages) + [problem.terminal]
-    if len(out) != len(models) or any(r.shape[0] != m.nc for r, m in zip(out, models)):
-        return None
-    return out
-
-
 def solve_sqp(problem, solver_cfg: dict, xs0, us0):
     """:class:`WholeHorizonSQP` of ``problem`` from (xs0, us0), one solve that owns its
     globalisation (merit line search, restoration) and its verdict. The knots and the QP are
@@ -102,61 +75,6 @@ def solve_sqp(problem, solver_cfg: dict, xs0, us0):
     result = WholeHorizonSQP(solved, settings).solve(xs0, us0)
     result.attempts, result.al_phase = [], None
     return result
-
-
-def solve_constrained(problem, settings, al_rows, xs0, us0):
-    """:class:`ConstrainedFDDP` from (xs0, us0), with the retry of ``globalisation: auto``.
-
-    ``auto`` skips the augmented-Lagrangian (AL) phase when the start is nearly feasible (a
-    penalty warm start). When the stagewise iterations then fail (not converged), the solve is
-    repeated from the same start with the AL phase (``augmented_lagrangian``): measured on the
-    walks, where the touchdown rows of an impulse knot (its placement equality and the
-    friction / CoP of its impulses: pure state rows, reachable only through the control of the
-    knot before) make the stage QP there infeasible from the penalty solution, while the AL
-    phase followed by the stagewise iterations converges (docs/solver.md, "Walks"). The first
-    attempt skips the infeasibility certificate (the retry runs it when it fails too). The result
-    reports both attempts (``result.attempts``): status, iterations, time; its
-    ``timings``, ``iterations`` and ``history`` add up both."""
-    if settings.globalisation != "auto":
-        result = ConstrainedFDDP(problem, settings, al_rows).solve(xs0, us0)
-        result.attempts = []
-        return result
-    solver = ConstrainedFDDP(problem, replace(settings, certify_infeasibility=False), al_rows)
-    first = solver.solve(xs0, us0)
-    first.attempts = []
-    if first.status == "converged":
-        return first
-    if first.al_phase is not None:
-        # the start ran the AL phase already (a resampled continuation start has gaps, a
-        # penalty plan beyond the joint limits a violation above trigger_violation): no retry,
-        # but the verdict of the minimum-violation solve from its end point, as a solve with
-        # certify_infeasibility does (measured: without it such a point ended `diverged`
-        # without evidence)
-        if settings.certify_infeasibility:
-            solver.settings = settings
-            t0, before = time.perf_counter(), first.timings.get("total", 0.0)
-            first = solver._certify(first, t0, None)
-            first.timings = dict(solver.timings, total=before + time.perf_counter() - t0)
-            if first.status == "stalled":
-                first.status = "diverged"
-            first.attempts = []
-        return first
-    print(f"[constrained] stagewise iterations from the start ended {first.status}: "
-          "retrying with the augmented-Lagrangian phase", file=sys.stderr, flush=True)
-    second = ConstrainedFDDP(problem, replace(settings, globalisation="augmented_lagrangian"),
-                             al_rows).solve(xs0, us0)
-    second.attempts = [
-        {"globalisation": "auto (AL phase skipped)", "status": first.status,
-         "iterations": first.iterations, "message": first.message,
-         "time_s": first.timings.get("total", 0.0)},
-        {"globalisation": "augmented_lagrangian", "status": second.status,
-         "iterations": second.iterations, "message": second.message,
-         "time_s": second.timings.get("total", 0.0)}]
-    for key, value in first.timings.items():
-        second.timings[key] = second.timings.get(key, 0.0) + value
-    second.iterations += first.iterations
-    second.history = list(first.history) + list(second.history)
-    return second
 
 
 def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = None,
@@ -231,7 +149,8 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
     # that their penalty can grow within the AL phase's outer iterations (the touchdown
     # orientation of the walks: measured, docs/walks.md)
     floor = 1e-12 if info["solver"] == "none" else settings.al_penalty_initial
-    result = solve_constrained(problem, settings, al_penalty_rows(desc, problem, floor), xs0, us0)
+    result = solve_with_restart(problem, settings, al_penalty_rows(desc, problem, floor), xs0,
+                                us0)
     if result.al_phase is not None:  # the AL phase's summary (its time is in solve_time_s)
         info["al_phase"] = {k: result.al_phase[k] for k in ("status", "outer",
                                                            "inner_iterations", "max_violation")}
