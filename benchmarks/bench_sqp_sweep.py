@@ -21,6 +21,7 @@ import argparse
 import csv
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +45,32 @@ def revision() -> str:
                   else "")
 
 
+def generate_point(robot_name: str, point: str) -> dict:
+    """The problem description of a sweep point not built by the workflow (e.g. RH5 h = 0.03
+    m), generated as the boundary rule generates its midpoints: the experiment config of
+    configs/ with the sweep's key set to the value and its limits applied."""
+    from wbto.config import check, load_config
+    from wbto.pipeline.generate import describe
+    from wbto.pipeline.sweep import parse_point, point_config
+    from wbto.provenance import provenance
+    parsed = parse_point(point)
+    if parsed is None:
+        raise SystemExit(f"{point}: not a sweep point name (experiment@leaf=value)")
+    cfgs = ROOT / "configs"
+    spec = load_config(cfgs / "config.yaml", "project")["sweeps"][parsed["experiment"]]
+    robot_cfg = load_config(cfgs / "robots" / f"{robot_name}.yaml", "robot")
+    exp = load_config(cfgs / "experiments" / f"{parsed['experiment']}.yaml", "experiment")
+    cfg = check(point_config(exp, spec["key"], parsed["value"], spec.get("limits", [])),
+                "experiment", f"{point}")
+    desc = describe(robot_cfg, cfg)
+    desc["sweep"] = {"point": point, "experiment": parsed["experiment"], "key": spec["key"],
+                     "value": parsed["value"], "limits": list(spec.get("limits", []))}
+    desc["provenance"] = provenance(robot_cfg, cfg)
+    print(f"{robot_name} {point}: problem generated from configs/ (not built by the workflow)",
+          flush=True)
+    return desc
+
+
 def load_point(robot_name: str, point: str, start: str = "penalty"):
     """(native problem, xs, us) of a sweep point from its problem JSON and, with ``start``
     ``penalty``, its penalty plan; else the initial guess ``start`` (ballistic | nominal |
@@ -52,12 +79,31 @@ def load_point(robot_name: str, point: str, start: str = "penalty"):
     from wbto.problems import build_problem, initial_guess
     from wbto.problems.native import native_shooting_problem
     from wbto.robots import load_robot
-    desc = load_json(ROOT / "data" / "problems" / robot_name / f"{point}.json")
+    path = ROOT / "data" / "problems" / robot_name / f"{point}.json"
+    if not path.is_file():  # a bisection or search point of the boundary rule
+        found = sorted((ROOT / "data" / "sweeps" / robot_name).glob(f"*_boundary/{point}/"
+                                                                   "problem.json"))
+        desc = load_json(found[0]) if found else generate_point(robot_name, point)
+    else:
+        desc = load_json(path)
     robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
     prob = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
-    if start == "penalty":
-        plan = load_npz(ROOT / "data" / "solutions" / robot_name / point / "penalty.npz")
+    saved = ROOT / "data" / "solutions" / robot_name / point / "penalty.npz"
+    if start == "penalty" and saved.is_file():
+        plan = load_npz(saved)
         xs, us = list(plan["xs"]), list(plan["us"])
+    elif start == "penalty":  # not built: solved here as the pipeline would
+        from wbto.config import load_config
+        from wbto.pipeline.solve import box_fddp
+        from wbto.solvers import SolverSettings
+        cfg = dict(load_config(ROOT / "configs" / "solvers" / "penalty.yaml", "solver"),
+                   verbose=False)
+        penalised = build_problem(desc, robot, roles=("cost", "penalty"))
+        guess = initial_guess(desc, penalised, cfg.get("initial_guess", "rollout"))
+        plan = box_fddp(penalised, SolverSettings.from_config(cfg)).solve(*guess)
+        print(f"{robot_name} {point}: penalty plan solved here ({plan.status}, "
+              f"{plan.iterations} it.)", flush=True)
+        xs, us = list(plan.xs), list(plan.us)
     else:
         xs, us = initial_guess(desc, build_problem(desc, robot, roles=("cost", "penalty")),
                                start)
@@ -76,7 +122,12 @@ def main() -> None:
                     help="the point's penalty plan (default) or a cold start from that guess")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "sqp_sweep.csv")
     args = ap.parse_args()
+    from wbto.config import load_config
     from wbto.solvers.sqp import SQPSettings, WholeHorizonSQP
+    # the settings of configs/solvers/constrained.yaml (as the pipeline's sweep points), with
+    # this run's iteration budget and restoration (before 2026-12-24 evening: the defaults of
+    # SQPSettings, which had the same values)
+    solver_cfg = load_config(ROOT / "configs" / "solvers" / "constrained.yaml", "solver")
     rev = revision()
     with open(args.out, "w", newline="") as fh:
         writer = csv.DictWriter(fh, FIELDS)
@@ -85,8 +136,9 @@ def main() -> None:
             for point in args.points:
                 prob, xs, us = load_point(robot, point, args.start)
                 for restoration in args.restoration:
-                    settings = SQPSettings(max_iterations=args.max_iterations,
-                                           restoration=restoration)
+                    settings = replace(SQPSettings.from_config(solver_cfg),
+                                       max_iterations=args.max_iterations,
+                                       restoration=restoration, verbose=False)
                     t0 = time.perf_counter()
                     res = WholeHorizonSQP(prob, settings).solve(xs, us)
                     elapsed = time.perf_counter() - t0
