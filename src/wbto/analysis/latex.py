@@ -107,7 +107,8 @@ def iterations(meta):
 
 
 STATUS = {"converged": "converged", "max_iterations": "max. iter.", "diverged": "diverged",
-          "infeasible": "infeasible", "numerical_failure": "num. failure"}
+          "infeasible": "infeasible", "numerical_failure": "num. failure",
+          "cost_stalled": "cost stalled"}
 
 
 def status(meta: dict) -> str:

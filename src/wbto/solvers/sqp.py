@@ -109,6 +109,16 @@ class SQPSettings:
     # start's (a cold forward jump's full step reached 1e29-1e31: docs/solver.md); none down to
     # min_step: the merit line search
     gap_close_growth: float = 1e3
+    # stop (status cost_stalled, verdict feasible by the trajectory, not a KKT point) when the
+    # iterates have met every row without gaps for cost_stall_iterations iterations in a row
+    # and their cost moved by at most cost_stall_tolerance x max(1, |cost|): RH5 h = 0.01 m
+    # held its cost to 10 digits from iteration 5 while its dual residual oscillated at
+    # 1e-2..1e-1 up to the 100-iteration budget (357 s; docs/solver.md). 0: never
+    # ... and while the dual residual has not fallen below cost_stall_dual_ratio of its value
+    # at the window's start (a velocity-limited jump converging linearly holds its cost too)
+    cost_stall_iterations: int = 10
+    cost_stall_tolerance: float = 1e-9
+    cost_stall_dual_ratio: float = 0.1
     qp: IPSettings = field(default_factory=IPSettings)
     verbose: bool = False
     # the whole-horizon QP: native (src/native/ipqp.cpp) or python (wbto.solvers.ipqp)
@@ -451,10 +461,25 @@ class WholeHorizonSQP:
         kkt = {}
         it = 0
         qp_iterations = 0
+        stall = []  # the costs of the last iterates in a row that met every row
         for it in range(s.max_iterations + 1):
             pt.diff()
             t0 = time.perf_counter()
             v0 = pt.violation_l1 + pt.gap_l1
+            if s.cost_stall_iterations and not restoration and self._meets_rows(pt):
+                # (cost, the dual residual of the iteration before)
+                stall = (stall + [(pt.cost, kkt.get("dual", np.inf))])[
+                    -(s.cost_stall_iterations + 1):]
+                costs = [c for c, _ in stall]
+                if len(stall) > s.cost_stall_iterations and max(costs) - min(costs) <= \
+                        s.cost_stall_tolerance * max(1.0, abs(pt.cost)) and \
+                        stall[-1][1] > s.cost_stall_dual_ratio * stall[1][1]:
+                    status = "cost_stalled"
+                    kkt = dict(kkt, primal=max(pt.max_gap, pt.max_violation),
+                               cost_change=float(max(costs) - min(costs)))
+                    break
+            else:
+                stall = []
             feas = None
             if restoration and self._meets_rows(pt):
                 restoration, entry = False, None
@@ -719,6 +744,9 @@ class WholeHorizonSQP:
             where = "" if returned is None else (
                 f" (the lowest-cost such point, of iteration {returned}; the dual residual is "
                 "the last iterate's)")
+            if status == "cost_stalled":
+                where += (f"; its cost changed by {kkt['cost_change']:.1e} over the last "
+                          f"{s.cost_stall_iterations} iterations within every row")
             return dict(verdict="feasible", evidence=(
                 f"status {status}: a trajectory with every gap and row violation below "
                 f"{s.violation_tolerance:.0e} (primal {kkt['primal']:.1e}){where}, not a KKT "
