@@ -76,3 +76,15 @@ def test_boundary_values(macros):
         "3", "1", "3", "yes")
     v = macros.boundary_values({"case": "below_grid", "largest_feasible": None, "grid": []})
     assert v["largestcm"] == "--" and v["case"] == "below grid" and v["resolved"] == "no"
+
+
+def test_boundary_result_in_words(macros):
+    assert macros.boundary_result({"largest_feasible": 0.0625, "smallest_infeasible": 0.07}) \
+        == "6.2\\,cm (infeasible from 7.0\\,cm)"
+    below = {"largest_feasible": None, "smallest_infeasible": 0.0125, "resolved": True,
+             "bisection": [{"kind": "search"}, {"kind": "search"}, {}]}
+    assert macros.boundary_result(below) == "none (infeasible down to 1.2\\,cm)"
+    assert macros.boundary_values(dict(below, grid=[]))["searches"] == "2"
+    assert macros.boundary_result({"largest_feasible": 0.3, "smallest_infeasible": None}) \
+        == "at least 30.0\\,cm (undecided above)"
+    assert macros.boundary_result({}) == "undecided"

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from wbto.analysis import latex, sidecar
 from wbto.analysis.io import load_json, log_of, logged
+from wbto.analysis.limits import verdict
 from wbto.analysis.solution import AT_TORQUE_LIMIT
 
 
@@ -155,7 +156,25 @@ def boundary_values(boundary: dict) -> dict:
             "resolved": "yes" if boundary.get("resolved") else "no",
             "gridpoints": str(len(grid)),
             "gridfeasible": str(sum(p.get("verdict") == "feasible" for p in grid)),
-            "bisections": str(len(boundary.get("bisection") or []))}
+            "bisections": str(len(boundary.get("bisection") or [])),
+            "searches": str(sum(s.get("kind") == "search"
+                                for s in boundary.get("bisection") or [])),
+            "result": boundary_result(boundary)}
+
+
+def boundary_result(boundary: dict) -> str:
+    """The boundary in words (cm): the largest feasible value and the smallest infeasible one
+    above it, or that no value is feasible down to the smallest infeasible one, or a lower
+    bound, or undecided."""
+    cm = lambda v: f"{100 * float(v):.1f}\,cm"
+    lo, hi = boundary.get("largest_feasible"), boundary.get("smallest_infeasible")
+    if lo is not None and hi is not None:
+        return f"{cm(lo)} (infeasible from {cm(hi)})"
+    if hi is not None and boundary.get("resolved"):
+        return f"none (infeasible down to {cm(hi)})"
+    if lo is not None:
+        return f"at least {cm(lo)} (undecided above)"
+    return "undecided"
 
 
 def rule_values(params) -> dict:
@@ -176,8 +195,9 @@ def main(smk) -> None:
         meta = load_json(p)
         plans.append((robot, solver, meta))
         check = checks.get((robot, experiment, f"{solver}.json"), {})
+        extra = {"verdict": verdict(meta)["verdict"]} if solver == "constrained" else {}
         latex.define(lines, cells, robot, experiment, solver,
-               {**values(meta, check), **sequence_values(meta, check)})
+               {**values(meta, check), **sequence_values(meta, check), **extra})
     for (robot, experiment, solver), table in sorted(sweep_summaries(plans).items()):
         latex.define(lines, cells, robot, experiment, solver, table)
     for path in smk.input.problems:
