@@ -144,6 +144,14 @@ def test_nearest_within_limits_is_chosen(descs):
     assert [s["status"] for s in skipped] == ["max_iterations", "infeasible"]
     chosen, skipped = select_warm_start(cands[:2], d)
     assert chosen is None and len(skipped) == 2
+    # the SQP's feasible plan without a KKT point (status cost_stalled, its data within every
+    # limit, every task check met but the status) is a plan within limits to start from
+    stalled = meta(0.05, status="cost_stalled", task=False)
+    stalled.update(max_dynamics_gap=0.0, task_errors={"status": {"ok": False},
+                                                      "apex": {"ok": True}},
+                   diagnostics={"verdict": {"verdict": "feasible", "evidence": "trajectory"}})
+    chosen, skipped = select_warm_start([{"point": "s", "meta": stalled}] + cands[1:], d)
+    assert chosen["point"] == "s" and skipped == []
 
 
 @pytest.mark.parametrize("bad,words", [

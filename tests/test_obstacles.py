@@ -235,3 +235,38 @@ def test_sequence_verdict_rests_on_its_first_segment_or_on_all():
     assert later["verdict"] == "undecided" and "conditional" in later["evidence"]
     assert later["segments"] == {"jump1": "feasible", "jump2": "infeasible",
                                  "jump3": "feasible"}
+
+
+def test_later_segments_are_not_solved_after_a_certified_first_one():
+    """solve_sequence: once the first jump is certified infeasible the later ones are not
+    solved (not_solved: the state held, zero controls); the joined plan still covers every
+    knot, and its numbers are those of the solved jump."""
+    from wbto.pipeline.sequence import solve_sequence
+
+    desc = {"x0": [0.0, 0.0], "torque_bounds": {"lower": [-1.0]},
+            "knots": [{"kind": "contact"}] * 4 + [{"kind": "impulse"}] + [{"kind": "contact"}],
+            "segments": [{"name": "jump1", "first_knot": 0, "knots": 2},
+                         {"name": "jump2", "first_knot": 2, "knots": 4}]}
+    calls = []
+
+    def solve_one(sub, *args):
+        calls.append(sub["segment"])
+        r = _segment("infeasible", [1])
+        r.xs, r.us = [np.full(2, i) for i in range(3)], [np.zeros(1)] * 2
+        r.K, r.k = [np.zeros((1, 2))] * 2, [np.zeros(1)] * 2
+        r.max_violation, r.dual_infeasibility, r.qp_iterations = 0.3, 1.0, 7
+        r.violation_per_kind, r.warm_start = {"touchdown": 0.3}, {"solver": "penalty"}
+        return SimpleNamespace(model=SimpleNamespace(nv=1)), None, r
+
+    import wbto.pipeline.sequence as sequence
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sequence, "segment_description",
+                   lambda d, seg, x0: {"segment": seg["name"]})
+        mp.setattr(sequence, "build_problem", lambda *a, **k: None)
+        _, _, joined = solve_sequence(desc, solve_one, {"name": "constrained"})
+    assert calls == ["jump1"]
+    assert [s["status"] for s in joined.segments] == ["infeasible", "not_solved"]
+    assert len(joined.xs) == 7 and len(joined.us) == 6 and joined.us[4].size == 0
+    assert np.all(joined.xs[-1] == 2.0)  # the first jump's last state, held
+    assert joined.cost == 1.0 and joined.max_violation == 0.3 and joined.qp_iterations == 7
+    assert joined.feasibility["verdict"] == "infeasible"

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.io import load_json, load_npz
-from ..analysis.limits import TOLERANCE, verdict, within_limits
+from ..analysis.limits import TOLERANCE, verdict, within_limits  # noqa: F401 (re-exported)
 
 def phases_of(desc: dict) -> list:
     """``[(name, first_knot, knots, impulse)]`` of a description, in order (checked to tile the
@@ -119,8 +119,9 @@ def same_sweep(meta: dict, desc: dict) -> bool:
 
 def select_warm_start(candidates: list, desc: dict, tolerance: float = TOLERANCE) -> tuple:
     """(chosen candidate or None, skipped): ``candidates`` are ``{"point", "meta", ...}`` of
-    the smaller points of the sweep, nearest first; the first whose plan is within limits
-    (:func:`within_limits`) and of the same sweep (:func:`same_sweep`) is chosen. ``skipped``
+    the smaller points of the sweep, nearest first; the first whose plan is feasible
+    (:func:`wbto.analysis.limits.verdict`: within every limit, converged or the SQP's gap-free
+    plan within every row) and of the same sweep (:func:`same_sweep`) is chosen. ``skipped``
     lists ``{point, status, verdict, reason}`` of the ones passed over (the solution JSON records them).
     A candidate of another experiment or key raises ValueError (a wiring error)."""
     skipped = []
@@ -138,7 +139,9 @@ def select_warm_start(candidates: list, desc: dict, tolerance: float = TOLERANCE
         if value >= float(desc["sweep"]["value"]):
             raise ValueError(f"warm start {c.get('point')}: value {value:g} is not smaller "
                              f"than {float(desc['sweep']['value']):g}")
-        if within_limits(meta, tolerance):
+        if verdict(meta, tolerance)["verdict"] == "feasible":
+            # within every limit, or the SQP's feasible plan without a KKT point whose data
+            # agree (wbto.analysis.limits.verdict): a plan within limits to start from
             return c, skipped
         skipped.append({"point": meta["sweep"]["point"], "status": meta.get("status"),
                         "verdict": verdict(meta, tolerance)["verdict"],

@@ -12,6 +12,7 @@ results into one plan of all knots (:class:`SequenceResult`), so that every late
 from __future__ import annotations
 
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -49,6 +50,24 @@ def segment_warm_start(warm: dict | None, seg: dict) -> dict | None:
             "us": np.asarray(warm["us"])[first:first + n], "meta": warm["meta"]}
 
 
+def not_solved(desc: dict, seg: dict, x0, robot) -> SimpleNamespace:
+    """The result of a segment that is not solved: status ``not_solved``, the state ``x0`` held
+    over its knots, zero controls and gains, no iterations (its cost NaN: none computed)."""
+    nu, ndx = len(desc["torque_bounds"]["lower"]), 2 * robot.model.nv
+    knots = desc["knots"][int(seg["first_knot"]):int(seg["first_knot"]) + int(seg["knots"])]
+    us = [np.zeros(0 if k["kind"] == "impulse" else nu) for k in knots]
+    x = np.asarray(x0, float)
+    return SimpleNamespace(
+        status="not_solved", xs=[x.copy() for _ in range(len(knots) + 1)], us=us,
+        K=[np.zeros((u.size, ndx)) for u in us], k=[np.zeros(u.size) for u in us],
+        iterations=0, cost=float("nan"), stop=float("nan"), max_gap=float("nan"),
+        message="not solved: an earlier segment is certified infeasible", timings={},
+        history=[], diagnostics={}, dual_infeasibility=float("nan"),
+        max_violation=float("nan"), qp_iterations=0, violation_per_kind={},
+        warm_start={"solver": "none", "status": "not_solved", "iterations": 0},
+        feasibility={"verdict": "undecided", "evidence": "not solved"})
+
+
 class SequenceResult:
     """The solver results of the segments joined into one plan: states, controls and gains of
     all knots; ``status`` ``converged`` when every segment converged, else the status of the
@@ -66,9 +85,11 @@ class SequenceResult:
         self.K = [K for r in results for K in r.K]
         self.k = [k for r in results for k in r.k]
         self.iterations = sum(r.iterations for r in results)
-        self.cost = float(sum(r.cost for r in results))
-        self.stop = max(float(r.stop) for r in results)
-        self.max_gap = max(float(r.max_gap) for r in results)
+        # the numbers of the solved segments (one not solved has none: not_solved)
+        solved = [r for r in results if r.status != "not_solved"] or results
+        self.cost = float(sum(r.cost for r in solved))
+        self.stop = max(float(r.stop) for r in solved)
+        self.max_gap = max(float(r.max_gap) for r in solved)
         self.message = "; ".join(f"{name}: {r.message}" for name, r in zip(names, results))
         self.timings = {}
         for r in results:
@@ -79,9 +100,9 @@ class SequenceResult:
         self.diagnostics = {name: r.diagnostics for name, r in zip(names, results)
                             if r.diagnostics}
         if all(hasattr(r, "dual_infeasibility") for r in results):
-            self.dual_infeasibility = max(float(r.dual_infeasibility) for r in results)
+            self.dual_infeasibility = max(float(r.dual_infeasibility) for r in solved)
         if all(hasattr(r, "max_violation") for r in results):
-            self.max_violation = max(float(r.max_violation) for r in results)
+            self.max_violation = max(float(r.max_violation) for r in solved)
         if all(hasattr(r, "qp_iterations") for r in results):
             self.qp_iterations = sum(int(r.qp_iterations) for r in results)
             self.violation_per_kind = {}
@@ -128,6 +149,16 @@ def solve_sequence(desc: dict, solve_one, solver_cfg: dict, penalty_cfg: dict | 
     x0 = np.asarray(desc["x0"], float)
     names, results, robot = [], [], None
     for seg in desc["segments"]:
+        if results and (getattr(results[0], "feasibility", None) or {}).get(
+                "verdict") == "infeasible":
+            # the first jump is certified infeasible, and so is the sequence
+            # (wbto.analysis.limits.sequence_verdict): the later jumps would start from the
+            # end of a plan that violates its rows, their solves decide nothing
+            print(f"[sequence] {seg['name']}: not solved ({names[0]} is certified infeasible)",
+                  file=sys.stderr, flush=True)
+            names.append(seg["name"])
+            results.append(not_solved(desc, seg, x0, robot))
+            continue
         sub = segment_description(desc, seg, x0)
         print(f"[sequence] {seg['name']}: {seg['knots']} knots from knot {seg['first_knot']}",
               file=sys.stderr, flush=True)
