@@ -45,6 +45,14 @@ def revision() -> str:
                   else "")
 
 
+def portable(path: Path) -> str:
+    """``path`` relative to the checkout when inside it."""
+    try:
+        return str(Path(path).resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
 def generate_point(robot_name: str, point: str) -> dict:
     """The problem description of a sweep point not built by the workflow (e.g. RH5 h = 0.03
     m), generated as the boundary rule generates its midpoints: the experiment config of
@@ -120,6 +128,10 @@ def main() -> None:
     ap.add_argument("--start", default="penalty", choices=["penalty", "ballistic", "nominal",
                                                           "rollout"],
                     help="the point's penalty plan (default) or a cold start from that guess")
+    ap.add_argument("--start-from", type=Path, default=None,
+                    help="an npz plan of another point with the same knots (e.g. "
+                         "data/sweeps/rh5/jump_forward_boundary/jump_forward@length=0.025/"
+                         "constrained.npz): a third start; the start column names it")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "sqp_sweep.csv")
     args = ap.parse_args()
     from wbto.config import load_config
@@ -135,6 +147,16 @@ def main() -> None:
         for robot in args.robots:
             for point in args.points:
                 prob, xs, us = load_point(robot, point, args.start)
+                start = args.start
+                if args.start_from is not None:
+                    from wbto.analysis.io import load_npz
+                    plan = load_npz(args.start_from)
+                    if len(plan["xs"]) != len(xs):
+                        raise SystemExit(f"{args.start_from}: {len(plan['xs'])} states, the "
+                                         f"point has {len(xs)}")
+                    xs = list(plan["xs"])
+                    us = [u if len(ref) else np.zeros(0) for u, ref in zip(plan["us"], us)]
+                    start = portable(args.start_from)
                 for restoration in args.restoration:
                     settings = replace(SQPSettings.from_config(solver_cfg),
                                        max_iterations=args.max_iterations,
@@ -144,7 +166,7 @@ def main() -> None:
                     elapsed = time.perf_counter() - t0
                     kkt, cert = res.diagnostics["kkt"], res.diagnostics.get("certificate")
                     rows = cert["rows"] if cert else []
-                    row = dict(robot=robot, point=point, start=args.start,
+                    row = dict(robot=robot, point=point, start=start,
                                restoration=restoration,
                                status=res.status, verdict=res.diagnostics["verdict"]["verdict"],
                                iterations=res.iterations, time_s=round(elapsed, 3),
@@ -160,7 +182,7 @@ def main() -> None:
                                loadavg_1min=os.getloadavg()[0], revision=rev)
                     writer.writerow(row)
                     fh.flush()
-                    print(f"{robot} {point} {args.start} {restoration}: {res.status} ({row['verdict']}), "
+                    print(f"{robot} {point} {start} {restoration}: {res.status} ({row['verdict']}), "
                           f"{res.iterations} it., {elapsed:.1f} s, max violation "
                           f"{row['max_violation']:.3g} {row['violated_kinds']}", flush=True)
 
