@@ -138,7 +138,7 @@ def test_each_point_is_its_own_target():
      ["at least two values"]),
     ({"tol": 0.01}, "sweep_boundary", []),
     ({"tolerance": 0.01, "tolerances": {"jump_sideways": 0.02}},
-     "sweep_boundary.tolerances.jump_sideways", ["must be one of sweeps"]),
+     "sweep_boundary.tolerances.jump_sideways", ["must be a sweep or an experiment"]),
     ({"tolerance": 0.01, "tolerances": {"jump_forward": 0}}, "sweep_boundary", []),
 ])
 def test_bad_sweep_boundary_is_rejected_with_its_key(tmp_path, boundary, key, words):

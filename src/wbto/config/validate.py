@@ -873,10 +873,13 @@ def _check_sweeps(project: dict, experiments: dict, cdir: Path, file) -> list:
         if names.count(p["point"]) > 1:
             _fail(file, f"sweeps.{p['experiment']}.values", p["value"],
                   f"two values give the same point name {p['point']}")
+    # a tolerance may name any experiment (a profile without that sweep keeps the main
+    # config's tolerances), but not a typo
+    known = sorted(set(sweeps) | {p.stem for p in (cdir / "experiments").glob("*.yaml")})
     for name in (project.get("sweep_boundary") or {}).get("tolerances") or {}:
-        if name not in sweeps:
-            _fail(file, f"sweep_boundary.tolerances.{name}", name, "must be one of sweeps: "
-                  + (", ".join(sweeps) or "none"))
+        if name not in known:
+            _fail(file, f"sweep_boundary.tolerances.{name}", name, "must be a sweep or an "
+                  "experiment: " + ", ".join(known))
     return points
 
 
