@@ -195,7 +195,9 @@ def main(smk) -> None:
         meta = load_json(p)
         plans.append((robot, solver, meta))
         check = checks.get((robot, experiment, f"{solver}.json"), {})
-        extra = {"verdict": verdict(meta)["verdict"]} if solver == "constrained" else {}
+        # a constrained sweep point's verdict (the limit study: its limits are hard rows)
+        extra = ({"verdict": verdict(meta)["verdict"]}
+                 if solver == "constrained" and meta.get("sweep") else {})
         latex.define(lines, cells, robot, experiment, solver,
                {**values(meta, check), **sequence_values(meta, check), **extra})
     for (robot, experiment, solver), table in sorted(sweep_summaries(plans).items()):
