@@ -111,7 +111,7 @@ class SQPSettings:
     gap_close_growth: float = 1e3
     # stop (status cost_stalled, verdict feasible by the trajectory, not a KKT point) when the
     # iterates have met every row without gaps for cost_stall_iterations iterations in a row
-    # and their cost moved by at most cost_stall_tolerance x max(1, |cost|): RH5 h = 0.01 m
+    # and their cost moved by at most cost_stall_tolerance x max(1, |cost|): a 1 cm vertical jump
     # held its cost to 10 digits from iteration 5 while its dual residual oscillated at
     # 1e-2..1e-1 up to the 100-iteration budget (357 s; docs/solver.md). 0: never
     # ... and while the dual residual has not fallen below cost_stall_dual_ratio of its value
