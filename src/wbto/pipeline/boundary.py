@@ -147,9 +147,7 @@ def search_below(hi: float, tolerance: float, solve, max_solves: int = 20) -> di
             stopped = "undecided probe"
             break
         hi = value
-    if lo is None and stopped == "tolerance":
-        return {"lo": None, "hi": hi, "width": round(hi, 9), "solves": solves,
-                "stopped": stopped}
+    # no feasible value down to the tolerance: _then_bisect returns [None, hi], width hi
     return _then_bisect(lo, hi, tolerance, solve, max_solves, solves, stopped)
 
 
