@@ -79,16 +79,19 @@ def generate_point(robot_name: str, point: str) -> dict:
     return desc
 
 
-def load_point(robot_name: str, point: str, start: str = "penalty"):
+def load_point(robot_name: str, point: str, start: str = "penalty", generate: bool = False):
     """(native problem, xs, us) of a sweep point from its problem JSON and, with ``start``
     ``penalty``, its penalty plan; else the initial guess ``start`` (ballistic | nominal |
-    rollout, :func:`wbto.problems.initial_guess`) of the penalised problem, a cold start."""
+    rollout, :func:`wbto.problems.initial_guess`) of the penalised problem, a cold start;
+    ``generate``: the problem generated from configs/ even where data/ holds one."""
     from wbto.analysis.io import load_json, load_npz
     from wbto.problems import build_problem, initial_guess
     from wbto.problems.native import native_shooting_problem
     from wbto.robots import load_robot
     path = ROOT / "data" / "problems" / robot_name / f"{point}.json"
-    if not path.is_file():  # a bisection or search point of the boundary rule
+    if generate:  # from configs/, whatever data/ holds (it may be of an older revision)
+        desc = generate_point(robot_name, point)
+    elif not path.is_file():  # a bisection or search point of the boundary rule
         found = sorted((ROOT / "data" / "sweeps" / robot_name).glob(f"*_boundary/{point}/"
                                                                    "problem.json"))
         desc = load_json(found[0]) if found else generate_point(robot_name, point)
@@ -132,6 +135,8 @@ def main() -> None:
                     help="an npz plan of another point with the same knots (e.g. "
                          "data/sweeps/rh5/jump_forward_boundary/jump_forward@length=0.025/"
                          "constrained.npz): a third start; the start column names it")
+    ap.add_argument("--generate", action="store_true",
+                    help="generate the problems from configs/ (not data/problems/)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "sqp_sweep.csv")
     args = ap.parse_args()
     from wbto.config import load_config
@@ -139,14 +144,18 @@ def main() -> None:
     # the settings of configs/solvers/constrained.yaml (as the pipeline's sweep points), with
     # this run's iteration budget and restoration (before 2026-12-24 evening: the defaults of
     # SQPSettings, which had the same values)
-    solver_cfg = load_config(ROOT / "configs" / "solvers" / "constrained.yaml", "solver")
+    # (for_description: a sweep point's settings, sweep_stop included)
+    from wbto.pipeline.solve import for_description
+    solver_cfg = for_description(
+        load_config(ROOT / "configs" / "solvers" / "constrained.yaml", "solver"),
+        {"sweep": {"point": "any"}})
     rev = revision()
     with open(args.out, "w", newline="") as fh:
         writer = csv.DictWriter(fh, FIELDS)
         writer.writeheader()
         for robot in args.robots:
             for point in args.points:
-                prob, xs, us = load_point(robot, point, args.start)
+                prob, xs, us = load_point(robot, point, args.start, args.generate)
                 start = args.start
                 if args.start_from is not None:
                     from wbto.analysis.io import load_npz

@@ -22,8 +22,9 @@ push_study:
 # point, the experiment with `key` set to it, e.g. data/solutions/rh5/jump_vertical@height=0.2/
 # {penalty,constrained}.json. `limits` are added with zero penalty weight: mode penalty solves
 # the thesis's formulation (torque box only) and the table reads which limits its plan breaks;
-# mode constrained makes them hard (is a jump possible within every limit?). Add a value for a
-# finer grid.
+# mode constrained makes them hard (is a jump possible within every limit?). `apex`: the jump's
+# apex task check (soles' height within 20 % of jump.height, jump.apex_bounds) as rows too, so
+# that a plan within the rows is a jump of that height. Add a value for a finer grid.
 # Modes the sweep points are solved in. Mode constrained (every limit hard, continuation from the
 # nearest smaller point within limits, screening above a certified infeasible point, the
 # boundary bisection, the hard-limit table) is what `make chapter5` adds; not in `make`:
@@ -40,9 +41,9 @@ sweep_solvers: [penalty]
 sweep_boundary: {tolerance: 0.01, tolerances: {jump_forward: 0.02}, max_solves: 10}
 sweeps:
   jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30],            # (m)
-                  limits: [joint_position, joint_velocity]}
+                  limits: [joint_position, joint_velocity, apex]}
   jump_forward: {key: jump.length, values: [0.10, 0.20, 0.30, 0.40, 0.50],             # (m)
-                 limits: [joint_position, joint_velocity]}                  # at h = 0.10 m
+                 limits: [joint_position, joint_velocity, apex]}            # at h = 0.10 m
   jump_obstacles: {key: jump.length, values: [0.60],                 # 3 jumps, h = 0.25 m
                    limits: [joint_position, joint_velocity]}
 figures:

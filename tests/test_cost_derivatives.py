@@ -1,5 +1,7 @@
 """Every residual, activation and stage of the jump problem: derivatives against finite
 differences at random states."""
+import copy
+
 import numpy as np
 import pytest
 
@@ -11,7 +13,11 @@ EPS = 1e-7
 
 @pytest.fixture(scope="module")
 def problem(talos, jump_cfg):
-    desc = build_jump(talos, jump_cfg)
+    # with the apex rows (frame translation residuals in flight), weighted in mode penalty
+    cfg = copy.deepcopy(jump_cfg)
+    cfg["jump"]["apex_bounds"] = [0.8, 1.2]
+    cfg["weights"]["apex_penalty"] = 1.0e3
+    desc = build_jump(talos, cfg)
     return desc, build_problem(desc, talos)
 
 

@@ -84,13 +84,24 @@ def relative(a, b) -> float:
     return float(np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(a)))) if a.size else 0.0
 
 
-@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def with_apex_rows(exp: dict) -> dict:
+    """``exp`` with the swing soles' apex rows (``jump.apex_bounds``, frame translation
+    residuals), weighted in mode penalty so that their cost derivatives are compared too."""
+    exp = copy.deepcopy(exp)
+    exp["jump"]["apex_bounds"] = [0.8, 1.2]
+    exp["weights"]["apex_penalty"] = 1.0e3
+    return exp
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS + ("jump_forward+apex",))
 def test_knot_models_agree(robot_name, experiment):
     from wbto.native import load
     from wbto.problems.native import native_knot
     native = load()
     rc = robot_config(robot_name)
-    exp = short_experiment(config("experiments", experiment))
+    exp = short_experiment(config("experiments", experiment.split("+")[0]))
+    if experiment.endswith("+apex"):
+        exp = with_apex_rows(exp)
     desc = describe(rc, exp)
     robot = load_robot(rc, exp["reduction"])
     rng = np.random.default_rng(0)

@@ -160,3 +160,48 @@ def test_l1_certificate_counts_rows_near_a_bound_at_it(active, valid):
     if valid:
         assert moved == 2 and tightening == pytest.approx(2e-5, rel=1e-6)
         assert beyond == pytest.approx(pt.violation_l1 - 1e-5, rel=1e-9)
+
+
+def test_stop_when_feasible_stops_at_the_first_iterate_within_every_row():
+    """``stop_when_feasible`` (a sweep point's ``sweep_stop: feasible``): the SQP stops at the
+    first gap-free iterate within every row with status ``feasible_found`` and the verdict
+    ``feasible`` on that trajectory; the same problem without it runs on to its KKT point. An
+    infeasible instance still ends with its certificate."""
+    from dataclasses import replace
+    v_max = 1.0
+    prob = reach(v_max)
+    us = [np.zeros(1)] * N
+    full = WholeHorizonSQP(prob, SQPSettings()).solve(prob.rollout(us), us)
+    early = WholeHorizonSQP(prob, replace(SQPSettings(), stop_when_feasible=True)).solve(
+        prob.rollout(us), us)
+    assert full.status == "converged"
+    assert early.status == "feasible_found" and early.iterations <= full.iterations
+    assert early.diagnostics["verdict"]["verdict"] == "feasible"
+    assert "stop_when_feasible" in early.diagnostics["verdict"]["evidence"]
+    assert early.max_gap <= 1e-6 and early.diagnostics["max_violation"] <= 1e-6
+    # the rows really hold on the returned trajectory (recomputed here)
+    for stage, x, u in zip(prob.stages, early.xs, early.us):
+        d = stage.create_data()
+        stage.calc(d, x, u)
+        assert np.all(d.g <= stage.g_upper + 1e-6) and np.all(d.g >= stage.g_lower - 1e-6)
+    # a start within every row stops at once
+    again = WholeHorizonSQP(prob, replace(SQPSettings(), stop_when_feasible=True)).solve(
+        early.xs, early.us)
+    assert again.status == "feasible_found" and again.iterations == 0
+    bad = reach(0.2)
+    res = WholeHorizonSQP(bad, replace(SQPSettings(), stop_when_feasible=True)).solve(
+        bad.rollout(us), us)
+    assert not lp_feasible(0.2) and res.status == "infeasible"
+
+
+def test_sweep_stop_feasible_applies_to_sweep_points_only():
+    from wbto.pipeline.solve import for_description
+    cfg = {"name": "constrained", "algorithm": "stagewise", "sweep_algorithm": "sqp",
+           "sweep_stop": "feasible", "sqp": {"dual_tolerance": 1e-6}}
+    point = for_description(cfg, {"sweep": {"point": "jump_vertical@height=0.05"}})
+    assert point["sqp"] == {"dual_tolerance": 1e-6, "stop_when_feasible": True}
+    assert SQPSettings.from_config(point).stop_when_feasible
+    plain = for_description(cfg, {"experiment": "jump_vertical"})
+    assert not SQPSettings.from_config(plain).stop_when_feasible
+    kkt = for_description(dict(cfg, sweep_stop="kkt"), {"sweep": {"point": "x"}})
+    assert not SQPSettings.from_config(kkt).stop_when_feasible

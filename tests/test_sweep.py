@@ -175,3 +175,52 @@ def test_constrained_points_are_a_chain_and_the_boundary_a_target():
                        "sweep_solvers=[penalty,constrained]")
     assert result.returncode == 0, result.stdout + result.stderr
     assert "sweep_boundary" in result.stdout + result.stderr
+
+
+def test_apex_limit_makes_the_apex_task_check_rows(talos):
+    """``apex`` in a sweep's ``limits``: the swing soles' height in flight becomes rows (zero
+    weight in mode penalty, hard in mode constrained): at least 0.8 h at the flight's middle
+    knot, between 0 and 1.2 h at every flight knot (the bounds of the apex task check); the
+    penalty problem is unchanged and the rows hold the same values as the saved foot arrays
+    measure."""
+    from wbto.analysis.solution import APEX_RELATIVE_TOLERANCE
+    from wbto.problems import build_problem
+
+    exp = config("experiments", "jump_vertical")
+    cfg = point_config(exp, "jump.height", 0.05, ["joint_velocity", "apex"])
+    assert cfg["applied_limits"] == ["torque", "joint_velocity"]
+    assert cfg["jump"]["apex_bounds"] == [1 - APEX_RELATIVE_TOLERANCE,
+                                          1 + APEX_RELATIVE_TOLERANCE]
+    desc = generate.describe(config("robots", "talos"), cfg)
+    flight = next(p for p in desc["phases"] if not p["contacts"])
+    rows = {k: [t for t in desc["knots"][k]["terms"] if t.get("kind") == "apex"]
+            for k in range(flight["first_knot"], flight["first_knot"] + flight["knots"])}
+    assert all(len(r) == 2 and all(t["weight"] == 0.0 for t in r) for r in rows.values())
+    middle = flight["first_knot"] + flight["knots"] // 2
+    for k, terms in rows.items():
+        for t in terms:
+            assert t["activation"]["upper"][2] == pytest.approx(1.2 * 0.05)
+            assert t["activation"]["lower"][2] == (pytest.approx(0.8 * 0.05) if k == middle
+                                                   else 0.0)
+    assert not any(t.get("kind") == "apex" for k in desc["knots"] if k["contacts"]
+                   for t in k["terms"])
+    con = build_problem(desc, talos, roles=("cost",), constraint_roles=("penalty",))
+    stage = con.stages[middle]
+    assert "apex" in stage.g_kinds
+    # the row measures the sole's height above its take-off height: 0 at the nominal posture
+    x = con.x0
+    data = stage.create_data()
+    stage.calc(data, x, np.zeros(stage.nu))
+    apex = [i for i, kind in enumerate(stage.g_kinds) if kind == "apex"]
+    g = np.asarray(data.g)[apex]
+    assert np.allclose(g[2::3], 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="apex"):
+        point_config(config("experiments", "squats"), "squat.depth", 0.1, ["apex"])
+
+
+def test_apex_bounds_must_be_ordered(talos):
+    cfg = copy.deepcopy(config("experiments", "jump_vertical"))
+    cfg["jump"]["apex_bounds"] = [1.2, 0.8]
+    cfg["weights"]["apex_penalty"] = 0.0
+    with pytest.raises(ValueError, match="jump.apex_bounds"):
+        generate.describe(config("robots", "talos"), cfg)

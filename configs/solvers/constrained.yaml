@@ -23,6 +23,12 @@ algorithm: stagewise          # stagewise | sqp
 # all 11 points measured from their penalty plans (the stagewise solver 5 of them), in 0.5-5.5
 # min per point (docs/solver.md, benchmarks/sqp_sweep_*.csv); no screening budgets.
 sweep_algorithm: sqp          # stagewise | sqp
+# sweep_stop: on a sweep point the SQP stops at its first gap-free iterate within every row
+# (`feasible`: the point's question is whether its rows, the apex task included, can be met; a
+# plan in the rows proves it, optimal or not) or runs to its KKT test (`kkt`). Measured before
+# (docs/sweeps.md): a feasible point near the boundary spent 500-1400 s after it first met
+# every row (RH5 h = 0.05 m: at iteration 35 of 100).
+sweep_stop: feasible          # feasible | kkt
 sqp: {dual_tolerance: 1.0e-6, complementarity_tolerance: 1.0e-6, nu_initial: 10.0,
       stationarity: 1.0e-6, active_tolerance: 1.0e-3, restoration: l1, restoration_prox: 1.0e-6,
       close_gaps_first: true, qp: {tolerance: 1.0e-9, max_iterations: 100}}

@@ -38,6 +38,7 @@ ResidualType residual_type(const std::string& name) {
       {"velocity", ResidualType::Velocity},
       {"com_position", ResidualType::CoM},
       {"frame_placement", ResidualType::FramePlacement},
+      {"frame_translation", ResidualType::FrameTranslation},
       {"wrench_linear", ResidualType::WrenchLinear}};
   auto it = types.find(name);
   if (it == types.end()) throw nb::value_error(("unknown residual type '" + name + "'").c_str());

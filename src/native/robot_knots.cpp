@@ -99,6 +99,9 @@ void residual_value(const ResidualSpec& r, const KnotContext& ctx, const Multibo
     case ResidualType::FramePlacement:
       out = pin::log6(r.inv_ref * ctx.data->oMf[r.frame_id]).toVector();
       break;
+    case ResidualType::FrameTranslation:
+      out = ctx.data->oMf[r.frame_id].translation() - r.reference;
+      break;
     case ResidualType::WrenchLinear:
       out = r.A * ctx.forces->segment<6>(6 * r.contact);
       break;
@@ -142,6 +145,12 @@ void residual_jacobians(const ResidualSpec& r, const KnotContext& ctx,
       Rx.leftCols(nv) = Jl * J;
       break;
     }
+    case ResidualType::FrameTranslation: {
+      Mat J = Mat::Zero(6, nv);
+      pin::getFrameJacobian(*ctx.model, *ctx.data, r.frame_id, pin::LOCAL_WORLD_ALIGNED, J);
+      Rx.leftCols(nv) = J.topRows<3>();
+      break;
+    }
     case ResidualType::WrenchLinear:
       Rx = r.A * ctx.df_dx->middleRows<6>(6 * r.contact);
       if (Ru.cols()) Ru = r.A * ctx.df_du->middleRows<6>(6 * r.contact);
@@ -157,7 +166,8 @@ CostSum::CostSum(std::vector<CostTerm> terms, const MultibodyState& state, int n
   for (const auto& t : terms_) {
     nonnegative = nonnegative && t.weight >= 0.0 && (t.activation.weights.array() >= 0.0).all();
     needs_com = needs_com || t.residual.type == ResidualType::CoM;
-    needs_frames = needs_frames || t.residual.type == ResidualType::FramePlacement;
+    needs_frames = needs_frames || t.residual.type == ResidualType::FramePlacement ||
+                   t.residual.type == ResidualType::FrameTranslation;
   }
 }
 
@@ -227,7 +237,8 @@ void CostSum::accumulate(const KnotContext& ctx, KnotData& d, double scale, bool
         }
         break;
       case ResidualType::CoM:
-      case ResidualType::FramePlacement: {
+      case ResidualType::FramePlacement:
+      case ResidualType::FrameTranslation: {
         Mat Rx = Mat::Zero(res.nr, ndx), Ru(res.nr, 0);
         residual_jacobians(res, ctx, *state_, Rx, Ru);
         Jq = Rx.leftCols(nv);
@@ -326,7 +337,8 @@ RobotKnot::RobotKnot(Kind kind_, std::shared_ptr<const MultibodyState> state,
   nonnegative_cost = costs_.nonnegative && (kind != ContactKind || dt >= 0.0);
   needs_frames_ = costs_.needs_frames;
   for (const auto& c : constraints_)
-    needs_frames_ = needs_frames_ || c.residual.type == ResidualType::FramePlacement;
+    needs_frames_ = needs_frames_ || c.residual.type == ResidualType::FramePlacement ||
+                    c.residual.type == ResidualType::FrameTranslation;
 }
 
 std::unique_ptr<KnotData> RobotKnot::create_data() const {

@@ -22,16 +22,17 @@ class MultibodyState : public StateSpace {
 };
 
 enum class ResidualType {
-  State, Control, JointPosition, JointVelocity, Velocity, CoM, FramePlacement, WrenchLinear
+  State, Control, JointPosition, JointVelocity, Velocity, CoM, FramePlacement, FrameTranslation,
+  WrenchLinear
 };
 
 // what a cost or a constraint measures; r (nr), Rx (nr, ndx), Ru (nr, nu)
 struct ResidualSpec {
   ResidualType type = ResidualType::Control;
   int nr = 0;
-  Vec reference;             // State: x_ref (nx); Control: u_ref (nu); CoM: c_ref (3)
+  Vec reference;             // State: x_ref (nx); Control: u_ref (nu); CoM, FrameTranslation: (3)
   std::vector<int> indices;  // Velocity: indices into v
-  int frame_id = -1;         // FramePlacement
+  int frame_id = -1;         // FramePlacement, FrameTranslation
   pinocchio::SE3 inv_ref = pinocchio::SE3::Identity();  // FramePlacement: oMref^-1
   int contact = -1;          // WrenchLinear: index of the contact in the knot's wrenches
   Mat A;                     // WrenchLinear: (nr, 6)

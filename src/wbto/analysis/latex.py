@@ -108,7 +108,7 @@ def iterations(meta):
 
 STATUS = {"converged": "converged", "max_iterations": "max. iter.", "diverged": "diverged",
           "infeasible": "infeasible", "numerical_failure": "num. failure",
-          "cost_stalled": "cost stalled"}
+          "cost_stalled": "cost stalled", "feasible_found": "feasible found"}
 
 
 def status(meta: dict) -> str:

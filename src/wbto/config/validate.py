@@ -500,6 +500,8 @@ REQUIRED_WEIGHTS = (
     (lambda e: "cop" in e.get("stability", []), ("cop_penalty",)),
     (lambda e: {"joint_position", "joint_velocity"} & set(e.get("applied_limits", [])),
      ("joint_limit_penalty",)),
+    (lambda e: isinstance(e.get("jump"), dict) and e["jump"].get("apex_bounds") is not None,
+     ("apex_penalty",)),
 )
 
 
@@ -855,7 +857,9 @@ def _check_sweeps(project: dict, experiments: dict, cdir: Path, file) -> list:
                 check(point_config(experiments[name], spec["key"], value,
                                    spec.get("limits", ())), "experiment",
                       cdir / "experiments" / f"{name}.yaml")
-            except ConfigError as err:
+            except ValueError as err:  # (point_config: a limit the experiment cannot take)
+                if not isinstance(err, ConfigError):
+                    _fail(file, f"sweeps.{name}.limits", spec.get("limits"), str(err))
                 _fail(file, f"sweeps.{name}.values[{i}]", value,
                       f"{spec['key']} = {value:g} makes an invalid experiment: "
                       f"{err.problems[0] if getattr(err, 'problems', None) else err}")

@@ -411,10 +411,16 @@ def choose_warm_start(desc: dict, warm_start_solution=None, neighbours=None) -> 
 def for_description(solver_cfg: dict, desc: dict) -> dict:
     """``solver_cfg`` as it applies to ``desc``: a sweep point (its ``sweep`` block; the limit
     study's grid and bisection points) in mode constrained is solved with ``sweep_algorithm``
-    when the config names one, every other problem with ``algorithm``."""
-    if solver_cfg.get("name") == "constrained" and desc.get("sweep") and \
-            "sweep_algorithm" in solver_cfg:
-        return dict(solver_cfg, algorithm=solver_cfg["sweep_algorithm"])
+    when the config names one, every other problem with ``algorithm``; with ``sweep_stop:
+    feasible`` the SQP stops there at its first gap-free iterate within every row
+    (``sqp.stop_when_feasible``: the point's question is whether its rows can be met)."""
+    if solver_cfg.get("name") == "constrained" and desc.get("sweep"):
+        out = dict(solver_cfg)
+        if "sweep_algorithm" in solver_cfg:
+            out["algorithm"] = solver_cfg["sweep_algorithm"]
+        if solver_cfg.get("sweep_stop", "kkt") == "feasible":
+            out["sqp"] = dict(solver_cfg.get("sqp") or {}, stop_when_feasible=True)
+        return out
     return solver_cfg
 
 

@@ -13,12 +13,14 @@ the workflow: ``data/problems/{robot}/jump_vertical@height=0.2.json``,
 experiment's config with ``key`` set to the value (validated like any experiment config); the
 description carries ``sweep`` = ``{point, experiment, key, value, limits}``. ``limits``: limits
 that the points add as rows with zero penalty weight (hard in mode constrained, see
-:func:`point_config`).
+:func:`point_config`); ``apex``: the jump's apex task check as rows.
 """
 from __future__ import annotations
 
 import copy
 import re
+
+from ..analysis.solution import APEX_RELATIVE_TOLERANCE
 
 POINT = re.compile(r"^(?P<experiment>[a-z][a-z0-9_]*)@(?P<leaf>[a-z][a-z0-9_]*)="
                    r"(?P<value>-?[0-9][0-9.e+-]*)$")
@@ -52,12 +54,23 @@ def point_config(exp_cfg: dict, key: str, value: float, limits=()) -> dict:
     ``applied_limits`` with ``weights.joint_limit_penalty`` 0 unless the experiment sets it: mode
     penalty then solves the experiment's own formulation (a zero weight adds nothing; the
     thesis's jumps apply only the torque box), and mode constrained makes those limits hard
-    rows, so that the same problem answers both questions of the limit study."""
+    rows, so that the same problem answers both questions of the limit study. ``apex`` in
+    ``limits`` makes the jump's apex task check rows (``jump.apex_bounds`` = 1 -/+
+    :data:`~wbto.analysis.solution.APEX_RELATIVE_TOLERANCE` unless the experiment sets it,
+    ``weights.apex_penalty`` 0): a plan within the rows of mode constrained is then a jump of the
+    point's height, not only one within the joint limits."""
     cfg = copy.deepcopy(exp_cfg)
-    if limits:
+    joint = [k for k in limits if k != "apex"]
+    if joint:
         applied = list(cfg.get("applied_limits", []))
-        cfg["applied_limits"] = applied + [k for k in limits if k not in applied]
+        cfg["applied_limits"] = applied + [k for k in joint if k not in applied]
         cfg.setdefault("weights", {}).setdefault("joint_limit_penalty", 0.0)
+    if "apex" in limits:
+        if not isinstance(cfg.get("jump"), dict):
+            raise ValueError("sweeps: the limit 'apex' needs a jump experiment (a `jump` block)")
+        cfg["jump"].setdefault("apex_bounds", [1.0 - APEX_RELATIVE_TOLERANCE,
+                                               1.0 + APEX_RELATIVE_TOLERANCE])
+        cfg.setdefault("weights", {}).setdefault("apex_penalty", 0.0)
     parts = key.split(".")
     node = cfg
     for part in parts[:-1]:

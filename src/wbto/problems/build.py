@@ -8,6 +8,7 @@ from ..constraints import Constraint
 from ..costs import Cost, QuadraticBarrier, WeightedQuadratic
 from ..dynamics import ContactDynamicsModel, ImpulseDynamicsModel, MultibodyState
 from ..residuals import (CoMPositionResidual, ControlResidual, FramePlacementResidual,
+                         FrameTranslationResidual,
                          JointPositionResidual, JointVelocityResidual, StateResidual,
                          VelocityResidual, WrenchLinearResidual, cop_matrix, friction_matrix)
 from ..robots import Robot
@@ -37,6 +38,9 @@ def residual(spec: dict, robot: Robot, state: MultibodyState, nu: int):
         return ControlResidual(spec["reference"], ndx)
     if kind == "frame_placement":
         return FramePlacementResidual(model, model.getFrameId(spec["frame"]), se3(spec), nu)
+    if kind == "frame_translation":
+        return FrameTranslationResidual(model, model.getFrameId(spec["frame"]),
+                                        spec["reference"], nu)
     if kind == "com_position":
         return CoMPositionResidual(model, spec["reference"], nu)
     if kind == "velocity":

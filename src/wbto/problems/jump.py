@@ -71,6 +71,22 @@ def swing_placement(start: pin.SE3, land: pin.SE3, height: float, s: float,
     return pin.SE3(start.rotation, piecewise_linear(start.translation, apex, land.translation, s))
 
 
+def apex_term(robot: Robot, foot: str, start: pin.SE3, height: float, bounds, middle: bool,
+              weights: dict) -> dict:
+    """The height of a swing sole above its take-off height as a row (``jump.apex_bounds`` =
+    ``[lower, upper]``, fractions of ``height``): between 0 and ``upper * height`` at every
+    flight knot, at least ``lower * height`` at the flight's ``middle`` knot (role ``penalty``,
+    kind ``apex``: hard in mode constrained; weight ``weights.apex_penalty`` in mode penalty, 0
+    from a sweep's ``apex`` limit). A plan within these rows has its apex within the bounds of the task check."""
+    low = float(bounds[0]) * height if middle else 0.0
+    residual = {"type": "frame_translation", "foot": foot, "frame": robot.feet[foot].frame,
+                "reference": [0.0, 0.0, float(start.translation[2])]}
+    return {"name": f"apex_{foot}", "role": "penalty", "kind": "apex",
+            "weight": float(weights["apex_penalty"]), "residual": residual,
+            "activation": {"type": "quadratic_barrier", "lower": [None, None, low],
+                           "upper": [None, None, float(bounds[1]) * height]}}
+
+
 def obstacle_boxes(exp: dict, start: dict, count: int, length: float) -> list:
     """One box of ``obstacles.size`` per jump, centred half-way between the take-off and the
     landing soles (their midpoint), standing on the ground: ``[{name, center, size}]`` (m)."""
@@ -139,6 +155,9 @@ def build_jump(robot: Robot, exp: dict) -> dict:
     u_static = quasi_static_torques(robot, robot.q_nominal, list(robot.feet))
     w_posture = state_weights(robot, exp["posture_weights"])
     feet_names = sorted(robot.feet)
+    apex_bounds = exp["jump"].get("apex_bounds")
+    if apex_bounds is not None and not apex_bounds[0] < apex_bounds[1]:
+        raise ValueError(f"jump.apex_bounds: lower must be below upper (now {apex_bounds})")
 
     def moved(placements, distance):
         return {f: pin.SE3(M.rotation, M.translation + np.array([distance, 0.0, 0.0]))
@@ -191,6 +210,9 @@ def build_jump(robot: Robot, exp: dict) -> dict:
                         references.append((j, f, M))
                         terms.append(placement_term(f"foot_{f}", f, robot.feet[f].frame, M,
                                                      weights["foot_tracking"]))
+                        if apex_bounds is not None:
+                            terms.append(apex_term(robot, f, start[f], height, apex_bounds,
+                                                   i == n // 2, weights))
                     terms += task_terms(robot, tasks, contacts, targets, weights, robot.nu)
                     terms += stability_terms(robot, exp, contacts, weights)
                     terms += joint_limit_terms(robot, exp, weights)

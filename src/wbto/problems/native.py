@@ -8,6 +8,7 @@ import numpy as np
 from ..costs import QuadraticBarrier, WeightedQuadratic
 from ..native import load
 from ..residuals import (CoMPositionResidual, ControlResidual, FramePlacementResidual,
+                         FrameTranslationResidual,
                          JointPositionResidual, JointVelocityResidual, StateResidual,
                          VelocityResidual, WrenchLinearResidual)
 from ..solvers.problem import ShootingProblem
@@ -32,6 +33,9 @@ def residual_spec(res, contact_frames) -> dict:
         return {"type": "frame_placement", "nr": 6, "frame_id": int(res.frame_id),
                 "inv_ref_rotation": np.array(res.inv_ref.rotation),
                 "inv_ref_translation": np.array(res.inv_ref.translation)}
+    if isinstance(res, FrameTranslationResidual):
+        return {"type": "frame_translation", "nr": 3, "frame_id": int(res.frame_id),
+                "reference": np.asarray(res.reference, float)}
     if isinstance(res, WrenchLinearResidual):
         return {"type": "wrench_linear", "nr": res.nr,
                 "contact": list(contact_frames).index(res.frame_id), "A": np.asarray(res.A)}

@@ -119,6 +119,11 @@ class SQPSettings:
     cost_stall_iterations: int = 10
     cost_stall_tolerance: float = 1e-9
     cost_stall_dual_ratio: float = 0.1
+    # stop (status feasible_found, verdict feasible by the trajectory, not optimal) at the first
+    # iterate that is gap-free and within every row: where the question is only whether the rows
+    # can be met (the limit study's points, wbto.pipeline.solve.for_description); a start within
+    # every row stops at once
+    stop_when_feasible: bool = False
     qp: IPSettings = field(default_factory=IPSettings)
     verbose: bool = False
     # the whole-horizon QP: native (src/native/ipqp.cpp) or python (wbto.solvers.ipqp)
@@ -466,6 +471,10 @@ class WholeHorizonSQP:
             pt.diff()
             t0 = time.perf_counter()
             v0 = pt.violation_l1 + pt.gap_l1
+            if s.stop_when_feasible and self._meets_rows(pt):
+                status = "feasible_found"
+                kkt = dict(kkt, primal=max(pt.max_gap, pt.max_violation))
+                break
             if s.cost_stall_iterations and not restoration and self._meets_rows(pt):
                 # (cost, the dual residual of the iteration before)
                 stall = (stall + [(pt.cost, kkt.get("dual", np.inf))])[
@@ -744,6 +753,8 @@ class WholeHorizonSQP:
             where = "" if returned is None else (
                 f" (the lowest-cost such point, of iteration {returned}; the dual residual is "
                 "the last iterate's)")
+            if status == "feasible_found":
+                where += "; the solve stops at the first such iterate (stop_when_feasible)"
             if status == "cost_stalled":
                 where += (f"; its cost changed by {kkt['cost_change']:.1e} over the last "
                           f"{s.cost_stall_iterations} iterations within every row")
