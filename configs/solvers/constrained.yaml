@@ -29,6 +29,12 @@ sweep_algorithm: sqp          # stagewise | sqp
 # (docs/sweeps.md): a feasible point near the boundary spent 500-1400 s after it first met
 # every row (RH5 h = 0.05 m: at iteration 35 of 100).
 sweep_stop: feasible          # feasible | kkt
+# sweep_starts: 2 = a sweep point whose first start finds no plan within every row is solved
+# again from a second start (its penalty plan after a continuation start, else the nearest
+# smaller point's plan): `feasible` when either finds one, `infeasible` when one is certified
+# and neither finds one, the evidence naming both (the l1 certificate is local: RH5 h = 0.10 m
+# was certified from the continuation start and feasible from another, docs/sweeps.md).
+sweep_starts: 2               # 1 | 2
 sqp: {dual_tolerance: 1.0e-6, complementarity_tolerance: 1.0e-6, nu_initial: 10.0,
       stationarity: 1.0e-6, active_tolerance: 1.0e-3, restoration: l1, restoration_prox: 1.0e-6,
       close_gaps_first: true, qp: {tolerance: 1.0e-9, max_iterations: 100}}

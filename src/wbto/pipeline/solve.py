@@ -26,7 +26,7 @@ from ..solvers.native_fddp import NativeBoxFDDP
 from ..simulation.clearance import obstacle_clearance
 from ..simulation.physics_check import newton_euler_residual
 from ..solvers.constrained import ConstrainedSettings
-from ..solvers.restart import solve_with_restart
+from ..solvers.restart import combine_starts, solve_with_restart, verdict_of
 from ..solvers.qp_backend import BUILD as QP_BUILD
 from ..solvers.sqp import SQPSettings, WholeHorizonSQP
 from .io import atomic_write, portable_path, write_json, write_npz, write_timing
@@ -408,6 +408,42 @@ def choose_warm_start(desc: dict, warm_start_solution=None, neighbours=None) -> 
     return warm
 
 
+NO_START = object()  # second_start: there is no other start
+
+
+def start_name(warm) -> str:
+    """The name of a warm start in the verdict's evidence: the point whose plan it is, or
+    ``penalty`` (this problem's penalty plan, saved or solved here)."""
+    return (warm or {}).get("from") or "penalty"
+
+
+def second_start_applies(desc: dict, solver_cfg: dict, result) -> bool:
+    """Whether a sweep point is solved from a second start (``sweep_starts: 2``, the SQP): its
+    first start did not find a plan within every row, so its verdict would rest on one start's
+    local evidence."""
+    return (solver_cfg.get("name") == "constrained" and bool(desc.get("sweep"))
+            and int(solver_cfg.get("sweep_starts", 1)) >= 2
+            and solver_cfg.get("algorithm") == "sqp" and verdict_of(result) != "feasible")
+
+
+def second_start(desc: dict, warm, warm_start_solution=None, neighbours=None):
+    """The other start of a sweep point (:func:`second_start_applies`): after the plan of a
+    smaller point (continuation), this problem's penalty plan (the saved one, else None: solved
+    by :func:`solve_description`); after the penalty plan, the plan of the nearest smaller
+    point of the sweep whatever its verdict (e.g. the certified minimum-violation plan of an
+    infeasible point), resampled; :data:`NO_START` when there is none."""
+    if start_name(warm) != "penalty":
+        if warm_start_solution:
+            return dict(load_warm_start(*warm_start_solution, desc), **{"from": "penalty"})
+        return None
+    for c in continuation.load_neighbours(neighbours or []):
+        if continuation.same_sweep(c["meta"], desc) and c["meta"].get("solver") == \
+                "constrained":
+            model = load_robot(desc["robot"]["config"], desc["robot"]["reduction"]).model
+            return continuation.continuation_warm_start(c, desc, model)
+    return NO_START
+
+
 def for_description(solver_cfg: dict, desc: dict) -> dict:
     """``solver_cfg`` as it applies to ``desc``: a sweep point (its ``sweep`` block; the limit
     study's grid and bisection points) in mode constrained is solved with ``sweep_algorithm``
@@ -479,6 +515,15 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
                                                 penalty_cfg, warm)
     else:
         robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg, warm)
+        if second_start_applies(desc, solver_cfg, result):
+            other = second_start(desc, warm, warm_start_solution, warm_start_neighbours)
+            if other is not NO_START:
+                first_name = start_name(warm)
+                print(f"[solve] {name}: {verdict_of(result)} from {first_name}; a second start: "
+                      f"{start_name(other)}", file=sys.stderr, flush=True)
+                _, _, again = solve_description(desc, solver_cfg, penalty_cfg, other)
+                result = combine_starts([(first_name, result), (start_name(other), again)])
+                result.warm_start = dict(result.warm_start, starts=result.starts)
     try:
         with np.errstate(all="ignore"):
             arrays, meta = results(desc, solver_cfg, robot, problem, result)

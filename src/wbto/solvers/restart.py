@@ -1,6 +1,7 @@
-"""Mode constrained's stagewise solver with its own restart: from a start that skips the
-augmented-Lagrangian phase, a failed solve is repeated with it (``globalisation: auto``), so that
-the caller runs one solve and writes its result."""
+"""Restarts, so that the caller runs one solve and writes its result: mode constrained's
+stagewise solver repeats a failed solve with the augmented-Lagrangian phase (``globalisation:
+auto``, :func:`solve_with_restart`); the solves of one problem from several starts are combined
+into one result and one verdict (:func:`combine_starts`)."""
 from __future__ import annotations
 
 import sys
@@ -63,3 +64,47 @@ def solve_with_restart(problem, settings, al_rows, xs0, us0):
     second.iterations += first.iterations
     second.history = list(first.history) + list(second.history)
     return second
+
+
+def verdict_of(result) -> str:
+    """``feasible``, ``infeasible`` or ``undecided``: the verdict a solve states with its
+    evidence (``diagnostics["verdict"]``), ``undecided`` when it states none."""
+    return ((getattr(result, "diagnostics", None) or {}).get("verdict") or {}).get(
+        "verdict", "undecided")
+
+
+def combine_starts(solves: list):
+    """One result of the same problem solved from several starts, ``solves`` = ``[(start name,
+    result)]`` in the order they were solved: the first whose verdict is ``feasible`` (a plan
+    within every row proves it, whatever the other starts found), else the first certified
+    ``infeasible``, else the first. The certificate of an infeasible verdict is local (a
+    stationary point of the violation from that start); a second start that ends infeasible too
+    is the evidence that two starts agree. The chosen result gets ``starts`` (per start: name,
+    status, verdict, iterations; no run time: the solution JSON holds none) and its evidence
+    names them; its timings add up all solves."""
+    if not solves:
+        raise ValueError("combine_starts: no solve")
+    verdicts = [verdict_of(r) for _, r in solves]
+    index = next((i for i, v in enumerate(verdicts) if v == "feasible"),
+                 next((i for i, v in enumerate(verdicts) if v == "infeasible"), 0))
+    name, chosen = solves[index]
+    chosen.starts = [{"start": n, "status": r.status, "verdict": v,
+                      "iterations": int(r.iterations)}
+                     for (n, r), v in zip(solves, verdicts)]
+    if len(solves) > 1:
+        total = {}
+        for _, r in solves:
+            for key, value in r.timings.items():
+                total[key] = total.get(key, 0.0) + value
+        chosen.timings = total
+        agree = sum(v == verdicts[index] for v in verdicts)
+        each = ", ".join(f"{n}: {v}" for (n, _), v in zip(solves, verdicts))
+        note = (f"; from {len(solves)} starts ({each}), {agree} of {len(solves)} "
+                f"{verdicts[index]}, this plan from {name}")
+        verdict = dict(chosen.diagnostics.get("verdict") or {})
+        verdict["evidence"] = (verdict.get("evidence") or "") + note
+        chosen.diagnostics["verdict"] = verdict
+        if getattr(chosen, "feasibility", None):
+            chosen.feasibility = dict(chosen.feasibility, evidence=verdict["evidence"],
+                                      starts_agree=agree == len(solves))
+    return chosen

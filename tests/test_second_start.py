@@ -1,0 +1,117 @@
+"""A sweep point solved from two starts (``sweep_starts: 2``, wbto.pipeline.solve.second_start,
+wbto.solvers.restart.combine_starts): which start comes second, and how the two verdicts make
+one."""
+from types import SimpleNamespace
+
+import pytest
+
+from wbto.pipeline import solve
+from wbto.solvers.restart import combine_starts, verdict_of
+
+
+def result(verdict, status, iterations=5, total=10.0):
+    return SimpleNamespace(status=status, iterations=iterations, timings={"total": total,
+                                                                           "qp": total / 2},
+                           diagnostics={"verdict": {"verdict": verdict,
+                                                    "evidence": f"{status} evidence"}},
+                           feasibility={"verdict": verdict, "evidence": f"{status} evidence"})
+
+
+def test_a_feasible_start_decides_whatever_the_other_found():
+    a, b = result("infeasible", "infeasible"), result("feasible", "feasible_found", 7, 30.0)
+    chosen = combine_starts([("jump_vertical@height=0.05", a), ("penalty", b)])
+    assert chosen is b and verdict_of(chosen) == "feasible"
+    assert chosen.starts == [
+        {"start": "jump_vertical@height=0.05", "status": "infeasible", "verdict": "infeasible",
+         "iterations": 5},
+        {"start": "penalty", "status": "feasible_found", "verdict": "feasible", "iterations": 7}]
+    assert chosen.timings == {"total": 40.0, "qp": 20.0}  # both solves' time
+    text = chosen.diagnostics["verdict"]["evidence"]
+    assert text.startswith("feasible_found evidence") and "1 of 2 feasible" in text
+    assert "this plan from penalty" in text
+    assert chosen.feasibility["starts_agree"] is False
+
+
+def test_infeasible_needs_a_certificate_and_says_whether_the_starts_agree():
+    a, b = result("undecided", "max_iterations"), result("infeasible", "infeasible")
+    chosen = combine_starts([("penalty", a), ("jump_forward@length=0.1", b)])
+    assert chosen is b and "1 of 2 infeasible" in chosen.feasibility["evidence"]
+    c, d = result("infeasible", "infeasible"), result("infeasible", "infeasible")
+    both = combine_starts([("penalty", c), ("x", d)])
+    assert both is c and both.feasibility["starts_agree"] is True
+    assert "2 of 2 infeasible" in both.diagnostics["verdict"]["evidence"]
+    e, f = result("undecided", "max_iterations"), result("undecided", "diverged")
+    assert verdict_of(combine_starts([("penalty", e), ("x", f)])) == "undecided"
+    one = result("infeasible", "infeasible")
+    assert combine_starts([("penalty", one)]).diagnostics["verdict"]["evidence"] == \
+        "infeasible evidence"  # one start: nothing added
+    with pytest.raises(ValueError):
+        combine_starts([])
+
+
+def test_which_start_comes_second(monkeypatch):
+    desc = {"sweep": {"point": "jump_vertical@height=0.1"}, "robot": {"name": "talos"}}
+    chain = {"from": "jump_vertical@height=0.05", "xs": [], "us": [], "meta": {}}
+    # after a continuation start: the saved penalty plan, else a penalty solve (None)
+    assert solve.second_start(desc, chain, None, None) is None
+    monkeypatch.setattr(solve, "load_warm_start",
+                        lambda npz, js, d: {"xs": [1], "us": [2], "meta": {"status": "c"}})
+    other = solve.second_start(desc, chain, ("p.npz", "p.json"), None)
+    assert other["from"] == "penalty" and other["xs"] == [1]
+    # after the penalty plan with no smaller point: no second start
+    assert solve.second_start(desc, {"from": "penalty"}, None, []) is solve.NO_START
+    assert solve.second_start(desc, None, None, None) is solve.NO_START
+
+
+def test_second_start_applies_to_undecided_and_infeasible_sweep_points_only():
+    cfg = {"name": "constrained", "algorithm": "sqp", "sweep_starts": 2}
+    point = {"sweep": {"point": "p"}}
+    assert solve.second_start_applies(point, cfg, result("infeasible", "infeasible"))
+    assert solve.second_start_applies(point, cfg, result("undecided", "max_iterations"))
+    assert not solve.second_start_applies(point, cfg, result("feasible", "feasible_found"))
+    assert not solve.second_start_applies({"experiment": "jump_vertical"}, cfg,
+                                          result("infeasible", "infeasible"))
+    assert not solve.second_start_applies(point, dict(cfg, sweep_starts=1),
+                                          result("infeasible", "infeasible"))
+    assert not solve.second_start_applies(point, dict(cfg, algorithm="stagewise"),
+                                          result("infeasible", "infeasible"))
+
+
+def test_a_point_above_an_infeasible_one_is_solved_from_both_plans(tmp_path):
+    """Through the pipeline stage: the velocity-limited jump at 0.1 of its limits as two points
+    of one sweep. The smaller is certified infeasible from its penalty plan (no smaller point:
+    one start). The larger finds no feasible smaller point, so it starts from its penalty plan
+    and, still not feasible, again from the smaller point's certified plan; its JSON records
+    both starts and its verdict states how many agree."""
+    import yaml
+
+    from conftest import config, scaled, velocity_limited_description
+    from wbto.analysis.io import load_json
+    from wbto.analysis.limits import verdict
+    from wbto.pipeline.io import write_json
+
+    cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=100,
+               globalisation={"method": "none"}, sweep_starts=2)
+    (tmp_path / "constrained.yaml").write_text(yaml.safe_dump(cfg))
+    base = scaled(velocity_limited_description(), 0.1)
+    files = {}
+    for value in (0.05, 0.06):
+        desc = dict(base, sweep={"point": f"jump_vertical@height={value:g}",
+                                 "experiment": "jump_vertical", "key": "jump.height",
+                                 "value": value, "limits": ["joint_velocity"]},
+                    provenance={"config_sha256": "scale-0.1"})
+        write_json(tmp_path / f"{value}.problem.json", desc)
+        files[value] = tuple(tmp_path / f"{value}.{ext}" for ext in ("npz", "json"))
+    first = solve.run(tmp_path / "0.05.problem.json", tmp_path / "constrained.yaml",
+                      *files[0.05])
+    assert verdict(first)["verdict"] == "infeasible"
+    assert "starts" not in first["warm_start"]  # nothing to start from but its penalty plan
+    solve.run(tmp_path / "0.06.problem.json", tmp_path / "constrained.yaml", *files[0.06],
+              warm_start_neighbours=[(*files[0.05], tmp_path / "0.05.problem.json")])
+    meta = load_json(files[0.06][1])
+    starts = meta["warm_start"]["starts"]
+    assert [s["start"] for s in starts] == ["penalty", "jump_vertical@height=0.05"]
+    assert all(s["verdict"] == "infeasible" for s in starts)
+    assert verdict(meta)["verdict"] == "infeasible"
+    assert meta["feasibility"]["starts_agree"] is True
+    assert "2 of 2 infeasible" in meta["feasibility"]["evidence"]
