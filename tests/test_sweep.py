@@ -180,7 +180,7 @@ def test_constrained_points_are_a_chain_and_the_boundary_a_target():
 def test_apex_limit_makes_the_apex_task_check_rows(talos):
     """``apex`` in a sweep's ``limits``: the swing soles' height in flight becomes rows (zero
     weight in mode penalty, hard in mode constrained): at least 0.8 h at the flight's middle
-    knot, between 0 and 1.2 h at every flight knot (the bounds of the apex task check); the
+    knot, at most 1.2 h at every flight knot (the bounds of the apex task check); the
     penalty problem is unchanged and the rows hold the same values as the saved foot arrays
     measure."""
     from wbto.analysis.solution import APEX_RELATIVE_TOLERANCE
@@ -201,7 +201,7 @@ def test_apex_limit_makes_the_apex_task_check_rows(talos):
         for t in terms:
             assert t["activation"]["upper"][2] == pytest.approx(1.2 * 0.05)
             assert t["activation"]["lower"][2] == (pytest.approx(0.8 * 0.05) if k == middle
-                                                   else 0.0)
+                                                   else None)
     assert not any(t.get("kind") == "apex" for k in desc["knots"] if k["contacts"]
                    for t in k["terms"])
     con = build_problem(desc, talos, roles=("cost",), constraint_roles=("penalty",))

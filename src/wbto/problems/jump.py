@@ -74,11 +74,13 @@ def swing_placement(start: pin.SE3, land: pin.SE3, height: float, s: float,
 def apex_term(robot: Robot, foot: str, start: pin.SE3, height: float, bounds, middle: bool,
               weights: dict) -> dict:
     """The height of a swing sole above its take-off height as a row (``jump.apex_bounds`` =
-    ``[lower, upper]``, fractions of ``height``): between 0 and ``upper * height`` at every
-    flight knot, at least ``lower * height`` at the flight's ``middle`` knot (role ``penalty``,
+    ``[lower, upper]``, fractions of ``height``): at most ``upper * height`` at every flight
+    knot, at least ``lower * height`` at the flight's ``middle`` knot (no lower bound at the
+    others: the first flight knot holds the sole where the ground phase left it, which the
+    thesis's Baumgarte gains let drift below the take-off height; role ``penalty``,
     kind ``apex``: hard in mode constrained; weight ``weights.apex_penalty`` in mode penalty, 0
     from a sweep's ``apex`` limit). A plan within these rows has its apex within the bounds of the task check."""
-    low = float(bounds[0]) * height if middle else 0.0
+    low = float(bounds[0]) * height if middle else None
     residual = {"type": "frame_translation", "foot": foot, "frame": robot.feet[foot].frame,
                 "reference": [0.0, 0.0, float(start.translation[2])]}
     return {"name": f"apex_{foot}", "role": "penalty", "kind": "apex",
