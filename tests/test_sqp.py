@@ -205,3 +205,22 @@ def test_sweep_stop_feasible_applies_to_sweep_points_only():
     assert not SQPSettings.from_config(plain).stop_when_feasible
     kkt = for_description(dict(cfg, sweep_stop="kkt"), {"sweep": {"point": "x"}})
     assert not SQPSettings.from_config(kkt).stop_when_feasible
+
+
+def test_a_restoration_that_creeps_stops_undecided(tmp_path):
+    """``restoration_stall_iterations``: a restoration whose l1 violation does not fall by the
+    factor ``restoration_stall_ratio`` over that many iterations stops, ``undecided`` (no
+    certificate), and says by how much it fell. The velocity-limited Talos jump at 0.3 of its
+    limits (certified infeasible with the defaults, test_pipeline_algorithm_sqp) asked for a
+    fall by 1e9 per iteration, which no restoration meets, stops at its second restoration
+    iteration."""
+    from conftest import config, solve_velocity_limited, velocity_limited_description
+    cfg = config("solvers", "constrained")
+    sqp = dict(cfg["sqp"], restoration_stall_iterations=1, restoration_stall_ratio=1e-9)
+    s = solve_velocity_limited(velocity_limited_description(joint_position=True), 0.3, tmp_path,
+                               "sqp", sqp=sqp)
+    assert s.result.status == "restoration_stalled"
+    assert s.meta["diagnostics"]["verdict"]["verdict"] == "undecided"
+    assert "no certificate" in s.meta["diagnostics"]["verdict"]["evidence"]
+    before, now = s.meta["diagnostics"]["kkt"]["restoration_violation"]
+    assert now > 1e-9 * before

@@ -108,7 +108,8 @@ def iterations(meta):
 
 STATUS = {"converged": "converged", "max_iterations": "max. iter.", "diverged": "diverged",
           "infeasible": "infeasible", "numerical_failure": "num. failure",
-          "cost_stalled": "cost stalled", "feasible_found": "feasible found"}
+          "cost_stalled": "cost stalled", "feasible_found": "feasible found",
+          "restoration_stalled": "restor. stalled"}
 
 
 def status(meta: dict) -> str:

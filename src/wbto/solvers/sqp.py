@@ -119,6 +119,14 @@ class SQPSettings:
     cost_stall_iterations: int = 10
     cost_stall_tolerance: float = 1e-9
     cost_stall_dual_ratio: float = 0.1
+    # stop (status restoration_stalled, verdict undecided) when restoration has lowered its l1
+    # violation (rows and gaps) by less than a factor restoration_stall_ratio over
+    # restoration_stall_iterations iterations without reaching its certificate: RH5 h = 0.30 m
+    # from a continuation start crept from 0.644 to 0.640 over 80 iterations (the proximal
+    # weight alternating 1e-3 / 1e-4, steps of 1 and 1/64), undecided at the budget after 10
+    # minutes; stopping frees the time for a second start (docs/solver.md). 0: never
+    restoration_stall_iterations: int = 10
+    restoration_stall_ratio: float = 0.99
     # stop (status feasible_found, verdict feasible by the trajectory, not optimal) at the first
     # iterate that is gap-free and within every row: where the question is only whether the rows
     # can be met (the limit study's points, wbto.pipeline.solve.for_description); a start within
@@ -467,6 +475,7 @@ class WholeHorizonSQP:
         it = 0
         qp_iterations = 0
         stall = []  # the costs of the last iterates in a row that met every row
+        crept = []  # the l1 violations (rows and gaps) of the iterations of this restoration
         for it in range(s.max_iterations + 1):
             pt.diff()
             t0 = time.perf_counter()
@@ -569,6 +578,15 @@ class WholeHorizonSQP:
                     status = "infeasible"
                     certificate = self._certificate(pt, qp, kkt)
                     break
+            if restoration and s.restoration_stall_iterations:
+                crept.append(v0)
+                w = s.restoration_stall_iterations
+                if len(crept) > w and v0 > s.restoration_stall_ratio * crept[-w - 1]:
+                    status = "restoration_stalled"
+                    kkt = dict(kkt, restoration_violation=[float(crept[-w - 1]), float(v0)])
+                    break
+            elif not restoration:
+                crept = []
             timings["qp"] += time.perf_counter() - t0
             if qp.status == "failed":  # no Riccati factorisation: regularise and retry
                 qp_failures += 1
@@ -762,5 +780,11 @@ class WholeHorizonSQP:
                 f"status {status}: a trajectory with every gap and row violation below "
                 f"{s.violation_tolerance:.0e} (primal {kkt['primal']:.1e}){where}, not a KKT "
                 f"point (dual {kkt.get('dual', np.inf):.1e})"), kkt=kkt)
+        if status == "restoration_stalled":
+            before, now = kkt["restoration_violation"]
+            return dict(verdict="undecided", evidence=(
+                f"status restoration_stalled: the restoration lowered the l1 violation only "
+                f"from {before:.4g} to {now:.4g} over {s.restoration_stall_iterations} "
+                "iterations, without a stationary point (no certificate)"), kkt=kkt)
         return dict(verdict="undecided", evidence=f"status {status}: neither a KKT point nor a "
                     "stationary violation was reached", kkt=kkt)
