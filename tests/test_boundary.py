@@ -300,3 +300,42 @@ def test_boundary_json_searches_past_the_grid():
     out = boundary(grid(v0_1="feasible", v0_2="feasible"), 0.01, fake(0.25), META)
     assert out["past_grid"] == "above" and out["resolved"]
     assert out["largest_feasible"] <= 0.25 < out["smallest_infeasible"]
+
+
+def test_points_below_a_feasible_one_are_rechecked_from_above():
+    """An infeasible (or undecided) grid point below a feasible one is solved again from the
+    plan of the nearest feasible point above it before the bracket is taken
+    (wbto.pipeline.boundary.recheck_below): RH5's forward 0.10 m was certified from its
+    penalty plan while 0.20 m was feasible. A feasible re-solve makes it feasible (the grid
+    verdict kept as ``grid_verdict``), the bracket then starts above it."""
+    solve = fake(0.25)
+    out = boundary(grid(v0_1="infeasible", v0_2="feasible", v0_3="infeasible",
+                        v0_4="infeasible"), 0.02, solve, META)
+    assert solve.calls[0] == (0.1, 0.2)  # the recheck, from the plan at 0.2
+    assert out["rechecked"] == [0.1]
+    first = out["bisection"][0]
+    assert first["kind"] == "recheck" and first["warm_from"] == 0.2 and first["step"] == 1
+    g = {p["value"]: p for p in out["grid"]}
+    assert g[0.1]["verdict"] == "feasible" and g[0.1]["grid_verdict"] == "infeasible"
+    assert out["infeasible_below_feasible"] == []
+    assert out["bracket_grid"] == {"feasible": 0.2, "infeasible": 0.3}
+    assert [s["step"] for s in out["bisection"]] == list(range(1, len(out["bisection"]) + 1))
+    assert out["largest_feasible"] == 0.25 and out["resolved"]
+    # a re-solve that is certified too leaves the point infeasible (now from two starts)
+    calls = []
+
+    def certified_at_003(value, warm_from):
+        calls.append((value, warm_from))
+        ok = value <= 0.05 and abs(value - 0.03) > 1e-9
+        return {"verdict": "feasible" if ok else "infeasible",
+                "status": "converged" if ok else "infeasible"}
+    out = boundary(grid(v0_01="feasible", v0_03="infeasible", v0_05="feasible",
+                        v0_1="infeasible"), 0.01, certified_at_003, META)
+    assert calls[0] == (0.03, 0.05)
+    assert {p["value"]: p["verdict"] for p in out["grid"]}[0.03] == "infeasible"
+    assert out["infeasible_below_feasible"] == [0.03]
+    # nothing to recheck: no feasible point above a non-feasible one
+    solve = fake(0.13)
+    out = boundary(grid(v0_05="feasible", v0_1="feasible", v0_2="infeasible"), 0.01, solve,
+                   META)
+    assert out["rechecked"] == [] and all(c[1] < c[0] for c in solve.calls)

@@ -173,6 +173,32 @@ def search_above(lo: float, step: float, tolerance: float, solve, max_solves: in
     return _then_bisect(lo, hi, tolerance, solve, max_solves, solves, stopped)
 
 
+def recheck_below(grid: list, solve) -> tuple:
+    """(grid, solves): every grid point below the largest feasible one whose verdict is not
+    ``feasible`` solved again from the plan of the nearest feasible point above it
+    (``solve(value, warm_from)`` with ``warm_from`` > value). The certificate of ``infeasible``
+    is a stationary point of the violation reached from the point's own starts, local; a
+    feasible point above it is a start those did not try (measured: RH5 forward 0.10 m certified
+    from its penalty plan, 0.20 m feasible). A feasible re-solve makes the point feasible, a
+    certified one makes an undecided point infeasible; the grid entries keep ``grid_verdict``
+    (the grid solve's) and ``rechecked`` where a re-solve changed them. ``solves``: ``[{step,
+    value, warm_from, kind: recheck, **record}]``."""
+    feasible = sorted(float(p["value"]) for p in grid if p["verdict"] == "feasible")
+    out, solves = [], []
+    for e in sorted(grid, key=lambda p: float(p["value"])):
+        value = float(e["value"])
+        if e["verdict"] != "feasible" and feasible and value < feasible[-1]:
+            above = min(v for v in feasible if v > value)
+            rec = dict(solve(value, above))
+            solves.append({"step": len(solves) + 1, "value": value, "warm_from": above,
+                           "kind": "recheck", **rec})
+            if rec["verdict"] == "feasible" or (rec["verdict"] == "infeasible"
+                                                and e["verdict"] == "undecided"):
+                e = dict(e, verdict=rec["verdict"], grid_verdict=e["verdict"], rechecked=True)
+        out.append(e)
+    return out, solves
+
+
 def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 20) -> dict:
     """The boundary JSON of one robot and swept experiment. ``grid``: ``[{value, point,
     **verdict}]`` of the grid points; ``solve``: as in :func:`bisect`, with ``warm_from`` None
@@ -181,7 +207,9 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
     grid's (:func:`grid_bracket`); ``bracketed`` is bisected, ``below_grid`` and
     ``above_grid`` are searched past the grid first (``past_grid``: below | above, the search
     solves first in ``bisection`` with ``kind`` search). Keys: docs/sweeps.md, "The boundary
-    JSON"."""
+    JSON". First the grid points below a feasible one that are not feasible are re-solved
+    from above (:func:`recheck_below`; ``kind`` recheck in ``bisection``, ``rechecked``)."""
+    grid, rechecks = recheck_below(grid, solve)
     br = grid_bracket(grid)
     out = dict(meta)
     out.update({"tolerance": float(tolerance), "case": br["case"], "case_text": br["text"],
@@ -210,7 +238,10 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
         interval = [0.0, hi]  # infeasible down to hi <= tolerance: the boundary is below it
     else:
         interval = [lo, hi] if lo is not None and hi is not None else None
-    out.update(bisection=res["solves"], bisection_stopped=res["stopped"],
+    for i, rec in enumerate(res["solves"], start=len(rechecks) + 1):
+        rec["step"] = i
+    out.update(bisection=rechecks + res["solves"], bisection_stopped=res["stopped"],
+               rechecked=[r["value"] for r in rechecks],
                largest_feasible=lo, smallest_infeasible=hi, interval=interval,
                interval_width=res["width"] if interval is not None else None,
                resolved=res["stopped"] == "tolerance")
@@ -295,11 +326,14 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
                  "its own penalty plan: no feasible value below it)"),
               file=sys.stderr, flush=True)
         start = time.perf_counter()
+        above = warm_from is not None and float(warm_from) > float(value)  # a recheck
         meta = solve_stage.run(
             folder / "problem.json", solver_cfg_path, folder / "constrained.npz",
             folder / "constrained.json", warm_start_cfg_path=penalty_cfg_path,
             timing_json=(Path(timing_dir) / f"{point}.json") if timing_dir else None,
-            warm_start_neighbours=[plans[warm_from]] if warm_from is not None else None)
+            warm_start_neighbours=([plans[warm_from]] if warm_from is not None and not above
+                                   else None),
+            warm_start_plan=plans[warm_from] if above else None)
         rec = {"point": point, **verdict(meta, violation_tolerance)}
         timings.append({"point": point, "value": float(value),
                         "wall_s": time.perf_counter() - start,

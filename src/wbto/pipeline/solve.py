@@ -482,14 +482,17 @@ def screened(solver_cfg: dict, after: str) -> tuple:
 
 
 def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=None,
-        warm_start_solution=None, timing_json=None, warm_start_neighbours=None) -> dict:
+        warm_start_solution=None, timing_json=None, warm_start_neighbours=None,
+        warm_start_plan=None) -> dict:
     """Solve a problem description; mode ``constrained`` starts from the saved penalty
     solution ``warm_start_solution`` = (npz, json) of the same problem, or else from a new
     penalty solve with the settings ``warm_start_cfg_path`` (default
     ``configs/solvers/penalty.yaml``); a sweep point with ``warm_start_neighbours`` (the
     constrained solutions of the smaller points, :func:`choose_warm_start`) from the nearest
-    one within limits. Run times go to ``timing_json`` (when given), not into the solution
-    JSON. Returns the metadata with the run times."""
+    one within limits; with ``warm_start_plan`` = (npz, json, problem json) from that plan of
+    another point of the sweep, whatever its value (the boundary's recheck from above,
+    :func:`wbto.pipeline.boundary.recheck_below`). Run times go to ``timing_json`` (when given),
+    not into the solution JSON. Returns the metadata with the run times."""
     desc = load_json(problem_json)
     solver_cfg = load_config(solver_cfg_path, "solver")
     penalty_cfg = load_config(warm_start_cfg_path or PENALTY_CONFIG, "solver")
@@ -499,7 +502,16 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     start = time.perf_counter()
     solver_cfg = for_description(solver_cfg, desc)
     warm = None
-    if solver_cfg["name"] == "constrained" and \
+    if solver_cfg["name"] == "constrained" and warm_start_plan is not None:
+        chosen = continuation.load_neighbours([warm_start_plan])[0]
+        if not continuation.same_sweep(chosen["meta"], desc):
+            raise ValueError(f"warm start {chosen['point']}: not a point of the sweep of "
+                             f"{name}")
+        model = load_robot(desc["robot"]["config"], desc["robot"]["reduction"]).model
+        warm = continuation.continuation_warm_start(chosen, desc, model)
+        print(f"[solve] warm start: the constrained plan of {chosen['point']} resampled onto "
+              f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
+    elif solver_cfg["name"] == "constrained" and \
             solver_cfg.get("warm_start", "penalty") == "penalty":
         warm = choose_warm_start(desc, warm_start_solution, warm_start_neighbours)
         after = continuation.screened_by((warm or {}).get("skipped", []))
@@ -515,7 +527,8 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
                                                 penalty_cfg, warm)
     else:
         robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg, warm)
-        if second_start_applies(desc, solver_cfg, result):
+        # (a recheck from above is itself the other start of a grid point)
+        if warm_start_plan is None and second_start_applies(desc, solver_cfg, result):
             other = second_start(desc, warm, warm_start_solution, warm_start_neighbours)
             if other is not NO_START:
                 first_name = start_name(warm)

@@ -193,6 +193,10 @@ def build_jump(robot: Robot, exp: dict) -> dict:
                                           role="penalty", kind="touchdown", equality=True)
                           for f in contacts]
                 terms += stability_terms(robot, exp, contacts, weights, impulse=True)
+                # the joint limits on the state before the impact too (the flight's last knot
+                # constrains the state it starts from, not the one it ends in): without them a
+                # plan within every row reached the touchdown 6.6 rad/s beyond a velocity limit
+                terms += joint_limit_terms(robot, exp, weights)
                 knots.append({"kind": "impulse", "phase": prefix + phase["name"], "dt": 0.0,
                               "contacts": contacts, "placements": {f: se3_dict(land[f])
                                                                    for f in contacts},

@@ -196,14 +196,16 @@ def task_terms(robot: Robot, tasks, contacts, targets: dict, weights: dict, nu: 
 def terminal_knot(robot: Robot, exp: dict, x_target) -> dict:
     """The terminal entry of a description: state cost towards ``x_target`` (``terminal``
     weight, ``terminal_weights``) and the rest of the base and of every joint off the support
-    legs (role ``penalty``: an equality in mode constrained)."""
+    legs (role ``penalty``: an equality in mode constrained), and the joint limits the
+    experiment applies (every knot's state is within them, the last one included)."""
     weights = exp["weights"]
     rest_rows = free_velocity_indices(robot)
     return {"kind": "terminal", "terms": [
         state_term("terminal_posture", x_target, state_weights(robot, exp["terminal_weights"]),
                    weights["terminal"]),
         term("terminal_rest", {"type": "velocity", "indices": rest_rows}, [1.0] * len(rest_rows),
-             weights["terminal_velocity"], role="penalty", kind="rest", equality=True)]}
+             weights["terminal_velocity"], role="penalty", kind="rest", equality=True)]
+        + joint_limit_terms(robot, exp, weights)}
 
 
 def dynamics_settings(robot: Robot, exp: dict) -> dict:

@@ -124,8 +124,10 @@ class SQPSettings:
     # restoration_stall_iterations iterations without reaching its certificate: RH5 h = 0.30 m
     # from a continuation start crept from 0.644 to 0.640 over 80 iterations (the proximal
     # weight alternating 1e-3 / 1e-4, steps of 1 and 1/64), undecided at the budget after 10
-    # minutes; stopping frees the time for a second start (docs/solver.md). 0: never
-    restoration_stall_iterations: int = 10
+    # minutes; stopping frees the time for a second start (docs/solver.md). 40: the
+    # velocity-limited Talos jump at 0.1 of its limits crept 0.9 % in 20 iterations, 2.2 % in
+    # 44, then reached its certificate at iteration 61. 0: never
+    restoration_stall_iterations: int = 40
     restoration_stall_ratio: float = 0.99
     # stop (status feasible_found, verdict feasible by the trajectory, not optimal) at the first
     # iterate that is gap-free and within every row: where the question is only whether the rows

@@ -86,7 +86,9 @@ def boundary_rows(boundaries: list) -> list:
                  "mv_verdict": s.get("minimum_violation_verdict"),
                  "plan_within_limits": s.get("plan_within_limits")}
             worst = s.get("largest_violation")
-            kind = "search past the grid" if s.get("kind") == "search" else "bisection"
+            kind = {"search": "search past the grid",
+                    "recheck": f"re-solved from the plan at {s.get('warm_from', 0):g}"}.get(
+                s.get("kind"), "bisection")
             rows.append([b["robot"], point_label(sweep) + f" ({kind})", str(s["status"]),
                          worst, None if worst is None else s["worst_kind"], verdict_cell(r)])
         log.info("%s %s boundary (%s): %s", b["robot"], b["experiment"], leaf, b["case_text"])
