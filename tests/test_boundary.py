@@ -305,8 +305,8 @@ def test_boundary_json_searches_past_the_grid():
 def test_points_below_a_feasible_one_are_rechecked_from_above():
     """An infeasible (or undecided) grid point below a feasible one is solved again from the
     plan of the nearest feasible point above it before the bracket is taken
-    (wbto.pipeline.boundary.recheck_below): RH5's forward 0.10 m was certified from its
-    penalty plan while 0.20 m was feasible. A feasible re-solve makes it feasible (the grid
+    (wbto.pipeline.boundary.recheck_below): its certificate is local, the plan above a start
+    its own solve did not try. A feasible re-solve makes it feasible (the grid
     verdict kept as ``grid_verdict``), the bracket then starts above it."""
     solve = fake(0.25)
     out = boundary(grid(v0_1="infeasible", v0_2="feasible", v0_3="infeasible",

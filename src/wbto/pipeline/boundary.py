@@ -177,9 +177,10 @@ def recheck_below(grid: list, solve) -> tuple:
     """(grid, solves): every grid point below the largest feasible one whose verdict is not
     ``feasible`` solved again from the plan of the nearest feasible point above it
     (``solve(value, warm_from)`` with ``warm_from`` > value). The certificate of ``infeasible``
-    is a stationary point of the violation reached from the point's own starts, local; a
-    feasible point above it is a start those did not try (measured: RH5 forward 0.10 m certified
-    from its penalty plan, 0.20 m feasible). A feasible re-solve makes the point feasible, a
+    is a stationary point of the violation reached from the point's own starts, local; the
+    plan of a feasible point above it is a start those did not try (verdicts that are not
+    monotone in the value point to such a local certificate). A feasible re-solve makes the
+    point feasible, a
     certified one makes an undecided point infeasible; the grid entries keep ``grid_verdict``
     (the grid solve's) and ``rechecked`` where a re-solve changed them. ``solves``: ``[{step,
     value, warm_from, kind: recheck, **record}]``."""

@@ -79,7 +79,8 @@ def apex_term(robot: Robot, foot: str, start: pin.SE3, height: float, bounds, mi
     others: the first flight knot holds the sole where the ground phase left it, which the
     thesis's Baumgarte gains let drift below the take-off height; role ``penalty``,
     kind ``apex``: hard in mode constrained; weight ``weights.apex_penalty`` in mode penalty, 0
-    from a sweep's ``apex`` limit). A plan within these rows has its apex within the bounds of the task check."""
+    from a sweep's ``apex`` limit). A plan within these rows has its apex within the bounds of
+    the task check."""
     low = float(bounds[0]) * height if middle else None
     residual = {"type": "frame_translation", "foot": foot, "frame": robot.feet[foot].frame,
                 "reference": [0.0, 0.0, float(start.translation[2])]}

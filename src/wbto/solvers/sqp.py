@@ -121,11 +121,11 @@ class SQPSettings:
     cost_stall_dual_ratio: float = 0.1
     # stop (status restoration_stalled, verdict undecided) when restoration has lowered its l1
     # violation (rows and gaps) by less than a factor restoration_stall_ratio over
-    # restoration_stall_iterations iterations without reaching its certificate: RH5 h = 0.30 m
+    # restoration_stall_iterations iterations without reaching its certificate: a 0.30 m jump
     # from a continuation start crept from 0.644 to 0.640 over 80 iterations (the proximal
     # weight alternating 1e-3 / 1e-4, steps of 1 and 1/64), undecided at the budget after 10
     # minutes; stopping frees the time for a second start (docs/solver.md). 40: the
-    # velocity-limited Talos jump at 0.1 of its limits crept 0.9 % in 20 iterations, 2.2 % in
+    # short velocity-limited jump at 0.1 of its limits crept 0.9 % in 20 iterations, 2.2 % in
     # 44, then reached its certificate at iteration 61. 0: never
     restoration_stall_iterations: int = 40
     restoration_stall_ratio: float = 0.99
