@@ -377,6 +377,13 @@ def split_timings(meta: dict) -> tuple:
     return meta, timings
 
 
+def resampled_start(candidate: dict, desc: dict) -> dict:
+    """The plan of another sweep point (a candidate of :func:`continuation.load_neighbours`)
+    resampled onto the knots of ``desc`` (:func:`continuation.continuation_warm_start`)."""
+    model = load_robot(desc["robot"]["config"], desc["robot"]["reduction"]).model
+    return continuation.continuation_warm_start(candidate, desc, model)
+
+
 def choose_warm_start(desc: dict, warm_start_solution=None, neighbours=None) -> dict | None:
     """The warm start of a mode-constrained solve: for a sweep point with ``neighbours`` =
     ``[(npz, json, problem json)]`` (the constrained solutions of the smaller points of its
@@ -390,8 +397,7 @@ def choose_warm_start(desc: dict, warm_start_solution=None, neighbours=None) -> 
         chosen, skipped = continuation.select_warm_start(
             continuation.load_neighbours(neighbours), desc)
         if chosen is not None:
-            model = load_robot(desc["robot"]["config"], desc["robot"]["reduction"]).model
-            warm = continuation.continuation_warm_start(chosen, desc, model)
+            warm = resampled_start(chosen, desc)
             warm["skipped"] = skipped
             print(f"[solve] warm start: the constrained plan of {chosen['point']} resampled "
                   f"onto {len(desc['knots'])} knots", file=sys.stderr, flush=True)
@@ -439,8 +445,7 @@ def second_start(desc: dict, warm, warm_start_solution=None, neighbours=None):
     for c in continuation.load_neighbours(neighbours or []):
         if continuation.same_sweep(c["meta"], desc) and c["meta"].get("solver") == \
                 "constrained":
-            model = load_robot(desc["robot"]["config"], desc["robot"]["reduction"]).model
-            return continuation.continuation_warm_start(c, desc, model)
+            return resampled_start(c, desc)
     return NO_START
 
 
@@ -507,8 +512,7 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
         if not continuation.same_sweep(chosen["meta"], desc):
             raise ValueError(f"warm start {chosen['point']}: not a point of the sweep of "
                              f"{name}")
-        model = load_robot(desc["robot"]["config"], desc["robot"]["reduction"]).model
-        warm = continuation.continuation_warm_start(chosen, desc, model)
+        warm = resampled_start(chosen, desc)
         print(f"[solve] warm start: the constrained plan of {chosen['point']} resampled onto "
               f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
     elif solver_cfg["name"] == "constrained" and \
