@@ -50,8 +50,12 @@ def test_stalled_qps_agree(seed):
     a, b = solve_lq_qp(knots, st), solve_lq_qp_native(knots, st)
     assert a.status == "stalled" and a.iterations < st.max_iterations
     # not the gains: with the centring target at 1e-17 the barrier weights reach 1e17 and the
-    # last factorisation's gains are not determined to 1e-3 (measured: 0.5 apart)
-    agree(a, b, iterations=1, gains=False)  # a halving at rounding level may flip by one
+    # last factorisation's gains are not determined to 1e-3 (measured: 0.5 apart). Where the
+    # residual stops halving is rounding: the compiled Riccati products (AVX2 + FMA, another
+    # summation order) stop up to stall_iterations apart (measured: 3), at points that agree
+    # to the accuracy both reached
+    assert b.status == "stalled"
+    agree(a, b, tol=1e-6, iterations=st.stall_iterations, gains=False)
     # the stalled point is the solution to the default tolerance's accuracy
     ref = solve_lq_qp(knots)
     assert ref.status == "solved"

@@ -115,3 +115,14 @@ def test_a_point_above_an_infeasible_one_is_solved_from_both_plans(tmp_path):
     assert verdict(meta)["verdict"] == "infeasible"
     assert meta["feasibility"]["starts_agree"] is True
     assert "2 of 2 infeasible" in meta["feasibility"]["evidence"]
+
+
+def test_a_sweep_plan_stopped_at_its_first_feasible_iterate_achieves_its_task():
+    """``feasible_found`` (the sweep's stop at the first gap-free plan within every row) counts
+    as solved in the task checks; a solve that ran out of iterations does not."""
+    from wbto.analysis.solution import task_achievement
+    base = {"physics_check": {"passed": True}}
+    ok, errors = task_achievement({}, dict(base, status="feasible_found"))
+    assert ok and errors["status"]["ok"]
+    ok, errors = task_achievement({}, dict(base, status="max_iterations"))
+    assert not ok and not errors["status"]["ok"]

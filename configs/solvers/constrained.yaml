@@ -35,9 +35,16 @@ sweep_stop: feasible          # feasible | kkt
 # and neither finds one, the evidence naming both (the l1 certificate is local: RH5 h = 0.10 m
 # was certified from the continuation start and feasible from another, docs/sweeps.md).
 sweep_starts: 2               # 1 | 2
+# sqp.qp: the interior point of its QP (wbto.solvers.ipqp.IPSettings). On RH5 its residual
+# stops at 1e-8..1e-6 (rounding through 140 knots of unstable dynamics), not at the 1e-9
+# tolerance: `stalled` after 3 iterations without halving (10 before) gave the same steps to
+# 1e-13 in 19-26 iterations instead of 27-41; the feasibility QPs of the restoration at its
+# smallest proximal weight never reach the dual tolerance (their residual swings 4e-3..3) and
+# stop at 50 (100 before; steps 6e-3 apart, violation removed the same to 6 digits).
 sqp: {dual_tolerance: 1.0e-6, complementarity_tolerance: 1.0e-6, nu_initial: 10.0,
       stationarity: 1.0e-6, active_tolerance: 1.0e-3, restoration: l1, restoration_prox: 1.0e-6,
-      close_gaps_first: true, qp: {tolerance: 1.0e-9, max_iterations: 100}}
+      close_gaps_first: true,
+      qp: {tolerance: 1.0e-9, max_iterations: 50, stall_iterations: 3}}
 backend: native               # of its penalty warm start (Box-FDDP): native | python (NumPy reference)
 warm_start: penalty           # penalty | none
 max_iterations: 100

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "dense_kernels.hpp"
+
 namespace wbto {
 namespace {
 
@@ -48,6 +50,71 @@ struct Ineq {
   }
 };
 
+// The rows of a knot split for G' W G: a row with one nonzero entry (a bound on one state or
+// control, most rows of the robot problems: joint positions and velocities) adds w g^2 to one
+// diagonal entry; the others (dense) go through the matrix product.
+struct KnotRows {
+  std::vector<Eigen::Index> one_row, one_col;  // column in (dx, du)
+  std::vector<double> one_val;
+  std::vector<Eigen::Index> dense;
+  MatrixXd G_x, G_u;  // the dense rows
+  explicit KnotRows(const LQKnot& kn) {
+    const bool has_u = kn.G_u.rows() == kn.G_x.rows();
+    const Eigen::Index nx = kn.G_x.cols(), nu = has_u ? kn.G_u.cols() : 0;
+    for (Eigen::Index i = 0; i < kn.G_x.rows(); ++i) {
+      Eigen::Index count = 0, col = -1;
+      for (Eigen::Index j = 0; j < nx; ++j)
+        if (kn.G_x(i, j) != 0.0) ++count, col = j;
+      for (Eigen::Index j = 0; j < nu; ++j)
+        if (kn.G_u(i, j) != 0.0) ++count, col = nx + j;
+      if (count == 1) {
+        one_row.push_back(i);
+        one_col.push_back(col);
+        one_val.push_back(col < nx ? kn.G_x(i, col) : kn.G_u(i, col - nx));
+      } else if (count > 1) {
+        dense.push_back(i);
+      }
+    }
+    G_x = kn.G_x(dense, Eigen::all);
+    G_u = has_u ? MatrixXd(kn.G_u(dense, Eigen::all))
+                : MatrixXd::Zero(static_cast<Eigen::Index>(dense.size()), 0);
+    p = kn.G_x.rows();
+  }
+  Eigen::Index p = 0;
+  // G_x x + G_u u (p)
+  VectorXd times(const VectorXd& x, const VectorXd& u) const {
+    VectorXd out = VectorXd::Zero(p);
+    if (!dense.empty()) {
+      VectorXd d = G_x * x;
+      if (G_u.cols()) d.noalias() += G_u * u;
+      out(dense) = d;
+    }
+    const Eigen::Index nx = x.size();
+    for (size_t j = 0; j < one_row.size(); ++j) {
+      const Eigen::Index c = one_col[j];
+      out[one_row[j]] = one_val[j] * (c < nx ? x[c] : u[c - nx]);
+    }
+    return out;
+  }
+  // gx += G_x' y, gu += G_u' y (gu of size 0 at a knot without controls)
+  void add_transpose(const VectorXd& y, VectorXd& gx, VectorXd& gu) const {
+    if (!dense.empty()) {
+      const VectorXd yd = y(dense);
+      gx.noalias() += G_x.transpose() * yd;
+      if (G_u.cols() && gu.size()) gu.noalias() += G_u.transpose() * yd;
+    }
+    const Eigen::Index nx = gx.size();
+    for (size_t j = 0; j < one_row.size(); ++j) {
+      const Eigen::Index c = one_col[j];
+      const double v = one_val[j] * y[one_row[j]];
+      if (c < nx)
+        gx[c] += v;
+      else if (gu.size())
+        gu[c - nx] += v;
+    }
+  }
+};
+
 struct Sets {
   ArrayXd v[NSETS];
 };
@@ -55,38 +122,57 @@ struct Sets {
 struct Factor {
   std::vector<MatrixXd> P, K, Qux;
   std::vector<Eigen::LLT<MatrixXd>> llt;
+  MatrixXd qxx, quu, work;  // work buffers of one knot
 };
 
+// The Riccati factorisation of the LQ problem with Hessians (Qxx, Qxu, Quu) and dynamics (A,
+// B): P_N = Qxx_N; Qxx + A' P A, Qux = Qxu' + B' P A, Quu = Quu + B' P B + reg I,
+// K = -Quu^-1 Qux, P = sym(Qxx + Qux' K). The products of a knot with a square A are the dense
+// kernels of the backward pass (dense_kernels.hpp: AVX2 + FMA where the CPU has them), the
+// same products as the NumPy reference's in another rounding order.
 bool riccati_factor(const std::vector<LQKnot>& knots, const std::vector<MatrixXd>& Qxx,
                     const std::vector<MatrixXd>& Qxu, const std::vector<MatrixXd>& Quu, double reg,
                     Factor& f) {
   const int N = static_cast<int>(knots.size()) - 1;
-  f.P.assign(N + 1, MatrixXd());
-  f.K.assign(N, MatrixXd());
-  f.Qux.assign(N, MatrixXd());
-  f.llt.assign(N, Eigen::LLT<MatrixXd>());
+  const dense::Kernels& ops = dense::kernels();
+  f.P.resize(N + 1);
+  f.K.resize(N);
+  f.Qux.resize(N);
+  f.llt.resize(N);
   f.P[N] = Qxx[N];
   for (int k = N - 1; k >= 0; --k) {
     const LQKnot& kn = knots[k];
-    const MatrixXd PA = f.P[k + 1] * kn.A;
-    MatrixXd qxx = Qxx[k] + kn.A.transpose() * PA;
-    MatrixXd qux = Qxu[k].transpose() + kn.B.transpose() * PA;
-    MatrixXd Pk;
-    if (kn.nu()) {
-      MatrixXd quu = Quu[k] + kn.B.transpose() * f.P[k + 1] * kn.B;
-      quu = 0.5 * (quu + quu.transpose()).eval();
-      quu.diagonal().array() += reg;
-      f.llt[k].compute(quu);
+    const int n = static_cast<int>(kn.A.cols()), m = kn.nu();
+    const MatrixXd& Pn = f.P[k + 1];
+    MatrixXd& qux = f.Qux[k];
+    qux.resize(m, n);
+    if (kn.A.rows() == n && Pn.rows() == n) {
+      f.qxx.resize(n, n);
+      f.quu.resize(m, m);
+      f.work.resize(2 * n + m, n);
+      ops.q_blocks(n, m, Pn.data(), 0.0, kn.A.data(), kn.B.data(), Qxx[k].data(),
+                   Qxu[k].data(), Quu[k].data(), f.qxx.data(), qux.data(), f.quu.data(),
+                   f.work.data());
+    } else {  // a knot that changes the state dimension
+      const MatrixXd PA = Pn * kn.A;
+      f.qxx = Qxx[k] + kn.A.transpose() * PA;
+      qux = Qxu[k].transpose() + kn.B.transpose() * PA;
+      f.quu = Quu[k] + kn.B.transpose() * Pn * kn.B;
+      f.quu = 0.5 * (f.quu + f.quu.transpose()).eval();
+    }
+    MatrixXd& Pk = f.P[k];
+    Pk.resize(n, n);
+    if (m) {
+      f.quu.diagonal().array() += reg;
+      f.llt[k].compute(f.quu);
       if (f.llt[k].info() != Eigen::Success) return false;
       f.K[k] = -f.llt[k].solve(qux);
-      Pk = qxx + qux.transpose() * f.K[k];
+      ops.value_hessian(n, m, f.qxx.data(), qux.data(), f.K[k].data(), Pk.data());
     } else {
-      f.K[k] = MatrixXd::Zero(0, kn.A.cols());
-      Pk = qxx;
+      f.K[k] = MatrixXd::Zero(0, n);
+      Pk = 0.5 * (f.qxx + f.qxx.transpose());
     }
-    f.P[k] = 0.5 * (Pk + Pk.transpose());
-    if (!f.P[k].allFinite()) return false;
-    f.Qux[k] = std::move(qux);
+    if (!Pk.allFinite()) return false;
   }
   return true;
 }
@@ -120,26 +206,37 @@ void riccati_solve(const std::vector<LQKnot>& knots, const Factor& f,
   }
 }
 
-// gradients of the Lagrangian without the dynamics terms (see _dual_residual)
-void dual_residual(const std::vector<LQKnot>& knots, const std::vector<Ineq>& ineq,
-                   const std::vector<VectorXd>& dx, const std::vector<VectorXd>& du,
-                   const std::vector<Sets>& z, const std::vector<VectorXd>& s,
-                   std::vector<VectorXd>& rx,
-                   std::vector<VectorXd>& ru, std::vector<VectorXd>& rs) {
+// gradients of the Lagrangian without the dynamics terms (see _dual_residual), and in cx, cu
+// those of the QP's objective alone (Q dx + S du + q, R du + S' dx + r)
+void dual_residual(const std::vector<LQKnot>& knots, const std::vector<KnotRows>& rows,
+                   const std::vector<Ineq>& ineq, const std::vector<VectorXd>& dx,
+                   const std::vector<VectorXd>& du, const std::vector<Sets>& z,
+                   const std::vector<VectorXd>& s, std::vector<VectorXd>& rx,
+                   std::vector<VectorXd>& ru, std::vector<VectorXd>& rs,
+                   std::vector<VectorXd>& cx, std::vector<VectorXd>& cu) {
   const int N = static_cast<int>(knots.size()) - 1;
-  rx.assign(N + 1, VectorXd());
-  ru.assign(N, VectorXd());
-  rs.assign(N + 1, VectorXd());
+  rx.resize(N + 1);
+  ru.resize(N);
+  rs.resize(N + 1);
+  cx.resize(N + 1);
+  cu.resize(N + 1);
   for (int k = 0; k <= N; ++k) {
     const LQKnot& kn = knots[k];
-    const VectorXd zr = (z[k].v[L] - z[k].v[U]).matrix();
-    VectorXd gx = kn.Q * dx[k] + kn.q - kn.G_x.transpose() * zr;
+    cx[k] = kn.q;
+    cx[k].noalias() += kn.Q * dx[k];
     if (k < N) {
-      gx += kn.S * du[k];
-      ru[k] = kn.R * du[k] + kn.S.transpose() * dx[k] + kn.r - kn.G_u.transpose() * zr -
-              (z[k].v[BL] - z[k].v[BU]).matrix();
+      cx[k].noalias() += kn.S * du[k];
+      cu[k] = kn.r;
+      cu[k].noalias() += kn.R * du[k];
+      cu[k].noalias() += kn.S.transpose() * dx[k];
+    } else {
+      cu[k] = VectorXd::Zero(0);
     }
-    rx[k] = std::move(gx);
+    const VectorXd mzr = (z[k].v[U] - z[k].v[L]).matrix();
+    rx[k] = cx[k];
+    VectorXd gu = k < N ? VectorXd(cu[k] - (z[k].v[BL] - z[k].v[BU]).matrix()) : VectorXd();
+    rows[k].add_transpose(mzr, rx[k], gu);
+    if (k < N) ru[k] = std::move(gu);
     rs[k] = ineq[k]
                 .el.select(ineq[k].price + ineq[k].price2 * s[k].array() - z[k].v[L] - z[k].v[U] -
                                z[k].v[S],
@@ -183,6 +280,9 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
   std::vector<Ineq> ineq;
   ineq.reserve(N + 1);
   for (const auto& kn : knots) ineq.emplace_back(kn, st.big);
+  std::vector<KnotRows> rows;
+  rows.reserve(N + 1);
+  for (const auto& kn : knots) rows.emplace_back(kn);
   std::vector<VectorXd> dx(N + 1), du(N + 1), s(N + 1), a(N + 1);
   for (int k = 0; k < N; ++k) {
     const Ineq& iq = ineq[k];
@@ -194,7 +294,7 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
   du[N] = VectorXd::Zero(0);
   dx[0] = VectorXd::Zero(knots[0].Q.rows());
   for (int k = 0; k < N; ++k) dx[k + 1] = knots[k].A * dx[k] + knots[k].B * du[k] + knots[k].c;
-  for (int k = 0; k <= N; ++k) a[k] = knots[k].G_x * dx[k] + knots[k].G_u * du[k];
+  for (int k = 0; k <= N; ++k) a[k] = rows[k].times(dx[k], du[k]);
   std::vector<Sets> t(N + 1), z(N + 1), rp(N + 1);
   for (int k = 0; k <= N; ++k) {
     const Ineq& iq = ineq[k];
@@ -229,14 +329,14 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
   // the scaled residual at its last halving, and that iteration (status stalled)
   double ref = std::numeric_limits<double>::infinity();
   int ref_it = 0;
-  std::vector<VectorXd> rx, ru, rs;
+  std::vector<VectorXd> rx, ru, rs, cx, cu;
   std::vector<ArrayXd> Wss(N + 1), Was(N + 1);
   std::vector<MatrixXd> Hxx(N + 1), Hxu(N + 1), Huu(N + 1);
   for (it = 1; it <= st.max_iterations; ++it) {
     int nm = 0;
     double mu_sum = 0.0, r_primal = 0.0;
     for (int k = 0; k <= N; ++k) {
-      a[k] = knots[k].G_x * dx[k] + knots[k].G_u * du[k];
+      a[k] = rows[k].times(dx[k], du[k]);
       ArrayXd vals[NSETS];
       ineq[k].values(a[k].array(), s[k].array(), du[k].array(), vals);
       for (int n = 0; n < NSETS; ++n) {
@@ -248,7 +348,7 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
       }
     }
     const double mu = mu_sum / std::max(nm, 1);
-    dual_residual(knots, ineq, dx, du, z, s, rx, ru, rs);
+    dual_residual(knots, rows, ineq, dx, du, z, s, rx, ru, rs, cx, cu);
     const std::vector<VectorXd> lam = adjoint(knots, rx);
     for (int k = 0; k < N; ++k) ru[k] += knots[k].B.transpose() * lam[k + 1];
     const double r_dual = max_abs(ru), r_dual_s = max_abs(rs);
@@ -283,17 +383,31 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
       Was[k] = iq.el.select(sig[k].v[L] - sig[k].v[U], 0.0);
       Wss[k] = iq.el.select(sig[k].v[L] + sig[k].v[U] + sig[k].v[S] + iq.price2, 1.0) +
                st.regularisation;
-      const VectorXd weff = (waa - Was[k] * Was[k] / Wss[k]).matrix();
-      const MatrixXd WGx = weff.asDiagonal() * kn.G_x;
-      Hxx[k] = kn.Q + kn.G_x.transpose() * WGx;
-      if (k < N) {
-        Hxu[k] = kn.S + WGx.transpose() * kn.G_u;
-        Huu[k] = kn.R + kn.G_u.transpose() * weff.asDiagonal() * kn.G_u;
-        Huu[k].diagonal() += (sig[k].v[BL] + sig[k].v[BU]).matrix();
-      } else {
-        Hxu[k] = MatrixXd::Zero(kn.Q.rows(), 0);
-        Huu[k] = MatrixXd::Zero(0, 0);
+      const ArrayXd weff = waa - Was[k] * Was[k] / Wss[k];
+      // Q + G' diag(weff) G, the bounds on one variable as diagonal entries
+      const KnotRows& kr = rows[k];
+      Hxx[k] = kn.Q;
+      Hxu[k] = k < N ? kn.S : MatrixXd::Zero(kn.Q.rows(), 0);
+      Huu[k] = k < N ? kn.R : MatrixXd::Zero(0, 0);
+      if (!kr.dense.empty()) {
+        const VectorXd wd = weff(kr.dense).matrix();
+        const MatrixXd WGx = wd.asDiagonal() * kr.G_x;
+        Hxx[k].noalias() += kr.G_x.transpose() * WGx;
+        if (k < N) {
+          Hxu[k].noalias() += WGx.transpose() * kr.G_u;
+          Huu[k].noalias() += kr.G_u.transpose() * (wd.asDiagonal() * kr.G_u);
+        }
       }
+      const Eigen::Index nx = kn.Q.rows();
+      for (size_t j = 0; j < kr.one_row.size(); ++j) {
+        const double w = weff[kr.one_row[j]] * kr.one_val[j] * kr.one_val[j];
+        const Eigen::Index c = kr.one_col[j];
+        if (c < nx)
+          Hxx[k](c, c) += w;
+        else
+          Huu[k](c - nx, c - nx) += w;
+      }
+      if (k < N) Huu[k].diagonal() += (sig[k].v[BL] + sig[k].v[BU]).matrix();
     }
     have_fac = false;
     double hmax = 1.0;  // retries relative to the largest Hessian entry (see ipqp.py)
@@ -327,21 +441,18 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
                 phi[U] + phi[S],
             0.0);
         const VectorXd gred = (ga - Was[k] * gs / Wss[k]).matrix();
-        VectorXd g_dx = kn.Q * dx[k] + kn.q + kn.G_x.transpose() * gred;
-        if (k < N) {
-          g_dx += kn.S * du[k];
-          gu[k] = kn.R * du[k] + kn.S.transpose() * dx[k] + kn.r + kn.G_u.transpose() * gred -
-                  (z[k].v[BL] - z[k].v[BU]).matrix() + (phi[BL] - phi[BU]).matrix();
-        } else {
+        gx[k] = cx[k];
+        if (k < N)
+          gu[k] = cu[k] - (z[k].v[BL] - z[k].v[BU]).matrix() + (phi[BL] - phi[BU]).matrix();
+        else
           gu[k] = VectorXd::Zero(0);
-        }
-        gx[k] = std::move(g_dx);
+        rows[k].add_transpose(gred, gx[k], gu[k]);
         gs_all[k] = gs;
       }
       riccati_solve(knots, fac, gx, gu, Dx, Du);
       for (int k = 0; k <= N; ++k) {
         const Ineq& iq = ineq[k];
-        const ArrayXd Da = (knots[k].G_x * Dx[k] + knots[k].G_u * Du[k]).array();
+        const ArrayXd Da = rows[k].times(Dx[k], Du[k]).array();
         const ArrayXd dsk = iq.el.select(-(Was[k] * Da + gs_all[k]) / Wss[k], 0.0);
         const ArrayXd Dua = Du[k].array();
         ArrayXd lin[NSETS] = {Da + dsk, -Da + dsk, dsk, Dua, -Dua};
@@ -393,7 +504,7 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
     }
   }
   if (it > st.max_iterations) it = st.max_iterations;
-  dual_residual(knots, ineq, dx, du, z, s, rx, ru, rs);
+  dual_residual(knots, rows, ineq, dx, du, z, s, rx, ru, rs, cx, cu);
   res.costate = adjoint(knots, rx);
   double obj = 0.0, elastic = 0.0, ssum = 0.0;
   for (int k = 0; k <= N; ++k) {

@@ -337,6 +337,12 @@ WALK_PLACEMENT_TOLERANCE_M = 1e-3
 """Walks: every landing sole within 1 mm (3D) of its footstep at its touchdown knot."""
 
 
+#: solver statuses whose plan counts as solved: a KKT point, or the first gap-free plan within
+#: every row where the solve was asked to stop there (``feasible_found``: a sweep point's
+#: question is whether its rows can be met, wbto.solvers.sqp ``stop_when_feasible``)
+SOLVED_STATUSES = ("converged", "feasible_found")
+
+
 def _entry(measured, requested, tolerance, ok, unit=""):
     return {"measured": measured, "requested": requested, "tolerance": tolerance,
             "unit": unit, "ok": bool(ok)}
@@ -352,7 +358,8 @@ def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tupl
     asked, from the reports already in the solution metadata ``meta`` (``status``,
     ``physics_check``, ``final_state``, ``touchdown``, ``jump``) and the saved sole positions.
 
-    Every task: the solver converged and the physics check passed. Jumps (``task.kind ==
+    Every task: the solver converged (or, asked to, stopped at its first plan within every row:
+    :data:`SOLVED_STATUSES`) and the physics check passed. Jumps (``task.kind ==
     "jump"``) also: the apex height of the soles (within :data:`APEX_RELATIVE_TOLERANCE` of
     ``jump.height``), the horizontal displacement of the soles at the first touchdown against
     ``jump.length`` and the largest placement error at a touchdown (both within
@@ -369,7 +376,7 @@ def task_achievement(desc: dict, meta: dict, arrays: dict | None = None) -> tupl
     ``requested``, ``tolerance``, ``unit``, ``ok``; a value that is missing or not finite is not
     ``ok``. ``task_achieved`` is true when every entry is ``ok``."""
     errors = {"status": _entry(meta.get("status"), "converged", None,
-                               meta.get("status") == "converged")}
+                               meta.get("status") in SOLVED_STATUSES)}
     passed = (meta.get("physics_check") or {}).get("passed")
     errors["physics_check_passed"] = _entry(passed, True, None, passed is True)
     task = desc.get("task") or {}
