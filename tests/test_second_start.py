@@ -91,7 +91,8 @@ def test_a_point_above_an_infeasible_one_is_solved_from_both_plans(tmp_path):
     from wbto.pipeline.io import write_json
 
     cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=100,
-               globalisation={"method": "none"}, sweep_starts=2)
+               globalisation={"method": "none"}, sweep_starts=2,
+               sweep_first_iterations=0)  # both starts with the whole budget: certified ~61
     (tmp_path / "constrained.yaml").write_text(yaml.safe_dump(cfg))
     base = scaled(velocity_limited_description(), 0.1)
     files = {}
@@ -126,3 +127,46 @@ def test_a_sweep_plan_stopped_at_its_first_feasible_iterate_achieves_its_task():
     assert ok and errors["status"]["ok"]
     ok, errors = task_achievement({}, dict(base, status="max_iterations"))
     assert not ok and not errors["status"]["ok"]
+
+
+def test_the_first_start_gets_its_budget_and_goes_on_when_neither_start_decides(tmp_path):
+    """``sweep_first_iterations``: the first start of a point with a second one stops after its
+    budget; when the second start does not decide either, the first one continues from its end
+    point with the rest of ``max_iterations`` (the velocity-limited jump at 0.1 of its limits
+    is certified only after about 60 iterations, so 3 + 6 + 3 iterations decide nothing)."""
+    import yaml
+
+    from conftest import config, scaled, velocity_limited_description
+    from wbto.analysis.io import load_json
+    from wbto.pipeline.io import write_json
+
+    assert solve.first_start_budget({"sweep": {"point": "p"}}, {
+        "algorithm": "sqp", "sweep_starts": 2, "sweep_first_iterations": 40,
+        "max_iterations": 100}) == 40
+    for cfg in ({"algorithm": "sqp", "sweep_starts": 1, "sweep_first_iterations": 40},
+                {"algorithm": "stagewise", "sweep_starts": 2, "sweep_first_iterations": 40},
+                {"algorithm": "sqp", "sweep_starts": 2, "sweep_first_iterations": 0},
+                {"algorithm": "sqp", "sweep_starts": 2, "sweep_first_iterations": 100}):
+        assert solve.first_start_budget({"sweep": {"point": "p"}},
+                                        dict(cfg, max_iterations=100)) == 0
+    cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=6,
+               globalisation={"method": "none"}, sweep_starts=2, sweep_first_iterations=3)
+    (tmp_path / "constrained.yaml").write_text(yaml.safe_dump(cfg))
+    base = scaled(velocity_limited_description(), 0.1)
+    files = {}
+    for value in (0.05, 0.06):
+        desc = dict(base, sweep={"point": f"jump_vertical@height={value:g}",
+                                 "experiment": "jump_vertical", "key": "jump.height",
+                                 "value": value, "limits": ["joint_velocity"]},
+                    provenance={"config_sha256": "scale-0.1"})
+        write_json(tmp_path / f"{value}.problem.json", desc)
+        files[value] = tuple(tmp_path / f"{value}.{ext}" for ext in ("npz", "json"))
+    solve.run(tmp_path / "0.05.problem.json", tmp_path / "constrained.yaml", *files[0.05])
+    assert load_json(files[0.05][1])["iterations"] == 6  # no second start: the whole budget
+    solve.run(tmp_path / "0.06.problem.json", tmp_path / "constrained.yaml", *files[0.06],
+              warm_start_neighbours=[(*files[0.05], tmp_path / "0.05.problem.json")])
+    starts = load_json(files[0.06][1])["warm_start"]["starts"]
+    assert [(s["start"], s["status"], s["iterations"]) for s in starts] == [
+        ("penalty", "max_iterations", 3), ("jump_vertical@height=0.05", "max_iterations", 6),
+        ("penalty, continued", "max_iterations", 3)]
+    assert all(s["verdict"] == "undecided" for s in starts)

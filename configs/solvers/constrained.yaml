@@ -35,6 +35,12 @@ sweep_stop: feasible          # feasible | kkt
 # and neither finds one, the evidence naming both (the l1 certificate is local: RH5 h = 0.10 m
 # was certified from the continuation start and feasible from another, docs/sweeps.md).
 sweep_starts: 2               # 1 | 2
+# sweep_first_iterations: the first of two starts stops after this many iterations; the other
+# start follows, and when it does not decide either the first goes on from where it stopped
+# with the rest of max_iterations. Measured (make chapter5, 2026-12-24 late, RH5): the starts
+# that decided did so in 1-43 iterations; the others crept in restoration to the 100-iteration
+# budget (350-400 s each, l1 violation -1 % per iteration) before the other start decided.
+sweep_first_iterations: 50
 # sqp.qp: the interior point of its QP (wbto.solvers.ipqp.IPSettings). On RH5 its residual
 # stops at 1e-8..1e-6 (rounding through 140 knots of unstable dynamics), not at the 1e-9
 # tolerance: `stalled` after 3 iterations without halving (10 before) gave the same steps to

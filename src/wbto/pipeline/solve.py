@@ -67,7 +67,9 @@ def solve_sqp(problem, solver_cfg: dict, xs0, us0):
     globalisation (merit line search, restoration) and its verdict. The knots and the QP are
     the compiled ones with ``backend: native`` (wbto.problems.native), the NumPy reference with
     ``backend: python``."""
-    settings = SQPSettings.from_config(solver_cfg)  # its backend: that of the knots too
+    # its backend: that of the knots too; one line per iteration in the rule's log unless the
+    # config says `verbose: false` (a long solve shows its progress)
+    settings = SQPSettings.from_config(dict(solver_cfg, verbose=solver_cfg.get("verbose", True)))
     if settings.backend not in BACKENDS:
         raise ValueError(f"backend: '{settings.backend}' is not available (allowed: "
                          f"{list(BACKENDS)})")
@@ -449,6 +451,28 @@ def second_start(desc: dict, warm, warm_start_solution=None, neighbours=None):
     return NO_START
 
 
+def first_start_budget(desc: dict, solver_cfg: dict) -> int:
+    """The iteration budget of a sweep point's first start when it has a second one
+    (``sweep_first_iterations``, below ``max_iterations``; 0: none, the first start gets them
+    all). A start that creeps in restoration spends the whole budget undecided while the other
+    start decides the point (measured: docs/sweeps.md); it is continued only when the other does
+    not decide either."""
+    budget = int(solver_cfg.get("sweep_first_iterations", 0))
+    full = int(solver_cfg.get("max_iterations", 100))
+    if not budget or budget >= full or not desc.get("sweep") or \
+            int(solver_cfg.get("sweep_starts", 1)) < 2 or solver_cfg.get("algorithm") != "sqp":
+        return 0
+    return budget
+
+
+def continued_start(result, name: str) -> dict:
+    """A warm start (as :func:`load_warm_start`) at the end point of ``result``, a solve of the
+    same problem stopped by its iteration budget."""
+    return {"xs": result.xs, "us": result.us, "from": name,
+            "meta": {"solver": "constrained", "status": result.status,
+                     "iterations": result.iterations}}
+
+
 def for_description(solver_cfg: dict, desc: dict) -> dict:
     """``solver_cfg`` as it applies to ``desc``: a sweep point (its ``sweep`` block; the limit
     study's grid and bisection points) in mode constrained is solved with ``sweep_algorithm``
@@ -530,17 +554,39 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
         robot, problem, result = solve_sequence(desc, solve_description, solver_cfg,
                                                 penalty_cfg, warm)
     else:
-        robot, problem, result = solve_description(desc, solver_cfg, penalty_cfg, warm)
         # (a recheck from above is itself the other start of a grid point)
-        if warm_start_plan is None and second_start_applies(desc, solver_cfg, result):
+        other = NO_START if warm_start_plan is not None else None
+        first_cfg, budget = solver_cfg, first_start_budget(desc, solver_cfg)
+        if budget:
             other = second_start(desc, warm, warm_start_solution, warm_start_neighbours)
             if other is not NO_START:
-                first_name = start_name(warm)
-                print(f"[solve] {name}: {verdict_of(result)} from {first_name}; a second start: "
-                      f"{start_name(other)}", file=sys.stderr, flush=True)
-                _, _, again = solve_description(desc, solver_cfg, penalty_cfg, other)
-                result = combine_starts([(first_name, result), (start_name(other), again)])
-                result.warm_start = dict(result.warm_start, starts=result.starts)
+                first_cfg = dict(solver_cfg, max_iterations=budget)
+        robot, problem, result = solve_description(desc, first_cfg, penalty_cfg, warm)
+        if other is not NO_START and second_start_applies(desc, solver_cfg, result):
+            if other is None:
+                other = second_start(desc, warm, warm_start_solution, warm_start_neighbours)
+        else:
+            other = NO_START
+        if other is not NO_START:
+            first_name = start_name(warm)
+            print(f"[solve] {name}: {verdict_of(result)} from {first_name}; a second start: "
+                  f"{start_name(other)}", file=sys.stderr, flush=True)
+            _, _, again = solve_description(desc, solver_cfg, penalty_cfg, other)
+            solves = [(first_name, result), (start_name(other), again)]
+            rest = int(solver_cfg.get("max_iterations", 100)) - result.iterations
+            if first_cfg is not solver_cfg and result.status == "max_iterations" and \
+                    rest > 0 and verdict_of(again) == "undecided":
+                # neither start decided: the first one goes on from where its budget stopped
+                # it, with the rest of the iterations
+                print(f"[solve] {name}: undecided from both starts; {first_name} continued for "
+                      f"{rest} iterations", file=sys.stderr, flush=True)
+                more_name = f"{first_name}, continued"
+                _, _, more = solve_description(
+                    desc, dict(solver_cfg, max_iterations=rest), penalty_cfg,
+                    continued_start(result, more_name))
+                solves.append((more_name, more))
+            result = combine_starts(solves)
+            result.warm_start = dict(result.warm_start, starts=result.starts)
     try:
         with np.errstate(all="ignore"):
             arrays, meta = results(desc, solver_cfg, robot, problem, result)

@@ -80,6 +80,12 @@ class SQPSettings:
     armijo: float = 1e-4
     min_step: float = 1e-4
     restoration_prox: float = 1e-6  # proximal weight of the feasibility QP (its Hessian)
+    # the trust region of restoration: its proximal weight (added to restoration_prox) times
+    # restoration_prox_increase, at least restoration_prox_floor, after a step cut below 0.5;
+    # divided by restoration_prox_decrease after a full step; kept otherwise
+    restoration_prox_increase: float = 10.0
+    restoration_prox_decrease: float = 10.0
+    restoration_prox_floor: float = 1e-3
     # the violation measure that restoration minimises: squared (V = 0.5 sum excess^2,
     # Gauss-Newton steps) or l1 (sum |excess|, the l1 feasibility QP with a proximal trust
     # region; stationary when the QP's multipliers cancel its gradient)
@@ -669,8 +675,9 @@ class WholeHorizonSQP:
                 if short >= s.short_steps or stagnant:
                     restoration, entry, short, prox, recent = True, v0, 0, 0.0, []
             if restoration:  # a trust region on the violation's model (Levenberg-Marquardt)
-                prox = max(10.0 * prox, 1e-3) if alpha < 0.5 else (
-                    max(0.0, prox / 10.0) if alpha == 1.0 else prox)
+                prox = max(s.restoration_prox_increase * prox, s.restoration_prox_floor) \
+                    if alpha < 0.5 else (max(0.0, prox / s.restoration_prox_decrease)
+                                         if alpha == 1.0 else prox)
                 prox = min(max(prox, 0.0), 1e6)
             pt = accepted
         if status not in ("converged", "infeasible") and best is not None and \
