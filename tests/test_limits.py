@@ -239,6 +239,12 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
                   largest_feasible=0.025, smallest_infeasible=0.03125,
                   bisection=[dict(b["bisection"][0], value=0.05, kind="search")])
     assert hard_table.boundary_rows([search])[0][1].endswith("(search past the grid)")
+    # a search step solved from its own penalty plan has no value it started from (make
+    # chapter5 stopped here with a TypeError)
+    own = dict(search, bisection=[dict(search["bisection"][0], warm_from=None)])
+    assert hard_table.boundary_rows([own])[0][1].endswith("(search past the grid)")
+    recheck = dict(b, bisection=[dict(b["bisection"][0], kind="recheck", warm_from=0.2)])
+    assert hard_table.boundary_rows([recheck])[0][1].endswith("(re-solved from the plan at 0.2)")
     assert "searched below the grid's 0.10" in hard_table.largest_cell(None, search)
     assert hard_table.largest_cell(None, dict(search, largest_feasible=None,
                                               smallest_infeasible=0.0125)).startswith(

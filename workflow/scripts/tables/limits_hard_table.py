@@ -74,6 +74,17 @@ def hard_rows(plans: list, tolerance: float) -> tuple:
     return rows, largest
 
 
+def step_kind(step: dict) -> str:
+    """How a boundary step was solved, for its row label: a search past the grid, a grid point
+    re-solved from the plan above it (``warm_from``: that value), or a bisection midpoint."""
+    if step.get("kind") == "search":
+        return "search past the grid"
+    if step.get("kind") == "recheck":
+        above = step.get("warm_from")
+        return "re-solved from the plan " + (f"at {above:g}" if above is not None else "above")
+    return "bisection"
+
+
 def boundary_rows(boundaries: list) -> list:
     """Rows of the bisection solves of the boundary JSONs, in the form of the grid rows."""
     rows = []
@@ -86,9 +97,7 @@ def boundary_rows(boundaries: list) -> list:
                  "mv_verdict": s.get("minimum_violation_verdict"),
                  "plan_within_limits": s.get("plan_within_limits")}
             worst = s.get("largest_violation")
-            kind = {"search": "search past the grid",
-                    "recheck": f"re-solved from the plan at {s.get('warm_from', 0):g}"}.get(
-                s.get("kind"), "bisection")
+            kind = step_kind(s)
             rows.append([b["robot"], point_label(sweep) + f" ({kind})", str(s["status"]),
                          worst, None if worst is None else s["worst_kind"], verdict_cell(r)])
         log.info("%s %s boundary (%s): %s", b["robot"], b["experiment"], leaf, b["case_text"])
