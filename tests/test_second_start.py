@@ -77,22 +77,14 @@ def test_second_start_applies_to_undecided_and_infeasible_sweep_points_only():
                                           result("infeasible", "infeasible"))
 
 
-def test_a_point_above_an_infeasible_one_is_solved_from_both_plans(tmp_path):
-    """Through the pipeline stage: the velocity-limited jump at 0.1 of its limits as two points
-    of one sweep. The smaller is certified infeasible from its penalty plan (no smaller point:
-    one start). The larger finds no feasible smaller point, so it starts from its penalty plan
-    and, still not feasible, again from the smaller point's certified plan; its JSON records
-    both starts and its verdict states how many agree."""
+def two_points(tmp_path, cfg: dict) -> dict:
+    """The velocity-limited jump at 0.1 of its limits as two points of one sweep (0.05, 0.06)
+    with the solver config ``cfg`` in ``tmp_path / "constrained.yaml"``: {value: (npz, json)}
+    of their solutions to be, beside ``{value}.problem.json``."""
     import yaml
 
-    from conftest import config, scaled, velocity_limited_description
-    from wbto.analysis.io import load_json
-    from wbto.analysis.limits import verdict
+    from conftest import scaled, velocity_limited_description
     from wbto.pipeline.io import write_json
-
-    cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=100,
-               globalisation={"method": "none"}, sweep_starts=2,
-               sweep_first_iterations=0)  # both starts with the whole budget: certified ~61
     (tmp_path / "constrained.yaml").write_text(yaml.safe_dump(cfg))
     base = scaled(velocity_limited_description(), 0.1)
     files = {}
@@ -103,6 +95,23 @@ def test_a_point_above_an_infeasible_one_is_solved_from_both_plans(tmp_path):
                     provenance={"config_sha256": "scale-0.1"})
         write_json(tmp_path / f"{value}.problem.json", desc)
         files[value] = tuple(tmp_path / f"{value}.{ext}" for ext in ("npz", "json"))
+    return files
+
+
+def test_a_point_above_an_infeasible_one_is_solved_from_both_plans(tmp_path):
+    """Through the pipeline stage: the velocity-limited jump at 0.1 of its limits as two points
+    of one sweep. The smaller is certified infeasible from its penalty plan (no smaller point:
+    one start). The larger finds no feasible smaller point, so it starts from its penalty plan
+    and, still not feasible, again from the smaller point's certified plan; its JSON records
+    both starts and its verdict states how many agree."""
+    from conftest import config
+    from wbto.analysis.io import load_json
+    from wbto.analysis.limits import verdict
+
+    cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=100,
+               globalisation={"method": "none"}, sweep_starts=2,
+               sweep_first_iterations=0)  # both starts with the whole budget: certified ~61
+    files = two_points(tmp_path, cfg)
     first = solve.run(tmp_path / "0.05.problem.json", tmp_path / "constrained.yaml",
                       *files[0.05])
     assert verdict(first)["verdict"] == "infeasible"
@@ -134,11 +143,8 @@ def test_the_first_start_gets_its_budget_and_goes_on_when_neither_start_decides(
     budget; when the second start does not decide either, the first one continues from its end
     point with the rest of ``max_iterations`` (the velocity-limited jump at 0.1 of its limits
     is certified only after about 60 iterations, so 3 + 6 + 3 iterations decide nothing)."""
-    import yaml
-
-    from conftest import config, scaled, velocity_limited_description
+    from conftest import config
     from wbto.analysis.io import load_json
-    from wbto.pipeline.io import write_json
 
     assert solve.first_start_budget({"sweep": {"point": "p"}}, {
         "algorithm": "sqp", "sweep_starts": 2, "sweep_first_iterations": 40,
@@ -151,16 +157,7 @@ def test_the_first_start_gets_its_budget_and_goes_on_when_neither_start_decides(
                                         dict(cfg, max_iterations=100)) == 0
     cfg = dict(config("solvers", "constrained"), verbose=False, max_iterations=6,
                globalisation={"method": "none"}, sweep_starts=2, sweep_first_iterations=3)
-    (tmp_path / "constrained.yaml").write_text(yaml.safe_dump(cfg))
-    base = scaled(velocity_limited_description(), 0.1)
-    files = {}
-    for value in (0.05, 0.06):
-        desc = dict(base, sweep={"point": f"jump_vertical@height={value:g}",
-                                 "experiment": "jump_vertical", "key": "jump.height",
-                                 "value": value, "limits": ["joint_velocity"]},
-                    provenance={"config_sha256": "scale-0.1"})
-        write_json(tmp_path / f"{value}.problem.json", desc)
-        files[value] = tuple(tmp_path / f"{value}.{ext}" for ext in ("npz", "json"))
+    files = two_points(tmp_path, cfg)
     solve.run(tmp_path / "0.05.problem.json", tmp_path / "constrained.yaml", *files[0.05])
     assert load_json(files[0.05][1])["iterations"] == 6  # no second start: the whole budget
     solve.run(tmp_path / "0.06.problem.json", tmp_path / "constrained.yaml", *files[0.06],
