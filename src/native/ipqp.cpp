@@ -58,7 +58,8 @@ struct KnotRows {
   std::vector<double> one_val;
   std::vector<Eigen::Index> dense;
   MatrixXd G_x, G_u;  // the dense rows
-  explicit KnotRows(const LQKnot& kn) {
+  Eigen::Index p = 0;  // rows in all
+  explicit KnotRows(const LQKnot& kn) : p(kn.G_x.rows()) {
     const bool has_u = kn.G_u.rows() == kn.G_x.rows();
     const Eigen::Index nx = kn.G_x.cols(), nu = has_u ? kn.G_u.cols() : 0;
     for (Eigen::Index i = 0; i < kn.G_x.rows(); ++i) {
@@ -78,9 +79,7 @@ struct KnotRows {
     G_x = kn.G_x(dense, Eigen::all);
     G_u = has_u ? MatrixXd(kn.G_u(dense, Eigen::all))
                 : MatrixXd::Zero(static_cast<Eigen::Index>(dense.size()), 0);
-    p = kn.G_x.rows();
   }
-  Eigen::Index p = 0;
   // G_x x + G_u u (p)
   VectorXd times(const VectorXd& x, const VectorXd& u) const {
     VectorXd out = VectorXd::Zero(p);

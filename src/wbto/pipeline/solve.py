@@ -1,6 +1,7 @@
 """Stage ``solve``: problem description -> solution npz + json (docs/data-format.md)."""
 from __future__ import annotations
 
+import functools
 import json
 import math
 import sys
@@ -473,6 +474,42 @@ def continued_start(result, name: str) -> dict:
                      "iterations": result.iterations}}
 
 
+def solve_from_starts(desc: dict, solver_cfg: dict, penalty_cfg: dict, warm, other=None):
+    """(robot, problem, result) of a sweep point or any other problem from ``warm`` and, where
+    :func:`second_start_applies`, from the second start that ``other()`` returns (None: no
+    second start; ``other()`` is :data:`NO_START` when there is none). With a
+    :func:`first_start_budget` the first start stops there; when neither start decides, it goes
+    on from its end point with the rest of ``max_iterations``. One result, the starts combined
+    (:func:`combine_starts`)."""
+    name = (desc.get("sweep") or {}).get("point", desc["experiment"])
+    budget = first_start_budget(desc, solver_cfg) if other is not None else 0
+    if budget and other() is NO_START:  # nothing comes after it: the whole budget
+        budget = 0
+    first_cfg = dict(solver_cfg, max_iterations=budget) if budget else solver_cfg
+    robot, problem, result = solve_description(desc, first_cfg, penalty_cfg, warm)
+    if other is None or not second_start_applies(desc, solver_cfg, result) or \
+            other() is NO_START:
+        return robot, problem, result
+    first_name, then = start_name(warm), other()
+    print(f"[solve] {name}: {verdict_of(result)} from {first_name}; a second start: "
+          f"{start_name(then)}", file=sys.stderr, flush=True)
+    _, _, again = solve_description(desc, solver_cfg, penalty_cfg, then)
+    solves = [(first_name, result), (start_name(then), again)]
+    rest = int(solver_cfg.get("max_iterations", 100)) - result.iterations
+    if budget and result.status == "max_iterations" and rest > 0 and \
+            verdict_of(again) == "undecided":
+        # neither start decided: the first one goes on from where its budget stopped it
+        print(f"[solve] {name}: undecided from both starts; {first_name} continued for "
+              f"{rest} iterations", file=sys.stderr, flush=True)
+        more_name = f"{first_name}, continued"
+        _, _, more = solve_description(desc, dict(solver_cfg, max_iterations=rest),
+                                       penalty_cfg, continued_start(result, more_name))
+        solves.append((more_name, more))
+    result = combine_starts(solves)
+    result.warm_start = dict(result.warm_start, starts=result.starts)
+    return robot, problem, result
+
+
 def for_description(solver_cfg: dict, desc: dict) -> dict:
     """``solver_cfg`` as it applies to ``desc``: a sweep point (its ``sweep`` block; the limit
     study's grid and bisection points) in mode constrained is solved with ``sweep_algorithm``
@@ -555,38 +592,9 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
                                                 penalty_cfg, warm)
     else:
         # (a recheck from above is itself the other start of a grid point)
-        other = NO_START if warm_start_plan is not None else None
-        first_cfg, budget = solver_cfg, first_start_budget(desc, solver_cfg)
-        if budget:
-            other = second_start(desc, warm, warm_start_solution, warm_start_neighbours)
-            if other is not NO_START:
-                first_cfg = dict(solver_cfg, max_iterations=budget)
-        robot, problem, result = solve_description(desc, first_cfg, penalty_cfg, warm)
-        if other is not NO_START and second_start_applies(desc, solver_cfg, result):
-            if other is None:
-                other = second_start(desc, warm, warm_start_solution, warm_start_neighbours)
-        else:
-            other = NO_START
-        if other is not NO_START:
-            first_name = start_name(warm)
-            print(f"[solve] {name}: {verdict_of(result)} from {first_name}; a second start: "
-                  f"{start_name(other)}", file=sys.stderr, flush=True)
-            _, _, again = solve_description(desc, solver_cfg, penalty_cfg, other)
-            solves = [(first_name, result), (start_name(other), again)]
-            rest = int(solver_cfg.get("max_iterations", 100)) - result.iterations
-            if first_cfg is not solver_cfg and result.status == "max_iterations" and \
-                    rest > 0 and verdict_of(again) == "undecided":
-                # neither start decided: the first one goes on from where its budget stopped
-                # it, with the rest of the iterations
-                print(f"[solve] {name}: undecided from both starts; {first_name} continued for "
-                      f"{rest} iterations", file=sys.stderr, flush=True)
-                more_name = f"{first_name}, continued"
-                _, _, more = solve_description(
-                    desc, dict(solver_cfg, max_iterations=rest), penalty_cfg,
-                    continued_start(result, more_name))
-                solves.append((more_name, more))
-            result = combine_starts(solves)
-            result.warm_start = dict(result.warm_start, starts=result.starts)
+        other = None if warm_start_plan is not None else functools.cache(
+            lambda: second_start(desc, warm, warm_start_solution, warm_start_neighbours))
+        robot, problem, result = solve_from_starts(desc, solver_cfg, penalty_cfg, warm, other)
     try:
         with np.errstate(all="ignore"):
             arrays, meta = results(desc, solver_cfg, robot, problem, result)
