@@ -24,7 +24,8 @@ push_study:
 # the thesis's formulation (torque box only) and the table reads which limits its plan breaks;
 # mode constrained makes them hard (is a jump possible within every limit?). `apex`: the jump's
 # apex task check (soles' height within 20 % of jump.height, jump.apex_bounds) as rows too, so
-# that a plan within the rows is a jump of that height. Add a value for a finer grid.
+# that a plan within the rows is a jump of that height. Add a value for a finer grid. `origin`:
+# the point of another sweep that is this sweep's experiment with its key at 0 (continuation).
 # Modes the sweep points are solved in. Mode constrained (every limit hard, continuation from the
 # nearest smaller point within limits, screening above a certified infeasible point, the
 # boundary bisection, the hard-limit table) is what `make chapter5` adds; not in `make`:
@@ -43,7 +44,10 @@ sweeps:
   jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30],            # (m)
                   limits: [joint_position, joint_velocity, apex]}
   jump_forward: {key: jump.length, values: [0.10, 0.20, 0.30, 0.40, 0.50],             # (m)
-                 limits: [joint_position, joint_velocity, apex]}            # at h = 0.10 m
+                 limits: [joint_position, joint_velocity, apex],            # at h = 0.10 m
+                 # length 0 is the vertical jump of the same height (checked): its plan starts
+                 # the forward points below which no forward point is within limits
+                 origin: {sweep: jump_vertical, value: 0.10}}
   jump_obstacles: {key: jump.length, values: [0.60],                 # 3 jumps, h = 0.25 m
                    limits: [joint_position, joint_velocity]}
 figures:

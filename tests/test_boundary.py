@@ -273,6 +273,10 @@ def test_search_below_the_grid_halves_towards_zero_then_bisects():
     # an undecided probe stops it
     res = search_below(0.1, 0.01, fake(0.03, undecided=(0.05,)))
     assert res["stopped"] == "undecided probe" and res["lo"] is None
+    # a sweep with an origin: each probe starts from its plan (value 0)
+    solve = fake(0.03)
+    search_below(0.1, 0.01, solve, start=0.0)
+    assert solve.calls[:2] == [(0.05, 0.0), (0.025, 0.0)]
 
 
 def test_search_above_the_grid_steps_doubling_then_bisects():

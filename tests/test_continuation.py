@@ -164,6 +164,30 @@ def test_other_sweeps_are_rejected(descs, bad, words):
         select_warm_start([{"point": "x", "meta": meta(0.05, **bad)}], descs[0.1])
 
 
+def test_the_origin_of_the_sweep_starts_after_its_own_points(descs):
+    """A forward sweep whose ``origin`` is a vertical point: that plan (value 0 of the sweep)
+    starts a forward point when no smaller forward point is within limits; another vertical
+    point is still rejected."""
+    d = copy.deepcopy(descs[0.1])
+    d["experiment"] = "jump_forward"
+    d["sweep"] = {"point": "jump_forward@length=0.2", "experiment": "jump_forward",
+                  "key": "jump.length", "value": 0.2, "origin": "jump_vertical@height=0.1"}
+    fwd = dict(experiment="jump_forward", key="jump.length")
+    cands = [{"point": "f", "meta": meta(0.1, status="infeasible", vel=1.0, **fwd)},
+             {"point": "o", "meta": meta(0.1)}]
+    chosen, skipped = select_warm_start(cands, d)
+    assert chosen["point"] == "o" and [s["point"] for s in skipped] == \
+        ["jump_forward@length=0.1"]
+    chosen, _ = select_warm_start([{"point": "f", "meta": meta(0.1, **fwd)}] + cands[1:], d)
+    assert chosen["point"] == "f"  # a point of its own sweep within limits comes first
+    with pytest.raises(ValueError, match="not a point of the sweep"):
+        select_warm_start([{"point": "v", "meta": meta(0.05)}], d)
+    other = meta(0.1)
+    other["robot"] = {"name": "rh5"}
+    with pytest.raises(ValueError, match="not a point of the sweep"):
+        select_warm_start([{"point": "r", "meta": other}], d)
+
+
 def test_larger_neighbour_is_rejected(descs):
     with pytest.raises(ValueError, match="not smaller"):
         select_warm_start([{"point": "x", "meta": meta(0.2)}], descs[0.1])

@@ -108,11 +108,47 @@ def test_bad_sweeps_are_rejected_with_their_key(tmp_path, sweeps, key, words):
     assert key in text and all(w in text for w in words), text
 
 
+@pytest.mark.parametrize("origin, key, words", [
+    ({"sweep": "jump_sideways", "value": 0.1}, "sweeps.jump_forward.origin.sweep",
+     ["another sweep", "jump_vertical"]),
+    ({"sweep": "jump_forward", "value": 0.1}, "sweeps.jump_forward.origin.sweep",
+     ["another sweep"]),
+    ({"sweep": "jump_vertical", "value": 0.15}, "sweeps.jump_forward.origin.value",
+     ["must be a value of sweeps.jump_vertical.values"]),
+    ({"sweep": "jump_vertical", "value": 0.05}, "sweeps.jump_forward.origin",
+     ["is not jump_forward at jump.length = 0", "differ in jump"]),
+    ({"sweep": "jump_vertical"}, "sweeps.jump_forward", ["value"]),
+])
+def test_bad_sweep_origin_is_rejected_with_its_key(tmp_path, origin, key, words):
+    """``origin``: another sweep, one of its values, and the same problem as this sweep at 0
+    (a vertical jump of another height is not the forward jump of length 0)."""
+    configs = copy_configs(tmp_path)
+    project = yaml.safe_load((configs / "config.yaml").read_text())
+    project["sweeps"]["jump_forward"]["origin"] = origin
+    with pytest.raises(ConfigError) as err:
+        validate_all(configs / "config.yaml", config=project)
+    text = str(err.value)
+    assert key in text and all(w in text for w in words), text
+
+
+def test_origin_with_other_limits_is_rejected(tmp_path):
+    configs = copy_configs(tmp_path)
+    project = yaml.safe_load((configs / "config.yaml").read_text())
+    project["sweeps"]["jump_vertical"]["limits"] = ["joint_velocity"]
+    with pytest.raises(ConfigError) as err:
+        validate_all(configs / "config.yaml", config=project)
+    assert "differ in applied_limits" in str(err.value), str(err.value)
+
+
 def test_shipped_sweeps_validate():
     points = validate_all(ROOT / "configs/config.yaml")["sweeps"]
     names = [p["point"] for p in points]
     assert "jump_vertical@height=0.3" in names and "jump_forward@length=0.5" in names
     assert len(names) == 11 and "jump_obstacles@length=0.6" in names
+    # the forward sweep starts from the vertical jump of its height (checked to be the same)
+    assert {p.get("origin") for p in points if p["experiment"] == "jump_forward"} == \
+        {"jump_vertical@height=0.1"}
+    assert not any(p.get("origin") for p in points if p["experiment"] != "jump_forward")
 
 
 def test_each_point_is_its_own_target():
@@ -170,6 +206,20 @@ def test_constrained_points_are_a_chain_and_the_boundary_a_target():
         assert f"data/problems/talos/jump_vertical@height={smaller}.json" in inputs
     assert "jump_vertical@height=0.2/constrained.json" not in inputs
     assert "data/solutions/talos/jump_vertical@height=0.1/penalty.json" in inputs  # fallback
+    # the forward sweep's first point starts from its origin, the vertical jump of its height;
+    # its boundary reads that plan too (the search below the grid starts from it)
+    target = "data/sweeps/talos/jump_forward_boundary.json"
+    result = snakemake("-n", "--forceall", "--cores", "1", "--nolock", "-p", target)
+    out = result.stdout + result.stderr
+    assert result.returncode == 0, out
+    jobs = out.split("rule ")
+    first = [j for j in jobs if j.startswith("solve:") and
+             "jump_forward@length=0.1/constrained.npz" in j.split("output:")[-1].split("\n")[0]]
+    assert first, out
+    assert "data/solutions/talos/jump_vertical@height=0.1/constrained.json" in \
+        first[0].split("output:")[0]
+    bound = [j for j in jobs if j.startswith("sweep_boundary:")]
+    assert bound and "jump_vertical@height=0.1/constrained.npz" in bound[0].split("output:")[0]
     # chapter 5 with mode constrained on the sweep: the boundaries are targets
     result = snakemake("-n", "--cores", "1", "--nolock", "chapter5", "--config",
                        "sweep_solvers=[penalty,constrained]")

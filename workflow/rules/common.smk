@@ -125,11 +125,15 @@ def robot_sweep_solutions(robot, solver, ext="json"):
 
 
 def sweep_spec(experiment):
-    """The sweep of ``experiment`` in config.yaml `sweeps`: {experiment, key, values, limits}."""
+    """The sweep of ``experiment`` in config.yaml `sweeps`: {experiment, key, values, limits}
+    and ``origin`` (the point it starts from, when it has one)."""
     spec = (config.get("sweeps") or {})[experiment]
-    return {"experiment": experiment, "key": spec["key"],
-            "values": [float(v) for v in spec["values"]],
-            "limits": list(spec.get("limits", []))}
+    out = {"experiment": experiment, "key": spec["key"],
+           "values": [float(v) for v in spec["values"]],
+           "limits": list(spec.get("limits", []))}
+    origin = next((p.get("origin") for p in SWEEP_POINTS if p["experiment"] == experiment),
+                  None)
+    return dict(out, origin=origin) if origin else out
 
 
 def sweep_chain(robot, experiment, solver, ext="json"):
@@ -149,7 +153,8 @@ def sweep_chain_problems(robot, experiment):
 def sweep_neighbours(wildcards, what):
     """Continuation (wbto.pipeline.continuation): a mode-constrained solve of a sweep point
     takes the constrained solutions (``what`` = npz / json) or problems (``problem``) of the
-    smaller points of its sweep, nearest first; it starts from the nearest one within limits,
+    smaller points of its sweep, nearest first, then of the sweep's ``origin`` (the point of
+    another sweep that is this one at value 0); it starts from the nearest one within limits,
     else from its own penalty solution. So each sweep is a chain. Nothing for mode penalty or
     a plain experiment."""
     if wildcards.solver != "constrained" or "@" not in wildcards.experiment:
@@ -157,13 +162,27 @@ def sweep_neighbours(wildcards, what):
     me = next((p for p in SWEEP_POINTS if p["point"] == wildcards.experiment), None)
     if me is None:
         return []
-    smaller = sorted((p for p in SWEEP_POINTS if p["experiment"] == me["experiment"]
-                      and p["key"] == me["key"] and p["value"] < me["value"]),
-                     key=lambda p: -p["value"])
+    smaller = [p["point"] for p in sorted(
+        (p for p in SWEEP_POINTS if p["experiment"] == me["experiment"]
+         and p["key"] == me["key"] and p["value"] < me["value"]), key=lambda p: -p["value"])]
+    return sweep_plans(wildcards.robot, smaller + ([me["origin"]] if me.get("origin") else []),
+                       what)
+
+
+def sweep_plans(robot, points, what):
+    """The constrained solutions (``what`` = npz / json) or problems (``problem``) of sweep
+    ``points`` of ``robot``."""
     if what == "problem":
-        return [f"data/problems/{wildcards.robot}/{p['point']}.json" for p in smaller]
-    return [f"data/solutions/{wildcards.robot}/{p['point']}/constrained.{what}"
-            for p in smaller]
+        return [f"data/problems/{robot}/{p}.json" for p in points]
+    return [f"data/solutions/{robot}/{p}/constrained.{what}" for p in points]
+
+
+def sweep_origin(robot, experiment, what):
+    """The plan of the point a sweep starts from (its ``origin``, wbto.pipeline.sweep), as
+    :func:`sweep_plans`; nothing for a sweep without one."""
+    origin = next((p.get("origin") for p in SWEEP_POINTS if p["experiment"] == experiment),
+                  None)
+    return sweep_plans(robot, [origin], what) if origin else []
 
 
 def cfg_path(kind, name):

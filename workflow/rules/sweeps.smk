@@ -13,6 +13,10 @@ rule sweep_boundary:
         solutions=lambda w: sweep_chain(w.robot, w.experiment, "constrained", "json"),
         arrays=lambda w: sweep_chain(w.robot, w.experiment, "constrained", "npz"),
         problems=lambda w: sweep_chain_problems(w.robot, w.experiment),
+        # the plan of the point the sweep starts from (its `origin`; none without one)
+        origin_npz=lambda w: sweep_origin(w.robot, w.experiment, "npz"),
+        origin_json=lambda w: sweep_origin(w.robot, w.experiment, "json"),
+        origin_problem=lambda w: sweep_origin(w.robot, w.experiment, "problem"),
         robot=cfg_path("robots", "{robot}"),
         experiment=cfg_path("experiments", "{experiment}"),
         solver=cfg_path("solvers", "constrained"),

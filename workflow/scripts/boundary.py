@@ -13,4 +13,6 @@ with logged(log_of(smk)):
         tolerance=smk.params.tolerance, max_solves=smk.params.max_solves,
         timing_json=smk.params.timing, timing_dir=smk.params.timing_dir,
         violation_tolerance=smk.params.violation_tolerance,
+        origin=(list(zip(smk.input.origin_npz, smk.input.origin_json,
+                         smk.input.origin_problem)) or [None])[0],
     )

@@ -835,6 +835,33 @@ def check_robot_model(cfg: dict, file):
     return model
 
 
+def _check_origin(name: str, spec: dict, sweeps: dict, experiments: dict, file) -> None:
+    """A sweep's ``origin: {sweep, value}`` (wbto.pipeline.sweep.origin_point): another sweep,
+    one of its values, and the same problem as this sweep's experiment with its key at 0 (the
+    two configs with their limits equal but for ``id``), so that its plan starts this sweep."""
+    from wbto.pipeline.sweep import point_config
+
+    origin, where = spec["origin"], f"sweeps.{name}.origin"
+    other = sweeps.get(origin["sweep"])
+    if other is None or origin["sweep"] == name:
+        _fail(file, f"{where}.sweep", origin["sweep"], "must be another sweep: "
+              + (", ".join(s for s in sweeps if s != name) or "none"))
+    if other.get("origin"):
+        _fail(file, f"{where}.sweep", origin["sweep"], "has an origin itself (one level only)")
+    if not any(abs(float(v) - float(origin["value"])) < 1e-12 for v in other["values"]):
+        _fail(file, f"{where}.value", origin["value"], f"must be a value of sweeps."
+              f"{origin['sweep']}.values: {other['values']}")
+    mine = point_config(experiments[name], spec["key"], 0.0, spec.get("limits", ()))
+    theirs = point_config(experiments[origin["sweep"]], other["key"], origin["value"],
+                          other.get("limits", ()))
+    differ = sorted(k for k in set(mine) | set(theirs)
+                    if k != "id" and mine.get(k) != theirs.get(k))
+    if differ:
+        _fail(file, where, origin, f"{origin['sweep']} at {other['key']} = "
+              f"{float(origin['value']):g} is not {name} at {spec['key']} = 0 (with each "
+              f"sweep's limits): they differ in {', '.join(differ)}")
+
+
 def _check_sweeps(project: dict, experiments: dict, cdir: Path, file) -> list:
     """Every sweep point of config.yaml ``sweeps`` (wbto.pipeline.sweep): its experiment is
     built, its key is a number of the experiment config, and the changed config is valid (the
@@ -864,6 +891,9 @@ def _check_sweeps(project: dict, experiments: dict, cdir: Path, file) -> list:
                       f"{spec['key']} = {value:g} makes an invalid experiment: "
                       f"{err.problems[0] if getattr(err, 'problems', None) else err}")
     sweeps = project.get("sweeps") or {}
+    for name, spec in sweeps.items():
+        if spec.get("origin"):
+            _check_origin(name, spec, sweeps, experiments, file)
     for i, name in enumerate((project.get("sweep_boundary") or {}).get("experiments") or []):
         if name not in sweeps:
             _fail(file, f"sweep_boundary.experiments[{i}]", name, "must be one of sweeps: "

@@ -124,13 +124,15 @@ def _then_bisect(lo, hi, tolerance, solve, max_solves, solves, stopped) -> dict:
     return res
 
 
-def search_below(hi: float, tolerance: float, solve, max_solves: int = 20) -> dict:
+def search_below(hi: float, tolerance: float, solve, max_solves: int = 20,
+                 start: float | None = None) -> dict:
     """No grid value is feasible, the smallest infeasible one is ``hi``: halve it towards 0
     until a value is feasible (then bisect between it and the infeasible value above it) or
     the infeasible value is at most ``tolerance`` (the boundary then lies in ``[0, hi]``:
     ``lo`` None, ``stopped`` = ``tolerance``). Each value is solved with ``solve(value,
-    None)`` (no feasible plan to start from). ``stopped``: as :func:`bisect`, or ``undecided
-    probe``. Returns the dict of :func:`bisect`, the search solves first (``kind`` search)."""
+    start)``: ``start`` 0.0 when the sweep has an origin (its plan at value 0), else None (no
+    feasible plan to start from). ``stopped``: as :func:`bisect`, or ``undecided probe``.
+    Returns the dict of :func:`bisect`, the search solves first (``kind`` search)."""
     if not tolerance > 0:
         raise ValueError(f"sweep_boundary.tolerance: {tolerance!r} must be > 0")
     solves, lo, stopped = [], None, "tolerance"
@@ -139,7 +141,7 @@ def search_below(hi: float, tolerance: float, solve, max_solves: int = 20) -> di
             stopped = "max_solves"
             break
         value = round(0.5 * hi, 6)
-        rec = _probe(solve, value, None, solves)
+        rec = _probe(solve, value, start, solves)
         if rec["verdict"] == "feasible":
             lo, stopped = value, "bracketed"
             break
@@ -200,14 +202,16 @@ def recheck_below(grid: list, solve) -> tuple:
     return out, solves
 
 
-def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 20) -> dict:
+def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 20,
+             start: float | None = None) -> dict:
     """The boundary JSON of one robot and swept experiment. ``grid``: ``[{value, point,
     **verdict}]`` of the grid points; ``solve``: as in :func:`bisect`, with ``warm_from`` None
     for a value below every feasible one (no plan to start from); ``meta``: ``{robot,
     experiment, key}`` and anything else to keep (e.g. the violation tolerance). ``case`` is the
     grid's (:func:`grid_bracket`); ``bracketed`` is bisected, ``below_grid`` and
     ``above_grid`` are searched past the grid first (``past_grid``: below | above, the search
-    solves first in ``bisection`` with ``kind`` search). Keys: docs/sweeps.md, "The boundary
+    solves first in ``bisection`` with ``kind`` search; ``start``: as :func:`search_below`).
+    Keys: docs/sweeps.md, "The boundary
     JSON". First the grid points below a feasible one that are not feasible are re-solved
     from above (:func:`recheck_below`; ``kind`` recheck in ``bisection``, ``rechecked``)."""
     grid, rechecks = recheck_below(grid, solve)
@@ -225,7 +229,7 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
         res = bisect(lo, hi, tolerance, solve, max_solves)
     elif br["case"] == "below_grid":
         out["past_grid"] = "below"
-        res = search_below(hi, tolerance, solve, max_solves)
+        res = search_below(hi, tolerance, solve, max_solves, start)
     elif br["case"] == "above_grid":
         values = [float(p["value"]) for p in out["grid"]]
         step = values[-1] - values[-2] if len(values) > 1 else values[-1]
@@ -270,7 +274,7 @@ def grid_entries(solution_jsons, tolerance: float = TOLERANCE) -> list:
 def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, spec: dict,
         grid_solutions: list, grid_problems: list, out_json, solves_dir, tolerance: float,
         max_solves: int = 20, timing_json=None, timing_dir=None,
-        violation_tolerance: float = TOLERANCE) -> dict:
+        violation_tolerance: float = TOLERANCE, origin=None) -> dict:
     """The stage ``sweep_boundary``: the boundary JSON of one robot and swept experiment.
 
     ``spec``: the sweep ``{experiment, key, values, limits}``; ``grid_solutions``: ``[(npz,
@@ -279,7 +283,9 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
     (:func:`wbto.pipeline.sweep.point_config`, its description has the ``sweep`` block) into
     ``solves_dir/{point}/problem.json`` and solved in mode constrained into
     ``solves_dir/{point}/constrained.npz/.json``, warm-started by continuation from the last
-    feasible plan (grid point or midpoint). Run times: ``timing_json`` (the stage) and
+    feasible plan (grid point or midpoint); ``origin`` = (npz, json, problem json): the
+    constrained plan of the sweep's origin (the sweep at value 0), the start of the search
+    below the grid (None: the sweep has none). Run times: ``timing_json`` (the stage) and
     ``timing_dir/{point}.json`` (each solve), never in ``out_json``."""
     import sys
     import time
@@ -307,6 +313,8 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
     for e in grid:
         print(f"[boundary] {name}/{e['point']}: {e['verdict']} ({e['status']})",
               file=sys.stderr, flush=True)
+    if origin is not None:
+        plans[0.0] = tuple(origin)  # the sweep at value 0 (the plan of another sweep's point)
     solves_dir = Path(solves_dir)
     timings = []
 
@@ -314,6 +322,8 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
         point = point_id(experiment, key, value)
         sweep = {"point": point, "experiment": experiment, "key": key, "value": float(value),
                  "limits": list(spec.get("limits", []))}
+        if spec.get("origin"):
+            sweep["origin"] = spec["origin"]  # as the grid points (wbto.pipeline.sweep)
         cfg = check(point_config(exp_cfg, key, value, sweep["limits"]), "experiment",
                     f"{experiment_cfg_path} with {key} = {value:g} (bisection point {point})")
         desc = describe(robot_cfg, cfg)
@@ -323,7 +333,9 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
         folder.mkdir(parents=True, exist_ok=True)
         write_json(folder / "problem.json", desc)
         print(f"[boundary] {name}/{point}: solving (warm start: "
-              + (f"the plan at {warm_from:g})" if warm_from is not None else
+              + ("the plan of the sweep's origin " + str(spec.get("origin")) + ")"
+                 if warm_from == 0.0 and origin is not None else
+                 f"the plan at {warm_from:g})" if warm_from is not None else
                  "its own penalty plan: no feasible value below it)"),
               file=sys.stderr, flush=True)
         start = time.perf_counter()
@@ -350,9 +362,10 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
     solves_dir.mkdir(parents=True, exist_ok=True)
     out = boundary(grid, tolerance, solve_point,
                    {"robot": name, "experiment": experiment, "key": key,
-                    "leaf": key.rsplit(".", 1)[-1], "unit": "m",
+                    "leaf": key.rsplit(".", 1)[-1], "unit": "m", "origin": spec.get("origin"),
                     "violation_tolerance": float(violation_tolerance),
-                    "max_solves": int(max_solves)}, max_solves)
+                    "max_solves": int(max_solves)}, max_solves,
+                   start=0.0 if origin is not None else None)
     print(f"[boundary] {name}/{experiment}: {out['case']}: {out['case_text']}; largest "
           f"feasible {out['largest_feasible']}, interval {out['interval']}",
           file=sys.stderr, flush=True)

@@ -14,7 +14,9 @@ mode constrained closes them (``globalisation: auto``).
 
 Which plan starts a point (:func:`select_warm_start`): the nearest smaller point of the same
 sweep (same experiment and key) whose constrained plan is *within limits* (converged, task
-achieved, every violation <= ``tolerance``); when none is, the point's own penalty plan
+achieved, every violation <= ``tolerance``), then the sweep's ``origin`` (the point of another
+sweep that is this sweep at value 0: the vertical jump of a forward sweep's height); when none
+is, the point's own penalty plan
 (docs/sweeps.md, "Continuation": measured, a non-converged or infeasible neighbour is a worse
 start than the last feasible one).
 """
@@ -117,17 +119,33 @@ def same_sweep(meta: dict, desc: dict) -> bool:
                 and (meta.get("robot") or {}).get("name") == desc["robot"]["name"])
 
 
+def is_origin(meta: dict, desc: dict) -> bool:
+    """Whether a solution is the plan of the ``origin`` of a description's sweep (the point of
+    another sweep that is this sweep's experiment with its key at 0,
+    :func:`wbto.pipeline.sweep.origin_point`), for the same robot."""
+    origin = (desc.get("sweep") or {}).get("origin")
+    return bool(origin and (meta.get("sweep") or {}).get("point") == origin
+                and (meta.get("robot") or {}).get("name") == desc["robot"]["name"])
+
+
+def continues(meta: dict, desc: dict) -> bool:
+    """Whether a solution's plan may start a description's solve by continuation: a point of
+    the same sweep (:func:`same_sweep`) or its origin (:func:`is_origin`)."""
+    return same_sweep(meta, desc) or is_origin(meta, desc)
+
+
 def select_warm_start(candidates: list, desc: dict, tolerance: float = TOLERANCE) -> tuple:
     """(chosen candidate or None, skipped): ``candidates`` are ``{"point", "meta", ...}`` of
-    the smaller points of the sweep, nearest first; the first whose plan is feasible
+    the smaller points of the sweep, nearest first, and last the sweep's origin (its value
+    counts as 0); the first whose plan is feasible
     (:func:`wbto.analysis.limits.verdict`: within every limit, converged or the SQP's gap-free
-    plan within every row) and of the same sweep (:func:`same_sweep`) is chosen. ``skipped``
+    plan within every row) and of the same sweep or its origin (:func:`continues`) is chosen. ``skipped``
     lists ``{point, status, verdict, reason}`` of the ones passed over (the solution JSON records them).
     A candidate of another experiment or key raises ValueError (a wiring error)."""
     skipped = []
     for c in candidates:
         meta = c["meta"]
-        if not same_sweep(meta, desc):
+        if not continues(meta, desc):
             raise ValueError(f"warm start {c.get('point')}: not a point of the sweep "
                              f"{(desc.get('sweep') or {}).get('experiment')} / "
                              f"{(desc.get('sweep') or {}).get('key')} of "
@@ -135,7 +153,7 @@ def select_warm_start(candidates: list, desc: dict, tolerance: float = TOLERANCE
         if meta.get("solver") != "constrained":
             raise ValueError(f"warm start {c.get('point')}: mode {meta.get('solver')}, "
                              "continuation takes constrained plans")
-        value = float(meta["sweep"]["value"])
+        value = 0.0 if is_origin(meta, desc) else float(meta["sweep"]["value"])
         if value >= float(desc["sweep"]["value"]):
             raise ValueError(f"warm start {c.get('point')}: value {value:g} is not smaller "
                              f"than {float(desc['sweep']['value']):g}")

@@ -439,14 +439,15 @@ def second_start(desc: dict, warm, warm_start_solution=None, neighbours=None):
     """The other start of a sweep point (:func:`second_start_applies`): after the plan of a
     smaller point (continuation), this problem's penalty plan (the saved one, else None: solved
     by :func:`solve_description`); after the penalty plan, the plan of the nearest smaller
-    point of the sweep whatever its verdict (e.g. the certified minimum-violation plan of an
+    point of the sweep (else its origin) whatever its verdict (e.g. the certified
+    minimum-violation plan of an
     infeasible point), resampled; :data:`NO_START` when there is none."""
     if start_name(warm) != "penalty":
         if warm_start_solution:
             return dict(load_warm_start(*warm_start_solution, desc), **{"from": "penalty"})
         return None
     for c in continuation.load_neighbours(neighbours or []):
-        if continuation.same_sweep(c["meta"], desc) and c["meta"].get("solver") == \
+        if continuation.continues(c["meta"], desc) and c["meta"].get("solver") == \
                 "constrained":
             return resampled_start(c, desc)
     return NO_START
@@ -570,7 +571,7 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     warm = None
     if solver_cfg["name"] == "constrained" and warm_start_plan is not None:
         chosen = continuation.load_neighbours([warm_start_plan])[0]
-        if not continuation.same_sweep(chosen["meta"], desc):
+        if not continuation.continues(chosen["meta"], desc):
             raise ValueError(f"warm start {chosen['point']}: not a point of the sweep of "
                              f"{name}")
         warm = resampled_start(chosen, desc)

@@ -81,15 +81,31 @@ def point_config(exp_cfg: dict, key: str, value: float, limits=()) -> dict:
     return cfg
 
 
+def origin_point(sweeps: dict, experiment: str) -> str | None:
+    """The point of another sweep that the sweep of ``experiment`` starts from (its
+    ``origin: {sweep, value}``: that sweep's experiment at ``value`` is this experiment with its
+    key at 0, e.g. the vertical jump of the forward jump's height is the forward jump of length
+    0), or None. The point's plan is the continuation start of this sweep's points below which no
+    point of their own sweep is within limits (:mod:`wbto.pipeline.continuation`)."""
+    origin = (sweeps or {}).get(experiment, {}).get("origin")
+    if not origin:
+        return None
+    other = sweeps[origin["sweep"]]
+    return point_id(origin["sweep"], other["key"], origin["value"])
+
+
 def sweep_points(sweeps: dict) -> list:
     """Every point of the ``sweeps`` block, in config order: ``[{point, experiment, key, value,
-    limits}]``."""
+    limits}]``, and ``origin`` (:func:`origin_point`) for the points of a sweep that has one."""
     out = []
     for experiment, spec in (sweeps or {}).items():
+        origin = origin_point(sweeps, experiment)
         for value in spec["values"]:
             out.append({"point": point_id(experiment, spec["key"], value),
                         "experiment": experiment, "key": spec["key"], "value": float(value),
                         "limits": list(spec.get("limits", []))})
+            if origin:
+                out[-1]["origin"] = origin
     return out
 
 
