@@ -40,6 +40,46 @@ def test_verdicts_match_the_lp(v_max):
         assert cert["rows"] and all(r["kind"] == "bound" for r in cert["rows"])
 
 
+@pytest.mark.parametrize("v_max", (0.2, 0.62, 1.0))
+def test_second_order_correction_keeps_the_lp_verdicts(v_max):
+    """With the second-order correction of restoration the verdicts are still the LP's."""
+    prob = reach(v_max)
+    us = [np.zeros(1)] * N
+    res = WholeHorizonSQP(prob, SQPSettings(second_order_correction=True)).solve(
+        prob.rollout(us), us)
+    expected = "feasible" if lp_feasible(v_max) else "infeasible"
+    assert res.diagnostics["verdict"]["verdict"] == expected
+
+
+def test_second_order_correction_moves_the_bounds_by_the_model_error():
+    """The corrected QP's bounds are those of the restoration QP moved by ``g(trial) - (g +
+    G d)``: nothing on the double integrator (linear dynamics and rows, the rollout is the
+    QP's own step), the rows' curvature where a row is not linear (here a changed row value
+    at the trial stands in for it)."""
+    import copy
+    from wbto.solvers.problem import changeable_rows
+    from wbto.solvers.sqp import _Point
+    prob = reach(0.2)
+    us = [np.full(1, 0.5)] * N
+    xs = prob.rollout(us)
+    sqp = WholeHorizonSQP(prob, SQPSettings())
+    sqp.masks = changeable_rows(prob, xs[0], us[0])
+    pt = _Point(prob, xs, us, sqp.masks)
+    pt.diff()
+    qp = sqp._solve_qp(sqp._qp_knots(pt, 1.0, 1e-3, True), sqp.settings.qp)
+    trial = sqp._trial(pt, qp, 1.0)
+    plain = sqp._qp_knots(pt, 1.0, 1e-3, True)
+    soc = sqp._soc_knots(pt, qp, trial, 1e-3)
+    for a, b in zip(plain, soc):
+        assert np.allclose(a.lo, b.lo, atol=1e-9) and np.allclose(a.hi, b.hi, atol=1e-9)
+    bent = copy.copy(trial)
+    bent.datas = [copy.copy(d) for d in trial.datas]
+    bent.datas[3].g = trial.datas[3].g + 0.25
+    moved = sqp._soc_knots(pt, qp, bent, 1e-3)
+    assert np.allclose(moved[3].hi, soc[3].hi - 0.25, atol=1e-9)
+    assert np.allclose(moved[4].hi, soc[4].hi, atol=1e-9)
+
+
 def test_feasible_optimum_is_the_whole_horizon_qp():
     prob, res = solve(1.0)
     xs, us = whole_horizon_qp(prob)

@@ -47,9 +47,13 @@ sweep_first_iterations: 50
 # 1e-13 in 19-26 iterations instead of 27-41; the feasibility QPs of the restoration at its
 # smallest proximal weight never reach the dual tolerance (their residual swings 4e-3..3) and
 # stop at 50 (100 before; steps 6e-3 apart, violation removed the same to 6 digits).
+# second_order_correction: restoration corrects a rejected full step once from the rows' values
+# at it (Fletcher's Sl1QP) before backtracking. Measured side by side (2026-12-24, docs/solver.md
+# "Second-order correction"): RH5 h = 0.20 m from its penalty plan certified in 21 iterations
+# (40 without), Talos h = 0.30 m from the chain certified in 53 (undecided after 100 without).
 sqp: {dual_tolerance: 1.0e-6, complementarity_tolerance: 1.0e-6, nu_initial: 10.0,
       stationarity: 1.0e-6, active_tolerance: 1.0e-3, restoration: l1, restoration_prox: 1.0e-6,
-      close_gaps_first: true,
+      close_gaps_first: true, second_order_correction: true,
       qp: {tolerance: 1.0e-9, max_iterations: 50, stall_iterations: 3}}
 backend: native               # of its penalty warm start (Box-FDDP): native | python (NumPy reference)
 warm_start: penalty           # penalty | none

@@ -86,6 +86,9 @@ class SQPSettings:
     restoration_prox_increase: float = 10.0
     restoration_prox_decrease: float = 10.0
     restoration_prox_floor: float = 1e-3
+    # restoration (l1): a full step that the merit rejects is corrected once from the rows'
+    # values at it (second-order correction, WholeHorizonSQP._soc_knots) before backtracking
+    second_order_correction: bool = False
     # the violation measure that restoration minimises: squared (V = 0.5 sum excess^2,
     # Gauss-Newton steps) or l1 (sum |excess|, the l1 feasibility QP with a proximal trust
     # region; stationary when the QP's multipliers cancel its gradient)
@@ -262,6 +265,26 @@ class WholeHorizonSQP:
                 knots.append(LQKnot(Q=Q, q=q, R=R, S=S, r=r, A=None, B=None, c=None,
                                     G_x=Gx, G_u=Gu, lo=lo, hi=hi, price=price,
                                     du_lo=np.zeros(0), du_hi=np.zeros(0), price2=price2))
+        return knots
+
+    def _soc_knots(self, pt: _Point, qp, trial: _Point, prox: float) -> list:
+        """The restoration QP at ``pt`` with its rows' bounds moved by the model's error at the
+        rejected full step ``trial`` (second-order correction, as in Fletcher's Sl1QP): the
+        rows of the step ``d'`` are ``g(trial) + G (d' - d)`` instead of ``g(pt) + G d'``, so
+        that the step corrects what the linearisation missed along ``d`` (the QP's ``dx``,
+        ``du``)."""
+        prob, N = self.problem, self.problem.horizon
+        knots = self._qp_knots(pt, 1.0, prox, True)
+        datas, tdatas = pt.datas + [pt.tdata], trial.datas + [trial.tdata]
+        models = list(prob.stages) + [prob.terminal]
+        for k, (m, kn) in enumerate(zip(models, knots)):
+            if not m.nc:
+                continue
+            d, t = datas[k], tdatas[k]
+            model = d.g + d.Gx @ qp.dx[k] + (d.Gu @ qp.du[k] if k < N else 0.0)
+            shift = t.g - model
+            kn.lo = kn.lo - shift
+            kn.hi = kn.hi - shift
         return knots
 
     # ----- the KKT residual of the whole problem ------------------------------------------------
@@ -641,6 +664,17 @@ class WholeHorizonSQP:
                         (pred <= noise and m1 <= m0 + noise):  # at rounding level
                     accepted = trial
                     break
+                if alpha == 1.0 and restoration and s.restoration == "l1" and \
+                        s.second_order_correction and pt.max_gap <= s.violation_tolerance:
+                    soc = self._solve_qp(self._soc_knots(pt, qp, trial, prox), s.qp)
+                    qp_iterations += soc.iterations
+                    if soc.status != "failed":
+                        trial2 = self._trial(pt, soc, 1.0)
+                        m2 = self._merit(trial2, price, restoration)
+                        self._log(f"     second-order correction: merit {m1:.4e} -> {m2:.4e}")
+                        if m2 <= m0 - s.armijo * max(pred, 0):
+                            accepted, qp = trial2, soc
+                            break
                 alpha *= 0.5
             timings["line_search"] += time.perf_counter() - t0
             history.append(dict(iteration=it, cost=pt.cost, violation=pt.max_violation,
