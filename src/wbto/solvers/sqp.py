@@ -584,6 +584,10 @@ class WholeHorizonSQP:
                            multipliers_valid=valid, dual=float(np.sqrt(grad_y)),
                            violation_beyond_active=beyond, tightening=tightening,
                            rows_moved=moved,
+                           # the violation its QP's step would remove (its model, with the
+                           # trust region): evidence beside the multipliers' test
+                           predicted_decrease=float(v0 - qp.elastic),
+                           restoration_prox=float(s.restoration_prox + prox),
                            complementarity=0.0)
                 if pt.max_gap <= s.violation_tolerance and valid and \
                         grad_y <= s.stationarity * grad_e and \
@@ -779,7 +783,9 @@ class WholeHorizonSQP:
                        stationarity=kkt["gradient_sq"] / kkt["violated_gradient_sq"],
                        active_tolerance=self.settings.active_tolerance,
                        violation_beyond_active=kkt["violation_beyond_active"],
-                       tightening=kkt["tightening"], rows_moved=kkt["rows_moved"])
+                       tightening=kkt["tightening"], rows_moved=kkt["rows_moved"],
+                       predicted_decrease=kkt["predicted_decrease"],
+                       restoration_prox=kkt.get("restoration_prox"))
         else:
             out.update(stationarity=kkt["gradient_sq"] / kkt["violation_sq"])
         return out
