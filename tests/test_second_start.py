@@ -167,3 +167,31 @@ def test_the_first_start_gets_its_budget_and_goes_on_when_neither_start_decides(
         ("penalty", "max_iterations", 3), ("jump_vertical@height=0.05", "max_iterations", 6),
         ("penalty, continued", "max_iterations", 3)]
     assert all(s["verdict"] == "undecided" for s in starts)
+
+
+def test_after_a_certificate_the_second_start_gets_the_capped_budget(monkeypatch):
+    """A first start certified infeasible: the second start checks it with the first start's
+    budget (``sweep_first_iterations``), not the whole ``max_iterations``; an undecided first
+    start leaves the second one the whole budget."""
+    budgets = []
+
+    def fake(desc, cfg, penalty_cfg, warm):
+        budgets.append((warm["from"], cfg["max_iterations"]))
+        verdict = first if warm["from"] == "chain" else "undecided"
+        status = {"infeasible": "infeasible", "undecided": "max_iterations"}[verdict]
+        r = result(verdict, status, iterations=cfg["max_iterations"])
+        r.warm_start, r.xs, r.us = {"from": warm["from"]}, [], []
+        return None, None, r
+
+    monkeypatch.setattr(solve, "solve_description", fake)
+    desc = {"sweep": {"point": "jump_forward@length=0.4"}, "experiment": "jump_forward"}
+    cfg = {"name": "constrained", "algorithm": "sqp", "sweep_starts": 2,
+           "sweep_first_iterations": 50, "max_iterations": 100}
+    other = lambda: {"from": "penalty", "xs": [], "us": [], "meta": {}}  # noqa: E731
+    for first, expected in (("infeasible", [("chain", 50), ("penalty", 50)]),
+                            ("undecided", [("chain", 50), ("penalty", 100),
+                                           ("chain, continued", 50)])):
+        budgets.clear()
+        _, _, res = solve.solve_from_starts(desc, cfg, {}, {"from": "chain"}, other)
+        assert budgets == expected, first
+        assert verdict_of(res) == first

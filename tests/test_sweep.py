@@ -230,17 +230,20 @@ def test_constrained_points_are_a_chain_and_the_boundary_a_target():
 def test_apex_limit_makes_the_apex_task_check_rows(talos):
     """``apex`` in a sweep's ``limits``: the swing soles' height in flight becomes rows (zero
     weight in mode penalty, hard in mode constrained): at least 0.8 h at the flight's middle
-    knot, at most 1.2 h at every flight knot (the bounds of the apex task check); the
-    penalty problem is unchanged and the rows hold the same values as the saved foot arrays
-    measure."""
+    knot, at most 1.2 h at every flight knot (the bounds of the apex task check, 0.1 % of h
+    inside them: a plan within the rows to 1e-6 m meets the check); the penalty problem is
+    unchanged and the rows hold the same values as the saved foot arrays measure."""
     from wbto.analysis.solution import APEX_RELATIVE_TOLERANCE
+    from wbto.pipeline.sweep import APEX_ROW_MARGIN
     from wbto.problems import build_problem
 
     exp = config("experiments", "jump_vertical")
     cfg = point_config(exp, "jump.height", 0.05, ["joint_velocity", "apex"])
     assert cfg["applied_limits"] == ["torque", "joint_velocity"]
-    assert cfg["jump"]["apex_bounds"] == [1 - APEX_RELATIVE_TOLERANCE,
-                                          1 + APEX_RELATIVE_TOLERANCE]
+    assert cfg["jump"]["apex_bounds"] == [1 - APEX_RELATIVE_TOLERANCE + APEX_ROW_MARGIN,
+                                          1 + APEX_RELATIVE_TOLERANCE - APEX_ROW_MARGIN]
+    # within the rows to the solver's violation tolerance is within the task check's band
+    assert APEX_ROW_MARGIN * 0.01 > 1e-6  # at the smallest height of the sweep, 1 cm
     desc = generate.describe(config("robots", "talos"), cfg)
     flight = next(p for p in desc["phases"] if not p["contacts"])
     rows = {k: [t for t in desc["knots"][k]["terms"] if t.get("kind") == "apex"]
@@ -249,8 +252,8 @@ def test_apex_limit_makes_the_apex_task_check_rows(talos):
     middle = flight["first_knot"] + flight["knots"] // 2
     for k, terms in rows.items():
         for t in terms:
-            assert t["activation"]["upper"][2] == pytest.approx(1.2 * 0.05)
-            assert t["activation"]["lower"][2] == (pytest.approx(0.8 * 0.05) if k == middle
+            assert t["activation"]["upper"][2] == pytest.approx(1.199 * 0.05)
+            assert t["activation"]["lower"][2] == (pytest.approx(0.801 * 0.05) if k == middle
                                                    else None)
     assert not any(t.get("kind") == "apex" for k in desc["knots"] if k["contacts"]
                    for t in k["terms"])

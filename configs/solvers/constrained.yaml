@@ -40,6 +40,9 @@ sweep_starts: 2               # 1 | 2
 # with the rest of max_iterations. Measured (make chapter5, 2026-12-24 late, RH5): the starts
 # that decided did so in 1-43 iterations; the others crept in restoration to the 100-iteration
 # budget (350-400 s each, l1 violation -1 % per iteration) before the other start decided.
+# After a first start certified infeasible, the second start (a check of the certificate) gets
+# this budget too (RH5 forward 0.40 / 0.50 m, 2026-12-25: certified from the chain in 21-22
+# iterations, then 100 undecided iterations from the penalty plan, 5-6 min).
 sweep_first_iterations: 50
 # sqp.qp: the interior point of its QP (wbto.solvers.ipqp.IPSettings). On RH5 its residual
 # stops at 1e-8..1e-6 (rounding through 140 knots of unstable dynamics), not at the 1e-9

@@ -480,8 +480,9 @@ def solve_from_starts(desc: dict, solver_cfg: dict, penalty_cfg: dict, warm, oth
     :func:`second_start_applies`, from the second start that ``other()`` returns (None: no
     second start; ``other()`` is :data:`NO_START` when there is none). With a
     :func:`first_start_budget` the first start stops there; when neither start decides, it goes
-    on from its end point with the rest of ``max_iterations``. One result, the starts combined
-    (:func:`combine_starts`)."""
+    on from its end point with the rest of ``max_iterations``; after a first start certified
+    infeasible the second one gets that budget too (it checks the certificate). One result, the
+    starts combined (:func:`combine_starts`)."""
     name = (desc.get("sweep") or {}).get("point", desc["experiment"])
     budget = first_start_budget(desc, solver_cfg) if other is not None else 0
     if budget and other() is NO_START:  # nothing comes after it: the whole budget
@@ -494,7 +495,12 @@ def solve_from_starts(desc: dict, solver_cfg: dict, penalty_cfg: dict, warm, oth
     first_name, then = start_name(warm), other()
     print(f"[solve] {name}: {verdict_of(result)} from {first_name}; a second start: "
           f"{start_name(then)}", file=sys.stderr, flush=True)
-    _, _, again = solve_description(desc, solver_cfg, penalty_cfg, then)
+    # after a certificate the second start only checks it: the same capped budget (an
+    # undecided check leaves the verdict as it is; measured, docs/sweeps.md: RH5 forward
+    # 0.40 / 0.50 m certified from the chain, then 100 undecided iterations from the penalty plan)
+    check = first_start_budget(desc, solver_cfg) if verdict_of(result) == "infeasible" else 0
+    second_cfg = dict(solver_cfg, max_iterations=check) if check else solver_cfg
+    _, _, again = solve_description(desc, second_cfg, penalty_cfg, then)
     solves = [(first_name, result), (start_name(then), again)]
     rest = int(solver_cfg.get("max_iterations", 100)) - result.iterations
     if budget and result.status == "max_iterations" and rest > 0 and \

@@ -22,6 +22,11 @@ import re
 
 from ..analysis.solution import APEX_RELATIVE_TOLERANCE
 
+# the apex rows sit this fraction of the height inside the apex task check's band, so that a
+# plan within the rows to the solver's violation tolerance (1e-6 m) also meets the check (RH5
+# forward 0.3875 m: apex 0.12000000484 m, within its rows, outside the band's 0.12 m)
+APEX_ROW_MARGIN = 1.0e-3
+
 POINT = re.compile(r"^(?P<experiment>[a-z][a-z0-9_]*)@(?P<leaf>[a-z][a-z0-9_]*)="
                    r"(?P<value>-?[0-9][0-9.e+-]*)$")
 
@@ -56,7 +61,8 @@ def point_config(exp_cfg: dict, key: str, value: float, limits=()) -> dict:
     thesis's jumps apply only the torque box), and mode constrained makes those limits hard
     rows, so that the same problem answers both questions of the limit study. ``apex`` in
     ``limits`` makes the jump's apex task check rows (``jump.apex_bounds`` = 1 -/+
-    :data:`~wbto.analysis.solution.APEX_RELATIVE_TOLERANCE` unless the experiment sets it,
+    (:data:`~wbto.analysis.solution.APEX_RELATIVE_TOLERANCE` - :data:`APEX_ROW_MARGIN`) unless
+    the experiment sets it,
     ``weights.apex_penalty`` 0): a plan within the rows of mode constrained is then a jump of the
     point's height, not only one within the joint limits."""
     cfg = copy.deepcopy(exp_cfg)
@@ -68,8 +74,8 @@ def point_config(exp_cfg: dict, key: str, value: float, limits=()) -> dict:
     if "apex" in limits:
         if not isinstance(cfg.get("jump"), dict):
             raise ValueError("sweeps: the limit 'apex' needs a jump experiment (a `jump` block)")
-        cfg["jump"].setdefault("apex_bounds", [1.0 - APEX_RELATIVE_TOLERANCE,
-                                               1.0 + APEX_RELATIVE_TOLERANCE])
+        cfg["jump"].setdefault("apex_bounds", [1.0 - APEX_RELATIVE_TOLERANCE + APEX_ROW_MARGIN,
+                                               1.0 + APEX_RELATIVE_TOLERANCE - APEX_ROW_MARGIN])
         cfg.setdefault("weights", {}).setdefault("apex_penalty", 0.0)
     parts = key.split(".")
     node = cfg
