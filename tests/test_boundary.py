@@ -109,10 +109,26 @@ def test_bisection_midpoints_and_tolerance():
     assert bisect(0.1, 0.105, 0.01, fake(1))["solves"] == []
 
 
-def test_bisection_stops_on_undecided_midpoint():
-    res = bisect(0.1, 0.2, 0.01, fake(0.3, undecided=(0.175,)))
+def test_bisection_steps_around_an_undecided_midpoint():
+    """An undecided midpoint (on the boundary): half a tolerance below and above it next, the
+    interval between them the tolerance wide with the undecided value inside."""
+    solve = fake(0.15, undecided=(0.15,))
+    res = bisect(0.1, 0.2, 0.01, solve)
+    assert [(s["value"], s.get("kind"), s["verdict"]) for s in res["solves"]] == [
+        (0.15, None, "undecided"), (0.145, "side", "feasible"), (0.155, "side", "infeasible")]
+    assert solve.calls[1:] == [(0.145, 0.1), (0.155, 0.145)]
+    assert (res["lo"], res["hi"], res["stopped"]) == (0.145, 0.155, "tolerance")
+    # the boundary below the undecided value: the side below is infeasible, the one above is
+    # outside the interval then and not solved; the bisection goes on below
+    res = bisect(0.1, 0.2, 0.01, fake(0.12, undecided=(0.15,)))
+    assert [s["value"] for s in res["solves"]] == [0.15, 0.145, 0.1225, 0.11125, 0.116875]
+    assert (res["lo"], res["hi"], res["stopped"]) == (0.116875, 0.1225, "tolerance")
+
+
+def test_bisection_stops_when_a_side_is_undecided_too():
+    res = bisect(0.1, 0.2, 0.01, fake(0.3, undecided=(0.175, 0.17)))
     assert res["stopped"] == "undecided midpoint"
-    assert [s["value"] for s in res["solves"]] == [0.15, 0.175]
+    assert [s["value"] for s in res["solves"]] == [0.15, 0.175, 0.17]
     assert (res["lo"], res["hi"]) == (0.15, 0.2)
 
 

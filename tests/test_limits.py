@@ -245,6 +245,9 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
     assert hard_table.boundary_rows([own])[0][1].endswith("(search past the grid)")
     recheck = dict(b, bisection=[dict(b["bisection"][0], kind="recheck", warm_from=0.2)])
     assert hard_table.boundary_rows([recheck])[0][1].endswith("(re-solved from the plan at 0.2)")
+    side = dict(b, bisection=[dict(b["bisection"][0], kind="side")])
+    assert hard_table.boundary_rows([side])[0][1].endswith(
+        "(bisection, beside an undecided midpoint)")
     assert "searched below the grid's 0.10" in hard_table.largest_cell(None, search)
     assert hard_table.largest_cell(None, dict(search, largest_feasible=None,
                                               smallest_infeasible=0.0125)).startswith(

@@ -19,7 +19,8 @@ it (cases ``bracketed``, ``above_grid``: every decided point feasible, the bound
 the grid; ``below_grid``: none feasible; ``undecided``: no infeasible point above the largest
 feasible one, or no decided point at all). :func:`bisect` halves the bracket until its width is
 at most ``tolerance`` (config.yaml ``sweep_boundary.tolerance``), each midpoint solved by a
-caller-given function from the last feasible plan; an undecided midpoint stops it. Where the
+caller-given function from the last feasible plan; an undecided midpoint is stepped around (half
+a tolerance below and above it), an undecided value beside it stops the bisection. Where the
 grid does not bracket the boundary, :func:`search_below` (``below_grid``: halving the smallest
 infeasible value towards 0) and :func:`search_above` (``above_grid``: steps past the largest
 feasible value, doubling) go past the grid until a bracket exists, then bisect it.
@@ -78,29 +79,40 @@ def bisect(lo: float, hi: float, tolerance: float, solve, max_solves: int = 20) 
     """Bisect ``[lo, hi]`` (feasible at ``lo``, infeasible at ``hi``) until ``hi - lo <=
     tolerance``. ``solve(value, warm_from)`` solves the point at ``value`` warm-started from the
     last feasible value ``warm_from`` and returns a record with ``verdict`` (as
-    :func:`verdict`). A feasible midpoint moves ``lo``, an infeasible one ``hi``; an undecided
-    one stops the bisection (``stopped`` = ``undecided midpoint``). Returns ``{lo, hi, width,
+    :func:`verdict`). A feasible midpoint moves ``lo``, an infeasible one ``hi``. An undecided
+    midpoint (a point on or next to the boundary, where the violation's minimum is nearly 0) is
+    stepped around: the values half a tolerance below and above it are solved next (``kind:
+    side``; the one below first, from ``lo``), so that when both decide the interval between
+    them is the tolerance wide, with the undecided value inside it; an undecided side value
+    stops the bisection (``stopped`` = ``undecided midpoint``). Returns ``{lo, hi, width,
     solves: [{step, value, warm_from, **record}], stopped}`` with ``stopped`` ``tolerance``,
     ``undecided midpoint`` or ``max_solves``."""
     if not tolerance > 0:
         raise ValueError(f"sweep_boundary.tolerance: {tolerance!r} must be > 0")
     if not lo < hi:
         raise ValueError(f"bisection needs lo < hi, got [{lo:g}, {hi:g}]")
-    solves, stopped = [], "tolerance"
+    solves, stopped, sides = [], "tolerance", []
     while hi - lo > tolerance * (1 + 1e-9):
         if len(solves) >= max_solves:
             stopped = "max_solves"
             break
-        mid = midpoint(lo, hi)
+        side = bool(sides)
+        mid = sides.pop(0) if side else midpoint(lo, hi)
+        if side and not lo < mid < hi:
+            continue  # the other side already moved the interval past it
         rec = dict(solve(mid, lo))
-        solves.append({"step": len(solves) + 1, "value": mid, "warm_from": lo, **rec})
+        solves.append({"step": len(solves) + 1, "value": mid, "warm_from": lo,
+                       **({"kind": "side"} if side else {}), **rec})
         if rec["verdict"] == "feasible":
             lo = mid
         elif rec["verdict"] == "infeasible":
             hi = mid
-        else:
+        elif side:
             stopped = "undecided midpoint"
             break
+        else:
+            half = 0.5 * tolerance
+            sides = [round(mid - half, 6), round(mid + half, 6)]
     return {"lo": lo, "hi": hi, "width": round(hi - lo, 9), "solves": solves, "stopped": stopped}
 
 
