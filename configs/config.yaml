@@ -29,9 +29,9 @@ push_study:
 # Modes the sweep points are solved in. Mode constrained (every limit hard, continuation from the
 # nearest smaller point within limits, screening above a certified infeasible point, the
 # boundary bisection, the hard-limit table) is what `make chapter5` adds; not in `make`:
-# measured 2026-12-17 (docs/sweeps.md), a feasible point takes 1 s to 5 min but a point beyond
-# the feasibility boundary 8-25 min (about 6 min screened), so the constrained study of both
-# robots takes hours. Add `constrained` here to build it with everything.
+# measured 2026-12-25 (docs/sweeps.md), a feasible point takes 6-100 s, a point beyond the
+# feasibility boundary 1.5-10 min (two starts), and `make chapter5` with both robots 47 min on
+# 2 cores. Add `constrained` here to build it with everything.
 sweep_solvers: [penalty]
 # The feasibility boundary (mode constrained, workflow/rules/sweeps.smk): between the largest
 # feasible and the smallest infeasible grid value, bisect until the interval is at most
