@@ -99,6 +99,12 @@ def test_a_changed_source_file_reruns_the_rules_that_depend_on_it(tmp_path):
     build_by_hand(work)
     assert dry_run(work) == set()
 
+    # the code that makes a sweep point's config (its apex rows, its limits): the problem too
+    assert "src/wbto/pipeline/sweep.py" in (stamps / "generate.sha256").read_text()
+    edit(work / "src/wbto/pipeline/sweep.py")
+    assert dry_run(work) == {"generate", "solve", "fig_joint_states"}
+    build_by_hand(work)
+
     # solver code, and a new C++ source of the native extension: the solve and its figure
     edit(work / "src/wbto/solvers/box_qp.py")
     assert dry_run(work) == {"solve", "fig_joint_states"}

@@ -80,7 +80,11 @@ def code_stamp(name, files):
     return str(path)
 
 
-CODE_GENERATE = code_stamp("generate", library("robots", "problems", "config"))
+# the problem descriptions: their builders, and the pipeline modules that turn a config (or a
+# sweep point of it, wbto.pipeline.sweep.point_config) into one and write it
+CODE_GENERATE = code_stamp("generate", library("robots", "problems", "config") + [
+    f"src/wbto/{f}" for f in ("pipeline/generate.py", "pipeline/sweep.py", "pipeline/io.py",
+                              "provenance.py")])
 CODE_SOLVE = code_stamp("solve", library("robots", "problems", "dynamics", "residuals", "costs",
                                          "constraints", "solvers", "pipeline", "native")
                         + native_sources())
