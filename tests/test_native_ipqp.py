@@ -39,6 +39,24 @@ def test_random_qps_agree(seed):
     agree(solve_lq_qp(knots), solve_lq_qp_native(knots))
 
 
+def test_knots_whose_shapes_do_not_fit_are_refused():
+    """The compiled QP reads the arrays without bounds checks: a row block of the wrong size
+    is a ValueError naming the knot and the field, not a crash."""
+    import copy
+    from wbto.solvers.native_ipqp import solve_lq_qp_native
+    knots = random_qp(np.random.default_rng(0), tight=True)
+    k = next(i for i, kn in enumerate(knots) if np.size(kn.lo))
+    bad = copy.deepcopy(knots)
+    bad[k].G_x = bad[k].G_x[:0]
+    with pytest.raises(ValueError, match=f"QP knot {k}: G_x has shape"):
+        solve_lq_qp_native(bad)
+    bad = copy.deepcopy(knots)
+    bad[0].B = bad[0].B[:, :0]
+    with pytest.raises(ValueError, match="QP knot 0: B has shape"):
+        solve_lq_qp_native(bad)
+    solve_lq_qp_native(knots)  # the knots as they are pass
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_stalled_qps_agree(seed):
     """A tolerance below rounding (1e-17) cannot be met: both stop as `stalled` once the
