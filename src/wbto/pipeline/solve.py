@@ -496,8 +496,8 @@ def solve_from_starts(desc: dict, solver_cfg: dict, penalty_cfg: dict, warm, oth
     print(f"[solve] {name}: {verdict_of(result)} from {first_name}; a second start: "
           f"{start_name(then)}", file=sys.stderr, flush=True)
     # after a certificate the second start only checks it: the same capped budget (an
-    # undecided check leaves the verdict as it is; measured, docs/sweeps.md: RH5 forward
-    # 0.40 / 0.50 m certified from the chain, then 100 undecided iterations from the penalty plan)
+    # undecided check leaves the verdict as it is; measured, docs/sweeps.md: two forward points
+    # certified from the chain, then 100 undecided iterations each from the penalty plan)
     check = first_start_budget(desc, solver_cfg) if verdict_of(result) == "infeasible" else 0
     second_cfg = dict(solver_cfg, max_iterations=check) if check else solver_cfg
     _, _, again = solve_description(desc, second_cfg, penalty_cfg, then)

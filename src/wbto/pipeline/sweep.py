@@ -23,8 +23,8 @@ import re
 from ..analysis.solution import APEX_RELATIVE_TOLERANCE
 
 # the apex rows sit this fraction of the height inside the apex task check's band, so that a
-# plan within the rows to the solver's violation tolerance (1e-6 m) also meets the check (RH5
-# forward 0.3875 m: apex 0.12000000484 m, within its rows, outside the band's 0.12 m)
+# plan within the rows to the solver's violation tolerance (1e-6 m) also meets the check (a
+# forward point measured: apex 0.12000000484 m, within its rows, outside the band's 0.12 m)
 APEX_ROW_MARGIN = 1.0e-3
 
 POINT = re.compile(r"^(?P<experiment>[a-z][a-z0-9_]*)@(?P<leaf>[a-z][a-z0-9_]*)="
