@@ -4,6 +4,8 @@ import shutil
 import sys
 from pathlib import Path
 
+from wbto.pipeline.sweep import origin_point
+
 # Helpers shared by the rules: config paths and the target lists of each chapter.
 
 FIGURES_TRAJECTORY = ["joint_states", "joint_torques", "contact_wrenches", "stability"]
@@ -135,8 +137,7 @@ def sweep_spec(experiment):
     out = {"experiment": experiment, "key": spec["key"],
            "values": [float(v) for v in spec["values"]],
            "limits": list(spec.get("limits", []))}
-    origin = next((p.get("origin") for p in SWEEP_POINTS if p["experiment"] == experiment),
-                  None)
+    origin = origin_point(config.get("sweeps"), experiment)
     return dict(out, origin=origin) if origin else out
 
 
@@ -184,8 +185,7 @@ def sweep_plans(robot, points, what):
 def sweep_origin(robot, experiment, what):
     """The plan of the point a sweep starts from (its ``origin``, wbto.pipeline.sweep), as
     :func:`sweep_plans`; nothing for a sweep without one."""
-    origin = next((p.get("origin") for p in SWEEP_POINTS if p["experiment"] == experiment),
-                  None)
+    origin = origin_point(config.get("sweeps"), experiment)
     return sweep_plans(robot, [origin], what) if origin else []
 
 

@@ -484,9 +484,9 @@ def solve_from_starts(desc: dict, solver_cfg: dict, penalty_cfg: dict, warm, oth
     infeasible the second one gets that budget too (it checks the certificate). One result, the
     starts combined (:func:`combine_starts`)."""
     name = (desc.get("sweep") or {}).get("point", desc["experiment"])
-    budget = first_start_budget(desc, solver_cfg) if other is not None else 0
-    if budget and other() is NO_START:  # nothing comes after it: the whole budget
-        budget = 0
+    cap = first_start_budget(desc, solver_cfg)
+    # nothing comes after the first start: the whole budget
+    budget = cap if other is not None and cap and other() is not NO_START else 0
     first_cfg = dict(solver_cfg, max_iterations=budget) if budget else solver_cfg
     robot, problem, result = solve_description(desc, first_cfg, penalty_cfg, warm)
     if other is None or not second_start_applies(desc, solver_cfg, result) or \
@@ -498,7 +498,7 @@ def solve_from_starts(desc: dict, solver_cfg: dict, penalty_cfg: dict, warm, oth
     # after a certificate the second start only checks it: the same capped budget (an
     # undecided check leaves the verdict as it is; measured, docs/sweeps.md: two forward points
     # certified from the chain, then 100 undecided iterations each from the penalty plan)
-    check = first_start_budget(desc, solver_cfg) if verdict_of(result) == "infeasible" else 0
+    check = cap if verdict_of(result) == "infeasible" else 0
     second_cfg = dict(solver_cfg, max_iterations=check) if check else solver_cfg
     _, _, again = solve_description(desc, second_cfg, penalty_cfg, then)
     solves = [(first_name, result), (start_name(then), again)]

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
+import numpy as np
+
 from ..native import load
 from .ipqp import IPResult, IPSettings, LQKnot
 
@@ -13,8 +15,6 @@ def check_shapes(knots: list[LQKnot]) -> None:
     """ValueError naming the knot and the field when the shapes of ``knots`` do not fit
     together (the compiled code reads them without bounds checks: a row block of 0 rows beside
     1 bound read past its end and crashed the process)."""
-    import numpy as np
-
     for k, kn in enumerate(knots):
         ndx, nu, p = np.shape(kn.Q)[0], np.shape(kn.R)[0], np.size(kn.lo)
         want = {"Q": (ndx, ndx), "q": (ndx,), "R": (nu, nu), "S": (ndx, nu), "r": (nu,),
