@@ -82,13 +82,17 @@ def test_bracket_cases():
     assert b["case"] == "bracketed" and b["infeasible_below_feasible"] == [0.01]
 
 
-def fake(boundary_value, undecided=()):
-    """A solve function: feasible up to ``boundary_value``; records its calls."""
+def fake(boundary_value, undecided=(), undecided_from=None):
+    """A solve function: feasible up to ``boundary_value``, undecided at the values of
+    ``undecided`` and at those of ``undecided_from`` ({value: start}) from that start only;
+    records its calls."""
     calls = []
 
     def solve(value, warm_from):
         calls.append((value, warm_from))
-        if any(abs(value - u) < 1e-9 for u in undecided):
+        if any(abs(value - u) < 1e-9 for u in undecided) or any(
+                abs(value - u) < 1e-9 and warm_from == w
+                for u, w in (undecided_from or {}).items()):
             return {"verdict": "undecided", "status": "max_iterations"}
         return {"verdict": "feasible" if value <= boundary_value else "infeasible",
                 "status": "converged" if value <= boundary_value else "infeasible"}
@@ -110,14 +114,27 @@ def test_bisection_midpoints_and_tolerance():
 
 
 def test_bisection_steps_around_an_undecided_midpoint():
-    """An undecided midpoint (on the boundary): half a tolerance below and above it next, the
-    interval between them the tolerance wide with the undecided value inside."""
+    """An undecided midpoint (on the boundary): half a tolerance below it, the midpoint again
+    from that plan, then half a tolerance above it; the interval between the sides the tolerance
+    wide with the undecided value inside."""
     solve = fake(0.15, undecided=(0.15,))
     res = bisect(0.1, 0.2, 0.01, solve)
     assert [(s["value"], s.get("kind"), s["verdict"]) for s in res["solves"]] == [
-        (0.15, None, "undecided"), (0.145, "side", "feasible"), (0.155, "side", "infeasible")]
-    assert solve.calls[1:] == [(0.145, 0.1), (0.155, 0.145)]
+        (0.15, None, "undecided"), (0.145, "side", "feasible"), (0.15, "retry", "undecided"),
+        (0.155, "side", "infeasible")]
+    assert solve.calls[1:] == [(0.145, 0.1), (0.15, 0.145), (0.155, 0.145)]
     assert (res["lo"], res["hi"], res["stopped"]) == (0.145, 0.155, "tolerance")
+    # undecided only from the far start: decided from the plan half a tolerance below it, and
+    # the bisection goes on from there (no side above)
+    solve = fake(0.153, undecided_from={0.15: 0.1})
+    res = bisect(0.1, 0.2, 0.01, solve)
+    assert [(s["value"], s.get("kind"), s["verdict"]) for s in res["solves"]] == [
+        (0.15, None, "undecided"), (0.145, "side", "feasible"), (0.15, "retry", "feasible"),
+        (0.175, None, "infeasible"), (0.1625, None, "infeasible"), (0.15625, None, "infeasible")]
+    assert (res["lo"], res["hi"], res["stopped"]) == (0.15, 0.15625, "tolerance")
+    res = bisect(0.1, 0.2, 0.01, fake(0.148, undecided_from={0.15: 0.1}))
+    assert [(s["value"], s.get("kind")) for s in res["solves"]][-1] == (0.15, "retry")
+    assert (res["lo"], res["hi"]) == (0.145, 0.15)
     # the boundary below the undecided value: the side below is infeasible, the one above is
     # outside the interval then and not solved; the bisection goes on below
     res = bisect(0.1, 0.2, 0.01, fake(0.12, undecided=(0.15,)))

@@ -20,7 +20,8 @@ the grid; ``below_grid``: none feasible; ``undecided``: no infeasible point abov
 feasible one, or no decided point at all). :func:`bisect` halves the bracket until its width is
 at most ``tolerance`` (config.yaml ``sweep_boundary.tolerance``), each midpoint solved by a
 caller-given function from the last feasible plan; an undecided midpoint is stepped around (half
-a tolerance below and above it), an undecided value beside it stops the bisection. Where the
+a tolerance below it, then again from that plan when it is feasible, then half a tolerance above
+it), an undecided value beside it stops the bisection. Where the
 grid does not bracket the boundary, :func:`search_below` (``below_grid``: halving the smallest
 infeasible value towards 0) and :func:`search_above` (``above_grid``: steps past the largest
 feasible value, doubling) go past the grid until a bracket exists, then bisect it.
@@ -81,38 +82,45 @@ def bisect(lo: float, hi: float, tolerance: float, solve, max_solves: int = 20) 
     last feasible value ``warm_from`` and returns a record with ``verdict`` (as
     :func:`verdict`). A feasible midpoint moves ``lo``, an infeasible one ``hi``. An undecided
     midpoint (a point on or next to the boundary, where the violation's minimum is nearly 0) is
-    stepped around: the values half a tolerance below and above it are solved next (``kind:
-    side``; the one below first, from ``lo``), so that when both decide the interval between
-    them is the tolerance wide, with the undecided value inside it; an undecided side value
-    stops the bisection (``stopped`` = ``undecided midpoint``). Returns ``{lo, hi, width,
-    solves: [{step, value, warm_from, **record}], stopped}`` with ``stopped`` ``tolerance``,
-    ``undecided midpoint`` or ``max_solves``."""
+    stepped around: the value half a tolerance below it is solved next (``kind: side``, from
+    ``lo``); when that one is feasible, the undecided midpoint is solved again from its plan,
+    half a tolerance away (``kind: retry``: a start much nearer than the one it had); when the
+    midpoint is still undecided, the value half a tolerance above it follows (``kind: side``),
+    so that when both sides decide, the interval between them is the tolerance wide with the
+    undecided value inside it. An undecided side value stops the bisection (``stopped`` =
+    ``undecided midpoint``). Returns ``{lo, hi, width, solves: [{step, value, warm_from,
+    **record}], stopped}`` with ``stopped`` ``tolerance``, ``undecided midpoint`` or
+    ``max_solves``."""
     if not tolerance > 0:
         raise ValueError(f"sweep_boundary.tolerance: {tolerance!r} must be > 0")
     if not lo < hi:
         raise ValueError(f"bisection needs lo < hi, got [{lo:g}, {hi:g}]")
-    solves, stopped, sides = [], "tolerance", []
+    solves, stopped, queue = [], "tolerance", []  # queue: [(value, kind)] before the midpoints
     while hi - lo > tolerance * (1 + 1e-9):
         if len(solves) >= max_solves:
             stopped = "max_solves"
             break
-        side = bool(sides)
-        mid = sides.pop(0) if side else midpoint(lo, hi)
-        if side and not lo < mid < hi:
-            continue  # the other side already moved the interval past it
+        mid, kind = queue.pop(0) if queue else (midpoint(lo, hi), None)
+        if kind is not None and not lo < mid < hi:
+            continue  # the interval has moved past it
         rec = dict(solve(mid, lo))
         solves.append({"step": len(solves) + 1, "value": mid, "warm_from": lo,
-                       **({"kind": "side"} if side else {}), **rec})
+                       **({"kind": kind} if kind else {}), **rec})
         if rec["verdict"] == "feasible":
             lo = mid
         elif rec["verdict"] == "infeasible":
             hi = mid
-        elif side:
+        elif kind == "side":
             stopped = "undecided midpoint"
             break
-        else:
+        elif kind is None:
             half = 0.5 * tolerance
-            sides = [round(mid - half, 6), round(mid + half, 6)]
+            queue = [(round(mid - half, 6), "side"), (mid, "retry"), (round(mid + half, 6), "side")]
+            continue
+        if kind == "side" and queue and queue[0][1] == "retry" and rec["verdict"] != "feasible":
+            queue.pop(0)  # no plan nearer the undecided midpoint than the one it had
+        if kind == "retry" and rec["verdict"] != "undecided":
+            queue = []  # decided from the nearer plan: the bisection goes on
     return {"lo": lo, "hi": hi, "width": round(hi - lo, 9), "solves": solves, "stopped": stopped}
 
 
