@@ -150,7 +150,7 @@ report: $(INSTALLED) latex
 # the suite on $(CORES) worker processes (pytest-xdist), one test file per worker at a time:
 # module fixtures (a solve shared by a file's tests) are computed once
 test: $(INSTALLED_TEST)
-	$(VENV)/bin/pytest -q -n $(CORES) --dist loadfile
+	$(VENV)/bin/pytest -q -n $(CORES) --dist loadfile --durations=30
 
 lint: $(INSTALLED)
 	$(SNAKEMAKE_BIN) --lint

@@ -274,7 +274,10 @@ def test_boundary_stage_with_fake_solves(tmp_path, monkeypatch):
                  tmp_path / "timing.json", tmp_path / "timings")
     assert out["case"] == "bracketed" and out["bracket_grid"] == {"feasible": 0.05,
                                                                   "infeasible": 0.1}
-    assert [c[:2] for c in calls] == [(0.075, 0.05), (0.0625, 0.05), (0.06875, 0.0625)]
+    # the upper end, solved from 0.05, is confirmed from the plan at 0.06875 (a tolerance below)
+    assert [c[:2] for c in calls] == [(0.075, 0.05), (0.0625, 0.05), (0.06875, 0.0625),
+                                      (0.075, 0.06875)]
+    assert out["bisection"][-1]["kind"] == "confirm"
     assert all(c[2][-2:] == ["joint_position", "joint_velocity"] for c in calls)
     assert out["largest_feasible"] == 0.06875 and out["smallest_infeasible"] == 0.075
     assert out["bisection"][0]["warm_start_from"] == "jump_vertical@height=0.05"
@@ -376,3 +379,46 @@ def test_points_below_a_feasible_one_are_rechecked_from_above():
     out = boundary(grid(v0_05="feasible", v0_1="feasible", v0_2="infeasible"), 0.01, solve,
                    META)
     assert out["rechecked"] == [] and all(c[1] < c[0] for c in solve.calls)
+
+
+def test_the_upper_end_is_confirmed_from_the_plan_a_tolerance_below():
+    """A certificate at the bracket's upper end from a far start (the grid point's own starts)
+    is local: the end is solved again from the feasible plan a tolerance below it; feasible
+    there, the bracket moves up and is bisected again (measured: Talos h = 0.10 m)."""
+    calls = []
+
+    def solve(value, warm_from):
+        calls.append((value, warm_from))
+        near = warm_from is not None and value - warm_from <= 0.01 + 1e-9
+        ok = value <= 0.153 if near or value < 0.1 else False  # from afar: local minima
+        return {"verdict": "feasible" if ok else "infeasible",
+                "status": "feasible_found" if ok else "infeasible"}
+
+    g = grid(v0_05="feasible", v0_1="infeasible", v0_2="infeasible")
+    for e in g:
+        e["warm_start_from"] = "penalty"
+    out = boundary(g, 0.01, solve, META)
+    kinds = [(s["value"], s.get("kind"), s["verdict"]) for s in out["bisection"]]
+    assert kinds[:4] == [(0.075, None, "feasible"), (0.0875, None, "feasible"),
+                         (0.09375, None, "feasible"), (0.1, "confirm", "feasible")]
+    # then [0.1, 0.2] is bisected (each midpoint from the last feasible plan), and its upper
+    # end, solved from farther than a tolerance, confirmed again
+    assert (out["largest_feasible"], out["smallest_infeasible"]) == (0.15, 0.15625)
+    assert kinds[-1] == (0.15625, None, "infeasible") and out["bisection_stopped"] == "tolerance"
+    # every infeasible end it stopped at had its start within the tolerance below it
+    assert [k for k in kinds if k[1] == "confirm"] == [
+        (0.1, "confirm", "feasible"), (0.1125, "confirm", "feasible"),
+        (0.125, "confirm", "feasible"), (0.1375, "confirm", "feasible"),
+        (0.15, "confirm", "feasible")]
+    g10 = next(e for e in out["grid"] if e["value"] == 0.1)
+    assert g10["verdict"] == "feasible" and g10["grid_verdict"] == "infeasible"
+    assert out["resolved"] is True
+    # a grid end decided from a plan within the tolerance below it is not solved again
+    g = grid(v0_05="feasible", v0_055="infeasible")
+    g[1]["warm_start_from"] = "jump_vertical@height=0.05"
+    assert boundary(g, 0.01, solve, META)["bisection"] == []
+    # the confirmation infeasible too: the bracket stands
+    out = boundary(grid(v0_05="feasible", v0_1="infeasible"), 0.01,
+                   lambda v, w: {"verdict": "feasible" if v < 0.1 else "infeasible",
+                                 "status": "x"}, META)
+    assert out["bisection"][-1]["kind"] == "confirm" and out["interval"] == [0.09375, 0.1]

@@ -25,6 +25,9 @@ it), an undecided value beside it stops the bisection. Where the
 grid does not bracket the boundary, :func:`search_below` (``below_grid``: halving the smallest
 infeasible value towards 0) and :func:`search_above` (``above_grid``: steps past the largest
 feasible value, doubling) go past the grid until a bracket exists, then bisect it.
+:func:`confirm_upper` solves the bracket's upper end again from the feasible plan a tolerance
+below it when its certificate came from farther away (a certificate is local); feasible there,
+the bracket moves up.
 :func:`boundary` puts it together into the JSON of ``data/sweeps/{robot}/{experiment}_boundary
 .json`` (keys: docs/sweeps.md); it holds no run times (byte-identical rebuilds).
 """
@@ -222,6 +225,62 @@ def recheck_below(grid: list, solve) -> tuple:
     return out, solves
 
 
+def _start_value(entry: dict, experiment: str | None = None):
+    """The value whose plan started the solve that decided ``entry`` (a bisection record:
+    ``warm_from``; a grid entry: the point named by ``warm_start_from``), None when it started
+    from its own penalty plan or is unknown."""
+    if "warm_from" in entry:
+        return entry["warm_from"]
+    from .sweep import parse_point
+    parsed = parse_point(str(entry.get("warm_start_from") or ""))
+    if parsed is None or (experiment and parsed["experiment"] != experiment):
+        return None
+    return parsed["value"]
+
+
+def confirm_upper(res: dict, grid: list, tolerance: float, solve, max_solves: int,
+                  step: float, experiment: str | None = None) -> dict:
+    """The upper end of a bisected bracket confirmed from the feasible plan at its lower end.
+    ``res``: the dict of :func:`bisect` (or a search), ``grid``: the grid entries. When the
+    certificate at ``hi`` came from a start farther than ``tolerance`` below it (a grid point
+    solved from the grid point below and from its own penalty plan), ``hi`` is solved again
+    from the plan at ``lo``, a tolerance away (``kind: confirm``): the certificate is local,
+    and a plan that near is the start most likely to reach a plan within every row (measured,
+    docs/sweeps.md: Talos h = 0.10 m certified from its penalty plan, feasible in 25 iterations
+    from the plan at 0.09375 m). Feasible there, the bracket moves up: bisected again between
+    ``hi`` and the smallest infeasible value above it (or searched above it with ``step``
+    when there is none), then confirmed again; infeasible, the bracket stands, now certified
+    from both sides' plans; undecided, it stands on the earlier certificate. Returns ``res``
+    with the solves appended (numbered on) and ``lo``, ``hi``, ``width``, ``stopped``
+    updated."""
+    solves = list(res["solves"])
+    while res["stopped"] == "tolerance" and res["lo"] is not None and res["hi"] is not None:
+        lo, hi = res["lo"], res["hi"]
+        decided = {float(e["value"]): e for e in grid}
+        for r in solves:
+            if r["verdict"] in ("feasible", "infeasible"):
+                decided[float(r["value"])] = r
+        start = _start_value(decided.get(hi, {}), experiment)
+        if start is not None and 0.0 <= hi - start <= tolerance * (1 + 1e-9):
+            break  # already decided from a plan within the tolerance below it
+        if len(solves) >= max_solves:
+            res = dict(res, stopped="max_solves")
+            break
+        rec = dict(solve(hi, lo))
+        solves.append({"step": len(solves) + 1, "value": hi, "warm_from": lo,
+                       "kind": "confirm", **rec})
+        if rec["verdict"] != "feasible":
+            break
+        above = sorted(v for v, e in decided.items() if v > hi and e["verdict"] == "infeasible")
+        more = (bisect(hi, above[0], tolerance, solve, max_solves - len(solves)) if above
+                else search_above(hi, step, tolerance, solve, max_solves - len(solves)))
+        for r in more["solves"]:
+            r["step"] = len(solves) + 1
+            solves.append(r)
+        res = dict(more)
+    return dict(res, solves=solves)
+
+
 def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 20,
              start: float | None = None) -> dict:
     """The boundary JSON of one robot and swept experiment. ``grid``: ``[{value, point,
@@ -258,7 +317,17 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
     else:
         res = {"lo": lo, "hi": hi, "solves": [], "stopped": f"not run ({br['case']})",
                "width": round(hi - lo, 9) if lo is not None and hi is not None else None}
+    values = [float(p["value"]) for p in out["grid"]]
+    step = values[-1] - values[-2] if len(values) > 1 else (values[-1] if values else tolerance)
+    res = confirm_upper(res, out["grid"], tolerance, solve, max_solves - len(rechecks), step,
+                        meta.get("experiment"))
     lo, hi = res["lo"], res["hi"]
+    if lo is not None and hi is not None:
+        res["width"] = round(hi - lo, 9)
+    for r in res["solves"]:  # a grid point found feasible from the plan just below it
+        if r.get("kind") == "confirm" and r["verdict"] == "feasible":
+            out["grid"] = [dict(e, verdict="feasible", grid_verdict=e["verdict"], confirmed=True)
+                           if float(e["value"]) == float(r["value"]) else e for e in out["grid"]]
     if hi is not None and lo is None and res["stopped"] == "tolerance":
         interval = [0.0, hi]  # infeasible down to hi <= tolerance: the boundary is below it
     else:

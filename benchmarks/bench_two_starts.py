@@ -1,0 +1,228 @@
+"""Two starts per point on both sides of each feasibility boundary (issue 27's target: the same
+verdict from the continuation chain and another start on at least four points on each side).
+
+Usage (project venv; after ``make chapter5``, whose ``data/`` it reads)::
+
+    python benchmarks/bench_two_starts.py --robots rh5 talos \
+        --experiments jump_vertical jump_forward --per-side 4 \
+        [--extra talos:jump_forward:0.55,0.6] [--jobs 2] [--out benchmarks/two_starts.csv]
+
+For each robot and swept experiment it reads the boundary JSON
+(``data/sweeps/{robot}/{experiment}_boundary.json``: the largest feasible value ``lo`` and the
+smallest infeasible one ``hi``) and the constrained solutions of the study's points (grid,
+search and bisection), and takes the ``--per-side`` decided points nearest the boundary on each
+side (feasible at or below ``lo``, infeasible at or above ``hi``), plus the ``--extra`` values
+(problems generated from configs/ as the boundary rule does).
+
+Each point is then solved by the pipeline's own stage (``wbto.pipeline.solve.run``, one start
+per solve: ``sweep_starts: 1``, the full ``max_iterations``) from each of two starts:
+
+* ``chain``: the constrained plan of the nearest smaller point of the study within limits
+  (else the sweep's origin), resampled (the continuation start);
+* ``penalty``: the point's own penalty plan (saved by the workflow, else solved here).
+
+A start the workflow already ran with a decided verdict (``warm_start.starts`` of the point's
+solution JSON) is not solved again: its row says ``source: workflow``. One CSV row per start,
+then a summary per boundary side: how many points have the same verdict from both starts.
+Verdicts as the study's (``wbto.analysis.limits.verdict``).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+FIELDS = ("robot", "experiment", "value", "point", "side", "start", "source", "verdict",
+          "status", "iterations", "time_s", "largest_violation", "worst_kind", "loadavg_1min",
+          "revision")
+
+
+def study_points(robot: str, experiment: str) -> tuple:
+    """(boundary JSON, {value: (npz, json, problem json)}) of the study's constrained solutions
+    of one robot and sweep (grid, search and bisection points)."""
+    from wbto.analysis.io import load_json
+    folder = ROOT / "data" / "sweeps" / robot
+    b = load_json(folder / f"{experiment}_boundary.json")
+    out = {}
+    for g in b["grid"]:
+        sol = ROOT / "data" / "solutions" / robot / g["point"]
+        out[float(g["value"])] = (sol / "constrained.npz", sol / "constrained.json",
+                                  ROOT / "data" / "problems" / robot / f"{g['point']}.json")
+    for s in b.get("bisection") or []:
+        sol = folder / f"{experiment}_boundary" / s["point"]
+        if (sol / "constrained.json").is_file():
+            out.setdefault(float(s["value"]), (sol / "constrained.npz", sol / "constrained.json",
+                                               sol / "problem.json"))
+    return b, out
+
+
+def origin_plan(robot: str, spec: dict):
+    """(npz, json, problem json) of the sweep's origin point, or None."""
+    o = spec.get("origin")
+    if not o:
+        return None
+    from wbto.config import load_config
+    from wbto.pipeline.sweep import point_id
+    other = load_config(ROOT / "configs" / "config.yaml", "project")["sweeps"][o["sweep"]]
+    point = point_id(o["sweep"], other["key"], float(o["value"]))
+    sol = ROOT / "data" / "solutions" / robot / point
+    return (sol / "constrained.npz", sol / "constrained.json",
+            ROOT / "data" / "problems" / robot / f"{point}.json")
+
+
+def recorded_starts(json_path) -> list:
+    """[(start kind, verdict, iterations, status)] of the starts the workflow ran on a point:
+    ``chain`` for the plan of another point (or the origin), ``penalty`` for its own plan."""
+    from wbto.analysis.io import load_json
+    from wbto.analysis.limits import verdict
+    meta = load_json(json_path)
+    ws = meta.get("warm_start") or {}
+    starts = ws.get("starts")
+    if not starts:
+        starts = [{"start": ws.get("from") or "penalty", "verdict": verdict(meta)["verdict"],
+                   "iterations": meta.get("iterations"), "status": meta.get("status")}]
+    out = []
+    for s in starts:
+        name = s["start"]
+        if name.endswith(", continued"):
+            continue  # the same start, more iterations
+        out.append(("penalty" if name == "penalty" else "chain", s["verdict"],
+                    s.get("iterations"), s.get("status")))
+    return out
+
+
+def solve_one(task: dict) -> dict:
+    """Solve one point from one start with the pipeline's stage; the row of the CSV."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from wbto.analysis.limits import verdict
+    from wbto.config import load_config
+    from wbto.pipeline import solve as solve_stage
+    from wbto.pipeline.io import write_json
+    import yaml
+    work = Path(tempfile.mkdtemp(prefix="two_starts_"))
+    cfg = dict(load_config(ROOT / "configs" / "solvers" / "constrained.yaml", "solver"),
+               sweep_starts=1, verbose=False)
+    (work / "solver.yaml").write_text(yaml.safe_dump(cfg))
+    problem = Path(task["problem"])
+    if task.get("desc") is not None:
+        problem = work / "problem.json"
+        write_json(problem, task["desc"])
+    t0 = time.perf_counter()
+    meta = solve_stage.run(
+        problem, work / "solver.yaml", work / "constrained.npz", work / "constrained.json",
+        warm_start_cfg_path=ROOT / "configs" / "solvers" / "penalty.yaml",
+        warm_start_solution=task.get("penalty"),
+        warm_start_neighbours=task.get("neighbours") if task["start"] == "chain" else None)
+    v = verdict(meta)
+    return dict(task["row"], source="benchmark", verdict=v["verdict"], status=v["status"],
+                iterations=v["iterations"], time_s=round(time.perf_counter() - t0, 1),
+                largest_violation=v["largest_violation"], worst_kind=v["worst_kind"],
+                loadavg_1min=os.getloadavg()[0])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robots", nargs="+", default=["rh5", "talos"])
+    ap.add_argument("--experiments", nargs="+", default=["jump_vertical", "jump_forward"])
+    ap.add_argument("--per-side", type=int, default=4)
+    ap.add_argument("--extra", nargs="*", default=[],
+                    help="robot:experiment:v1,v2 values beyond the study's points")
+    ap.add_argument("--jobs", type=int, default=1, help="solves in parallel (processes)")
+    ap.add_argument("--dry-run", action="store_true", help="list the solves, run none")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "two_starts.csv")
+    args = ap.parse_args()
+    from bench_sqp_sweep import generate_point, revision
+    from wbto.config import load_config
+    from wbto.pipeline.sweep import point_id
+    sweeps = load_config(ROOT / "configs" / "config.yaml", "project")["sweeps"]
+    extra = {}
+    for e in args.extra:
+        robot, experiment, values = e.split(":")
+        extra.setdefault((robot, experiment), []).extend(float(v) for v in values.split(","))
+    rev, rows, tasks = revision(), [], []
+    for robot in args.robots:
+        for experiment in args.experiments:
+            spec = sweeps[experiment]
+            b, plans = study_points(robot, experiment)
+            lo, hi = b.get("largest_feasible"), b.get("smallest_infeasible")
+            from wbto.analysis.io import load_json
+            from wbto.analysis.limits import verdict
+            verdicts = {v: verdict(load_json(p[1]))["verdict"] for v, p in plans.items()}
+            feas = sorted((v for v, d in verdicts.items() if d == "feasible"
+                           and (lo is None or v <= lo + 1e-9)), reverse=True)[:args.per_side]
+            infeas = sorted(v for v, d in verdicts.items() if d == "infeasible"
+                            and (hi is None or v >= hi - 1e-9))[:args.per_side]
+            chosen = [(v, "feasible") for v in feas] + [(v, "infeasible") for v in infeas]
+            # extra values: on the side of the boundary they lie on (between: "bracket")
+            chosen += [(v, "infeasible" if hi is not None and v >= hi else "feasible"
+                        if lo is not None and v <= lo else "bracket")
+                       for v in extra.get((robot, experiment), []) if v not in plans]
+            origin = origin_plan(robot, spec)
+            for value, side in sorted(chosen):
+                point = point_id(experiment, spec["key"], value)
+                below = sorted((v for v in plans if v < value - 1e-9), reverse=True)
+                neighbours = [plans[v] for v in below] + ([origin] if origin else [])
+                row = dict(robot=robot, experiment=experiment, value=value, point=point,
+                           side=side, revision=rev)
+                desc, penalty, problem = None, None, None
+                if value in plans:
+                    problem = plans[value][2]
+                    pen = ROOT / "data" / "solutions" / robot / point
+                    if (pen / "penalty.json").is_file():
+                        penalty = (pen / "penalty.npz", pen / "penalty.json")
+                    done = {k: (vd, it, st) for k, vd, it, st in recorded_starts(plans[value][1])
+                            if vd != "undecided"}
+                else:
+                    desc, done = generate_point(robot, point), {}
+                for start in ("chain", "penalty"):
+                    r = dict(row, start=start)
+                    if start in done:
+                        vd, it, st = done[start]
+                        rows.append(dict(r, source="workflow", verdict=vd, iterations=it,
+                                         status=st))
+                    else:
+                        tasks.append(dict(row=r, start=start, problem=problem, desc=desc,
+                                          penalty=penalty, neighbours=neighbours))
+    print(f"{len(rows)} starts from the workflow's solutions, {len(tasks)} to solve",
+          flush=True)
+    for t in tasks:
+        print(f"  to solve: {t['row']['robot']} {t['row']['point']} ({t['row']['side']}) from "
+              f"{t['start']}", flush=True)
+    if args.dry_run:
+        return
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        for out in pool.map(solve_one, tasks):
+            rows.append(out)
+            print(f"{out['robot']} {out['point']} {out['start']}: {out['verdict']} "
+                  f"({out['status']}, {out['iterations']} it., {out['time_s']} s)", flush=True)
+    rows.sort(key=lambda r: (r["robot"], r["experiment"], r["value"], r["start"]))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with open(args.out, "w", newline="") as fh:
+        w = csv.DictWriter(fh, FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    summary = {}
+    for r in rows:
+        summary.setdefault((r["robot"], r["experiment"], r["value"], r["side"]), []).append(
+            r["verdict"])
+    sides = {}
+    for (robot, exp, value, side), vs in sorted(summary.items()):
+        agree = len(vs) == 2 and vs[0] == vs[1] and vs[0] != "undecided"
+        sides.setdefault((robot, exp, side), []).append(agree)
+        print(f"{robot} {exp} {value:g} ({side}): {' / '.join(vs)}"
+              f"{'  agree' if agree else ''}")
+    for (robot, exp, side), a in sorted(sides.items()):
+        print(f"{robot} {exp} {side} side: {sum(a)} of {len(a)} points with the same verdict "
+              "from both starts")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
