@@ -422,3 +422,27 @@ def test_the_upper_end_is_confirmed_from_the_plan_a_tolerance_below():
                    lambda v, w: {"verdict": "feasible" if v < 0.1 else "infeasible",
                                  "status": "x"}, META)
     assert out["bisection"][-1]["kind"] == "confirm" and out["interval"] == [0.09375, 0.1]
+
+
+def test_an_undecided_value_is_solved_again_from_the_nearest_feasible_plan():
+    """An undecided grid point above the bracket and one below the largest feasible value:
+    each solved once more, from the feasible plan within two tolerances below it, else from
+    the nearest one above it (kind retry)."""
+    def solve(value, warm_from):
+        if value == 0.125 and warm_from != 0.12:
+            return {"verdict": "undecided", "status": "max_iterations"}
+        return {"verdict": "feasible" if value <= 0.13 else "infeasible", "status": "x"}
+
+    out = boundary(grid(v0_1="feasible", v0_12="feasible", v0_125="undecided",
+                        v0_14="infeasible"), 0.01, solve, META)
+    retries = [(s["value"], s["warm_from"], s["verdict"]) for s in out["bisection"]
+               if s.get("kind") == "retry"]
+    assert retries == [(0.125, 0.12, "feasible")]
+    g = next(e for e in out["grid"] if e["value"] == 0.125)
+    assert g["verdict"] == "feasible" and g["grid_verdict"] == "undecided" and g["retried"]
+    # no feasible plan near below: from the nearest one above
+    out = boundary(grid(v0_05="undecided", v0_1="feasible", v0_2="infeasible"), 0.05,
+                   lambda v, w: {"verdict": "feasible" if v <= 0.1 else "infeasible",
+                                 "status": "x"}, META)
+    assert [(s["value"], s["warm_from"], s.get("kind")) for s in out["bisection"]][0] == \
+        (0.05, 0.1, "recheck")

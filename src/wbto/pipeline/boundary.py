@@ -27,7 +27,8 @@ infeasible value towards 0) and :func:`search_above` (``above_grid``: steps past
 feasible value, doubling) go past the grid until a bracket exists, then bisect it.
 :func:`confirm_upper` solves the bracket's upper end again from the feasible plan a tolerance
 below it when its certificate came from farther away (a certificate is local); feasible there,
-the bracket moves up.
+the bracket moves up. :func:`retry_undecided` solves each value still undecided once more from
+the nearest feasible plan.
 :func:`boundary` puts it together into the JSON of ``data/sweeps/{robot}/{experiment}_boundary
 .json`` (keys: docs/sweeps.md); it holds no run times (byte-identical rebuilds).
 """
@@ -36,6 +37,7 @@ from __future__ import annotations
 from ..analysis.limits import TOLERANCE, verdict
 
 CASES = ("bracketed", "above_grid", "below_grid", "undecided")
+MARKS = {"confirm": "confirmed", "retry": "retried"}  # a grid entry decided again by such a solve
 
 
 def grid_bracket(points: list) -> dict:
@@ -281,6 +283,34 @@ def confirm_upper(res: dict, grid: list, tolerance: float, solve, max_solves: in
     return dict(res, solves=solves)
 
 
+def retry_undecided(res: dict, grid: list, tolerance: float, solve, max_solves: int) -> dict:
+    """Every value of the study still undecided at the end (a grid point or a solve of
+    ``res``) solved once more from the nearest feasible plan: the one below it when it lies
+    within two tolerances, else the nearest one above it (``kind: retry``); a value with
+    neither, or already solved from that plan, stays undecided. The bracket is not changed
+    (a retry above it that is feasible is reported by its row, as a verdict not monotone in
+    the value). Returns ``res`` with the solves appended (numbered on)."""
+    solves = list(res["solves"])
+    latest = {float(e["value"]): e for e in grid}
+    for r in solves:
+        latest[float(r["value"])] = r
+    tried = {(float(r["value"]), r.get("warm_from")) for r in solves}
+    for value in sorted(v for v, e in latest.items() if e["verdict"] == "undecided"):
+        feasible = sorted(v for v, e in latest.items() if e["verdict"] == "feasible")
+        below = [v for v in feasible if v < value and value - v <= 2 * tolerance + 1e-12]
+        above = [v for v in feasible if v > value]
+        start = below[-1] if below else (above[0] if above else None)
+        if start is None or (value, start) in tried:
+            continue
+        if len(solves) >= max_solves:
+            return dict(res, solves=solves, stopped=res["stopped"])
+        rec = dict(solve(value, start))
+        solves.append({"step": len(solves) + 1, "value": value, "warm_from": start,
+                       "kind": "retry", **rec})
+        latest[value] = solves[-1]
+    return dict(res, solves=solves)
+
+
 def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 20,
              start: float | None = None) -> dict:
     """The boundary JSON of one robot and swept experiment. ``grid``: ``[{value, point,
@@ -321,12 +351,16 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
     step = values[-1] - values[-2] if len(values) > 1 else (values[-1] if values else tolerance)
     res = confirm_upper(res, out["grid"], tolerance, solve, max_solves - len(rechecks), step,
                         meta.get("experiment"))
+    res = retry_undecided(res, out["grid"], tolerance, solve, max_solves - len(rechecks))
     lo, hi = res["lo"], res["hi"]
     if lo is not None and hi is not None:
         res["width"] = round(hi - lo, 9)
-    for r in res["solves"]:  # a grid point found feasible from the plan just below it
-        if r.get("kind") == "confirm" and r["verdict"] == "feasible":
-            out["grid"] = [dict(e, verdict="feasible", grid_verdict=e["verdict"], confirmed=True)
+    for r in res["solves"]:
+        # a grid point found feasible from the plan just below it, or decided by a retry
+        if (r.get("kind") == "confirm" and r["verdict"] == "feasible") or \
+                (r.get("kind") == "retry" and r["verdict"] != "undecided"):
+            out["grid"] = [dict(e, verdict=r["verdict"], grid_verdict=e.get(
+                "grid_verdict", e["verdict"]), **{MARKS[r["kind"]]: True})
                            if float(e["value"]) == float(r["value"]) else e for e in out["grid"]]
     if hi is not None and lo is None and res["stopped"] == "tolerance":
         interval = [0.0, hi]  # infeasible down to hi <= tolerance: the boundary is below it
