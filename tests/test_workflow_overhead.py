@@ -116,6 +116,10 @@ def test_a_changed_source_file_reruns_the_rules_that_depend_on_it(tmp_path):
     assert "src/native/extra_for_test.cpp" in (stamps / "solve.sha256").read_text()
     build_by_hand(work)
 
+    # the bisection of the boundary is not a solve's code: an edit of it re-runs no solve
+    assert "src/wbto/pipeline/boundary.py" not in (stamps / "solve.sha256").read_text()
+    assert "src/wbto/pipeline/boundary.py" in (stamps / "boundary.sha256").read_text()
+
     # analysis code: the figure only; a removed source file counts as a change too
     edit(work / "src/wbto/analysis/plotting.py")
     assert dry_run(work) == {"fig_joint_states"}

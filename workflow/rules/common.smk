@@ -87,9 +87,14 @@ def code_stamp(name, files):
 CODE_GENERATE = code_stamp("generate", library("robots", "problems", "config") + [
     f"src/wbto/{f}" for f in ("pipeline/generate.py", "pipeline/sweep.py", "pipeline/io.py",
                               "provenance.py")])
-CODE_SOLVE = code_stamp("solve", library("robots", "problems", "dynamics", "residuals", "costs",
-                                         "constraints", "solvers", "pipeline", "native")
-                        + native_sources())
+# (the bisection of the feasibility boundary is the boundary rule's own: an edit to it re-runs
+# the boundaries, not every solve)
+BOUNDARY_FILES = ["src/wbto/pipeline/boundary.py"]
+CODE_SOLVE = code_stamp("solve", [p for p in library("robots", "problems", "dynamics",
+                                                     "residuals", "costs", "constraints",
+                                                     "solvers", "pipeline", "native")
+                                  if p not in BOUNDARY_FILES] + native_sources())
+CODE_BOUNDARY = code_stamp("boundary", BOUNDARY_FILES)
 # rendering (snapshot figures, videos) is not simulation: an edit to it re-runs no simulation
 RENDER_FILES = ["src/wbto/simulation/render.py", "src/wbto/simulation/video.py"]
 CODE_RENDER = code_stamp("render", RENDER_FILES)

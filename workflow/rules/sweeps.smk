@@ -21,7 +21,7 @@ rule sweep_boundary:
         experiment=cfg_path("experiments", "{experiment}"),
         solver=cfg_path("solvers", "constrained"),
         penalty=cfg_path("solvers", "penalty"),
-        code=[CODE_SOLVE, "workflow/scripts/boundary.py"],
+        code=[CODE_SOLVE, CODE_BOUNDARY, "workflow/scripts/boundary.py"],
     output:
         json="data/sweeps/{robot}/{experiment}_boundary.json",
         # the problem and constrained solution of every bisection midpoint
