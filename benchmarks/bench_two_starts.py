@@ -110,10 +110,11 @@ def solve_one(task: dict) -> dict:
     cfg = dict(load_config(ROOT / "configs" / "solvers" / "constrained.yaml", "solver"),
                sweep_starts=1, verbose=False)
     (work / "solver.yaml").write_text(yaml.safe_dump(cfg))
-    problem = Path(task["problem"])
-    if task.get("desc") is not None:
+    if task.get("desc") is not None:  # a value beyond the study's points: generated here
         problem = work / "problem.json"
         write_json(problem, task["desc"])
+    else:
+        problem = Path(task["problem"])
     t0 = time.perf_counter()
     meta = solve_stage.run(
         problem, work / "solver.yaml", work / "constrained.npz", work / "constrained.json",
@@ -192,22 +193,34 @@ def main() -> None:
                                           penalty=penalty, neighbours=neighbours))
     print(f"{len(rows)} starts from the workflow's solutions, {len(tasks)} to solve",
           flush=True)
+    for r in rows:
+        print(f"  from the workflow: {r['robot']} {r['point']} ({r['side']}) from {r['start']}: "
+              f"{r['verdict']} ({r['iterations']} it.)", flush=True)
     for t in tasks:
         print(f"  to solve: {t['row']['robot']} {t['row']['point']} ({t['row']['side']}) from "
               f"{t['start']}", flush=True)
     if args.dry_run:
         return
-    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        for out in pool.map(solve_one, tasks):
-            rows.append(out)
-            print(f"{out['robot']} {out['point']} {out['start']}: {out['verdict']} "
-                  f"({out['status']}, {out['iterations']} it., {out['time_s']} s)", flush=True)
-    rows.sort(key=lambda r: (r["robot"], r["experiment"], r["value"], r["start"]))
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    with open(args.out, "w", newline="") as fh:
+    with open(args.out, "w", newline="") as fh, \
+            ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         w = csv.DictWriter(fh, FIELDS)
         w.writeheader()
         w.writerows(rows)
+        futures = [pool.submit(solve_one, t) for t in tasks]
+        for task, future in zip(tasks, futures):  # each row written as it comes
+            try:
+                out = future.result()
+            except Exception as err:  # one failed solve does not lose the others
+                out = dict(task["row"], source="benchmark", verdict="error",
+                           status=f"{type(err).__name__}: {err}"[:200])
+            rows.append(out)
+            w.writerow(out)
+            fh.flush()
+            print(f"{out['robot']} {out['point']} {out['start']}: {out['verdict']} "
+                  f"({out['status']}, {out.get('iterations')} it., {out.get('time_s')} s)",
+                  flush=True)
+    rows.sort(key=lambda r: (r["robot"], r["experiment"], r["value"], r["start"]))
     summary = {}
     for r in rows:
         summary.setdefault((r["robot"], r["experiment"], r["value"], r["side"]), []).append(
