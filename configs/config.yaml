@@ -38,10 +38,11 @@ sweep_solvers: [penalty]
 # `tolerance` wide (m; `tolerances`: per sweep); where no grid point is feasible, halve the
 # smallest infeasible value towards 0 first, and where all are, step past the largest feasible
 # one (docs/sweeps.md); the upper end is confirmed from the feasible plan a tolerance below it
-# (and the bracket moves up when it is feasible there); at most `max_solves` solves per robot
-# and sweep (16: a bracket that moves up once after its confirmation takes 8-10). `experiments`
-# (optional): the sweeps to bisect (default: every sweep with at least two values).
-sweep_boundary: {tolerance: 0.01, tolerances: {jump_forward: 0.02}, max_solves: 16}
+# and probed two tolerances above it (the bracket moves up when either is feasible); at most
+# `max_solves` solves per robot and sweep (24: measured, RH5 forward used 16 to move up four
+# times and stopped short of closing). `experiments` (optional): the sweeps to bisect
+# (default: every sweep with at least two values).
+sweep_boundary: {tolerance: 0.01, tolerances: {jump_forward: 0.02}, max_solves: 24}
 sweeps:
   jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30],            # (m)
                   limits: [joint_position, joint_velocity, apex]}

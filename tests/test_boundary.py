@@ -168,7 +168,9 @@ def test_boundary_json_bracketed():
                         v0_3="infeasible"), 0.01, fake(0.13), META)
     assert out["case"] == "bracketed" and out["bracket_grid"] == {"feasible": 0.1,
                                                                   "infeasible": 0.2}
-    assert [s["value"] for s in out["bisection"]] == [0.15, 0.125, 0.1375, 0.13125]
+    # the bisection, then one probe two tolerances above the upper end (from the lower end)
+    assert [s["value"] for s in out["bisection"]] == [0.15, 0.125, 0.1375, 0.13125, 0.15125]
+    assert out["bisection"][-1]["kind"] == "probe" and out["bisection"][-1]["warm_from"] == 0.125
     assert out["largest_feasible"] == 0.125 and out["smallest_infeasible"] == 0.13125
     assert out["interval"] == [0.125, 0.13125] and out["interval_width"] <= 0.01
     assert out["resolved"] is True and out["robot"] == "talos"
@@ -275,9 +277,10 @@ def test_boundary_stage_with_fake_solves(tmp_path, monkeypatch):
     assert out["case"] == "bracketed" and out["bracket_grid"] == {"feasible": 0.05,
                                                                   "infeasible": 0.1}
     # the upper end, solved from 0.05, is confirmed from the plan at 0.06875 (a tolerance below)
+    # then probed two tolerances above it
     assert [c[:2] for c in calls] == [(0.075, 0.05), (0.0625, 0.05), (0.06875, 0.0625),
-                                      (0.075, 0.06875)]
-    assert out["bisection"][-1]["kind"] == "confirm"
+                                      (0.075, 0.06875), (0.095, 0.06875)]
+    assert [s.get("kind") for s in out["bisection"]][-2:] == ["confirm", "probe"]
     assert all(c[2][-2:] == ["joint_position", "joint_velocity"] for c in calls)
     assert out["largest_feasible"] == 0.06875 and out["smallest_infeasible"] == 0.075
     assert out["bisection"][0]["warm_start_from"] == "jump_vertical@height=0.05"
@@ -404,7 +407,8 @@ def test_the_upper_end_is_confirmed_from_the_plan_a_tolerance_below():
     # then [0.1, 0.2] is bisected (each midpoint from the last feasible plan), and its upper
     # end, solved from farther than a tolerance, confirmed again
     assert (out["largest_feasible"], out["smallest_infeasible"]) == (0.15, 0.15625)
-    assert kinds[-1] == (0.15625, None, "infeasible") and out["bisection_stopped"] == "tolerance"
+    assert kinds[-2:] == [(0.15625, None, "infeasible"), (0.17625, "probe", "infeasible")]
+    assert out["bisection_stopped"] == "tolerance"
     # every infeasible end it stopped at had its start within the tolerance below it
     assert [k for k in kinds if k[1] == "confirm"] == [
         (0.1, "confirm", "feasible"), (0.1125, "confirm", "feasible"),
@@ -416,12 +420,15 @@ def test_the_upper_end_is_confirmed_from_the_plan_a_tolerance_below():
     # a grid end decided from a plan within the tolerance below it is not solved again
     g = grid(v0_05="feasible", v0_055="infeasible")
     g[1]["warm_start_from"] = "jump_vertical@height=0.05"
-    assert boundary(g, 0.01, solve, META)["bisection"] == []
+    assert [s.get("kind") for s in boundary(
+        g, 0.01, lambda v, w: {"verdict": "feasible" if v <= 0.05 else "infeasible",
+                               "status": "x"}, META)["bisection"]] == ["probe"]
     # the confirmation infeasible too: the bracket stands
     out = boundary(grid(v0_05="feasible", v0_1="infeasible"), 0.01,
                    lambda v, w: {"verdict": "feasible" if v < 0.1 else "infeasible",
                                  "status": "x"}, META)
-    assert out["bisection"][-1]["kind"] == "confirm" and out["interval"] == [0.09375, 0.1]
+    assert [s.get("kind") for s in out["bisection"]][-2:] == ["confirm", "probe"]
+    assert out["interval"] == [0.09375, 0.1]
 
 
 def test_an_undecided_value_is_solved_again_from_the_nearest_feasible_plan():
@@ -446,3 +453,21 @@ def test_an_undecided_value_is_solved_again_from_the_nearest_feasible_plan():
                                  "status": "x"}, META)
     assert [(s["value"], s["warm_from"], s.get("kind")) for s in out["bisection"]][0] == \
         (0.05, 0.1, "recheck")
+
+
+def test_a_feasible_probe_above_a_certified_end_moves_the_bracket_up():
+    """Verdicts not monotone in the value (measured: Talos forward 0.40 m certified from three
+    starts, 0.45 m feasible from the plan at 0.3875 m): the probe two tolerances above the end
+    is feasible, so the bracket moves up and is bisected there."""
+    def solve(value, warm_from):
+        ok = value <= 0.5 and abs(value - 0.4) > 1e-9  # 0.4: a local certificate everywhere
+        return {"verdict": "feasible" if ok else "infeasible", "status": "x"}
+
+    g = grid(v0_3="feasible", v0_4="infeasible", v0_6="infeasible")
+    out = boundary(g, 0.02, solve, META)
+    kinds = [(s["value"], s.get("kind"), s["verdict"]) for s in out["bisection"]]
+    assert (0.4, "confirm", "infeasible") in kinds and (0.44, "probe", "feasible") in kinds
+    assert (out["largest_feasible"], out["smallest_infeasible"]) == (0.5, 0.52)
+    assert kinds[-2:] == [(0.52, "confirm", "infeasible"), (0.56, "probe", "infeasible")]
+    assert out["interval_width"] <= 0.02 + 1e-12 and out["resolved"]
+    assert out["infeasible_below_feasible"] == [0.4]  # reported: not monotone in the value

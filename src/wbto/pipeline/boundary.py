@@ -37,7 +37,8 @@ from __future__ import annotations
 from ..analysis.limits import TOLERANCE, verdict
 
 CASES = ("bracketed", "above_grid", "below_grid", "undecided")
-MARKS = {"confirm": "confirmed", "retry": "retried"}  # a grid entry decided again by such a solve
+# a grid entry decided again by a later solve: the key it gets (true), else resolved_by: kind
+MARKS = {"confirm": "confirmed", "retry": "retried"}
 
 
 def grid_bracket(points: list) -> dict:
@@ -242,20 +243,27 @@ def _start_value(entry: dict, experiment: str | None = None):
 
 def confirm_upper(res: dict, grid: list, tolerance: float, solve, max_solves: int,
                   step: float, experiment: str | None = None) -> dict:
-    """The upper end of a bisected bracket confirmed from the feasible plan at its lower end.
-    ``res``: the dict of :func:`bisect` (or a search), ``grid``: the grid entries. When the
-    certificate at ``hi`` came from a start farther than ``tolerance`` below it (a grid point
-    solved from the grid point below and from its own penalty plan), ``hi`` is solved again
-    from the plan at ``lo``, a tolerance away (``kind: confirm``): the certificate is local,
-    and a plan that near is the start most likely to reach a plan within every row (measured,
-    docs/sweeps.md: Talos h = 0.10 m certified from its penalty plan, feasible in 25 iterations
-    from the plan at 0.09375 m). Feasible there, the bracket moves up: bisected again between
-    ``hi`` and the smallest infeasible value above it (or searched above it with ``step``
-    when there is none), then confirmed again; infeasible, the bracket stands, now certified
-    from both sides' plans; undecided, it stands on the earlier certificate. Returns ``res``
-    with the solves appended (numbered on) and ``lo``, ``hi``, ``width``, ``stopped``
-    updated."""
-    solves = list(res["solves"])
+    """The upper end of a bisected bracket confirmed from the feasible plan at its lower end,
+    then probed above. ``res``: the dict of :func:`bisect` (or a search), ``grid``: the grid
+    entries.
+
+    * **Confirmation**: when the certificate at ``hi`` came from a start farther than
+      ``tolerance`` below it (a grid point solved from the grid point below and from its own
+      penalty plan), ``hi`` is solved again from the plan at ``lo``, a tolerance away (``kind:
+      confirm``): the certificate is local, and a plan that near is the start most likely to
+      reach a plan within every row (measured, docs/sweeps.md: Talos h = 0.10 m certified from
+      its penalty plan, feasible in 25 iterations from the plan at 0.09375 m).
+    * **Probe**: an end that stands (certified from a plan within the tolerance below it) is
+      probed once, two tolerances above it, from the plan at ``lo`` (``kind: probe``): a
+      certificate can be contradicted by a feasible value above it (measured: Talos forward
+      0.40 m certified from three starts, 0.45 m feasible from the plan at 0.3875 m).
+
+    A feasible confirmation or probe moves the bracket up: bisected again between that value
+    and the smallest infeasible value above it (or searched above it with ``step`` when there
+    is none), then confirmed and probed again; an undecided one leaves the bracket on its
+    certificate. Returns ``res`` with the solves appended (numbered on) and ``lo``, ``hi``,
+    ``width``, ``stopped`` updated."""
+    solves, probed = list(res["solves"]), set()
     while res["stopped"] == "tolerance" and res["lo"] is not None and res["hi"] is not None:
         lo, hi = res["lo"], res["hi"]
         decided = {float(e["value"]): e for e in grid}
@@ -264,18 +272,26 @@ def confirm_upper(res: dict, grid: list, tolerance: float, solve, max_solves: in
                 decided[float(r["value"])] = r
         start = _start_value(decided.get(hi, {}), experiment)
         if start is not None and 0.0 <= hi - start <= tolerance * (1 + 1e-9):
-            break  # already decided from a plan within the tolerance below it
+            if hi in probed:
+                break  # decided from a plan within the tolerance below it, and probed above
+            value, kind = round(hi + 2.0 * tolerance, 6), "probe"
+            probed.add(hi)
+        else:
+            value, kind = hi, "confirm"
         if len(solves) >= max_solves:
             res = dict(res, stopped="max_solves")
             break
-        rec = dict(solve(hi, lo))
-        solves.append({"step": len(solves) + 1, "value": hi, "warm_from": lo,
-                       "kind": "confirm", **rec})
+        rec = dict(solve(value, lo))
+        solves.append({"step": len(solves) + 1, "value": value, "warm_from": lo,
+                       "kind": kind, **rec})
         if rec["verdict"] != "feasible":
-            break
-        above = sorted(v for v, e in decided.items() if v > hi and e["verdict"] == "infeasible")
-        more = (bisect(hi, above[0], tolerance, solve, max_solves - len(solves)) if above
-                else search_above(hi, step, tolerance, solve, max_solves - len(solves)))
+            if kind == "probe" or rec["verdict"] == "undecided":
+                break
+            continue  # confirmed from the plan at lo: now probed above
+        above = sorted(v for v, e in decided.items()
+                       if v > value and e["verdict"] == "infeasible")
+        more = (bisect(value, above[0], tolerance, solve, max_solves - len(solves)) if above
+                else search_above(value, step, tolerance, solve, max_solves - len(solves)))
         for r in more["solves"]:
             r["step"] = len(solves) + 1
             solves.append(r)
@@ -356,12 +372,22 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
     if lo is not None and hi is not None:
         res["width"] = round(hi - lo, 9)
     for r in res["solves"]:
-        # a grid point found feasible from the plan just below it, or decided by a retry
-        if (r.get("kind") == "confirm" and r["verdict"] == "feasible") or \
-                (r.get("kind") == "retry" and r["verdict"] != "undecided"):
+        # a grid point found feasible by a later solve (a plan within every row proves it,
+        # whatever the certificates), or decided by a retry
+        if r["verdict"] == "feasible" or (r.get("kind") == "retry" and
+                                          r["verdict"] != "undecided"):
             out["grid"] = [dict(e, verdict=r["verdict"], grid_verdict=e.get(
-                "grid_verdict", e["verdict"]), **{MARKS[r["kind"]]: True})
-                           if float(e["value"]) == float(r["value"]) else e for e in out["grid"]]
+                "grid_verdict", e["verdict"]), **({MARKS[r["kind"]]: True} if r.get("kind") in MARKS
+                                                else {"resolved_by": r.get("kind") or
+                                                      "bisection"}))
+                           if float(e["value"]) == float(r["value"]) and e["verdict"] !=
+                           r["verdict"] else e for e in out["grid"]]
+    if lo is not None:  # every value certified infeasible below the largest feasible one
+        feasible = {float(r["value"]) for r in out["grid"] + res["solves"]
+                    if r["verdict"] == "feasible"}
+        out["infeasible_below_feasible"] = sorted(
+            {float(r["value"]) for r in out["grid"] + res["solves"]
+             if r["verdict"] == "infeasible" and float(r["value"]) < lo} - feasible)
     if hi is not None and lo is None and res["stopped"] == "tolerance":
         interval = [0.0, hi]  # infeasible down to hi <= tolerance: the boundary is below it
     else:
