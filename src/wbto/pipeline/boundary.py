@@ -251,12 +251,12 @@ def confirm_upper(res: dict, grid: list, tolerance: float, solve, max_solves: in
       ``tolerance`` below it (a grid point solved from the grid point below and from its own
       penalty plan), ``hi`` is solved again from the plan at ``lo``, a tolerance away (``kind:
       confirm``): the certificate is local, and a plan that near is the start most likely to
-      reach a plan within every row (measured, docs/sweeps.md: Talos h = 0.10 m certified from
-      its penalty plan, feasible in 25 iterations from the plan at 0.09375 m).
+      reach a plan within every row (measured, docs/sweeps.md: a vertical jump of 0.10 m
+      certified from its penalty plan, feasible in 25 iterations from the plan at 0.09375 m).
     * **Probe**: an end that stands (certified from a plan within the tolerance below it) is
       probed once, two tolerances above it, from the plan at ``lo`` (``kind: probe``): a
-      certificate can be contradicted by a feasible value above it (measured: Talos forward
-      0.40 m certified from three starts, 0.45 m feasible from the plan at 0.3875 m).
+      certificate can be contradicted by a feasible value above it (measured: a forward jump
+      of 0.40 m certified from three starts, 0.45 m feasible from the plan at 0.3875 m).
 
     A feasible confirmation or probe moves the bracket up: bisected again between that value
     and the smallest infeasible value above it (or searched above it with ``step`` when there
