@@ -254,6 +254,9 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
     confirm = dict(b, bisection=[dict(b["bisection"][0], kind="confirm", warm_from=0.09375)])
     assert hard_table.boundary_rows([confirm])[0][1].endswith(
         "(bracket's upper end, again from the plan at 0.09375)")
+    probe = dict(b, bisection=[dict(b["bisection"][0], kind="probe", warm_from=0.1875)])
+    assert hard_table.boundary_rows([probe])[0][1].endswith(
+        "(probe above the bracket, from the plan at 0.1875)")
     assert "searched below the grid's 0.10" in hard_table.largest_cell(None, search)
     assert hard_table.largest_cell(None, dict(search, largest_feasible=None,
                                               smallest_infeasible=0.0125)).startswith(
