@@ -232,7 +232,8 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
     assert tail[0][-1].startswith("0.069 m (bisected to 0.005 m")
     assert "feasible 0.069, infeasible 0.073; grid 0.05--0.20" in tail[0][-1]
     brow, = hard_table.boundary_rows([b])
-    assert brow[1] == "vertical, $h = 0.12$ m (bisection)"
+    assert brow[1] == "vertical, $h = 0.125$ m (bisection)"
+    assert limits.value_text(0.2) == "0.20" and limits.value_text(0.14375) == "0.14375"
     assert brow[5] == "infeasible: smallest violation 0.5 (joint_velocity)"
     # a search past the grid: its rows say so, the cell names the value found
     search = dict(b, case="below_grid", bracket_grid={"feasible": None, "infeasible": 0.1},

@@ -195,7 +195,14 @@ def point_label(sweep: dict) -> str:
     motion = motion[len("jump_"):] if motion.startswith("jump_") else motion
     leaf = str(sweep["key"]).rsplit(".", 1)[-1]
     symbol = SYMBOLS.get(leaf, "\\text{" + latex.escape(leaf) + "}")
-    return f"{motion}, ${symbol} = {float(sweep['value']):.2f}$ m"
+    return f"{motion}, ${symbol} = {value_text(sweep['value'])}$ m"
+
+
+def value_text(value) -> str:
+    """A sweep value in m with two decimals, more where it has them (a bisection midpoint:
+    0.14375, not 0.14, which would read as another row's value)."""
+    text = f"{float(value):.6f}".rstrip("0")
+    return text if len(text.split(".")[1]) > 2 else f"{float(value):.2f}"
 
 
 def load_plans(json_paths, npz_paths=()) -> list:
