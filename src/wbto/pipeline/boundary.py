@@ -241,6 +241,16 @@ def _start_value(entry: dict, experiment: str | None = None):
     return parsed["value"]
 
 
+def _latest(grid: list, solves: list, decided: bool = False) -> dict:
+    """{value: entry} of the grid entries, then the solves in order (the last one per value
+    wins); ``decided``: only the solves whose verdict is feasible or infeasible."""
+    out = {float(e["value"]): e for e in grid}
+    for r in solves:
+        if not decided or r["verdict"] in ("feasible", "infeasible"):
+            out[float(r["value"])] = r
+    return out
+
+
 def confirm_upper(res: dict, grid: list, tolerance: float, solve, max_solves: int,
                   step: float, experiment: str | None = None) -> dict:
     """The upper end of a bisected bracket confirmed from the feasible plan at its lower end,
@@ -266,10 +276,7 @@ def confirm_upper(res: dict, grid: list, tolerance: float, solve, max_solves: in
     solves, probed = list(res["solves"]), set()
     while res["stopped"] == "tolerance" and res["lo"] is not None and res["hi"] is not None:
         lo, hi = res["lo"], res["hi"]
-        decided = {float(e["value"]): e for e in grid}
-        for r in solves:
-            if r["verdict"] in ("feasible", "infeasible"):
-                decided[float(r["value"])] = r
+        decided = _latest(grid, solves, decided=True)
         start = _start_value(decided.get(hi, {}), experiment)
         if start is not None and 0.0 <= hi - start <= tolerance * (1 + 1e-9):
             if hi in probed:
@@ -307,9 +314,7 @@ def retry_undecided(res: dict, grid: list, tolerance: float, solve, max_solves: 
     (a retry above it that is feasible is reported by its row, as a verdict not monotone in
     the value). Returns ``res`` with the solves appended (numbered on)."""
     solves = list(res["solves"])
-    latest = {float(e["value"]): e for e in grid}
-    for r in solves:
-        latest[float(r["value"])] = r
+    latest = _latest(grid, solves)
     tried = {(float(r["value"]), r.get("warm_from")) for r in solves}
     for value in sorted(v for v, e in latest.items() if e["verdict"] == "undecided"):
         feasible = sorted(v for v, e in latest.items() if e["verdict"] == "feasible")
@@ -350,21 +355,20 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
                 "infeasible_below_feasible": br["infeasible_below_feasible"],
                 "past_grid": None})
     lo, hi = br["largest_feasible_grid"], br["smallest_infeasible_grid"]
+    values = [float(p["value"]) for p in out["grid"]]
+    # the step of a search above the grid: its last spacing
+    step = values[-1] - values[-2] if len(values) > 1 else (values[-1] if values else tolerance)
     if br["case"] == "bracketed":
         res = bisect(lo, hi, tolerance, solve, max_solves)
     elif br["case"] == "below_grid":
         out["past_grid"] = "below"
         res = search_below(hi, tolerance, solve, max_solves, start)
     elif br["case"] == "above_grid":
-        values = [float(p["value"]) for p in out["grid"]]
-        step = values[-1] - values[-2] if len(values) > 1 else values[-1]
         out["past_grid"] = "above"
         res = search_above(lo, step, tolerance, solve, max_solves)
     else:
         res = {"lo": lo, "hi": hi, "solves": [], "stopped": f"not run ({br['case']})",
                "width": round(hi - lo, 9) if lo is not None and hi is not None else None}
-    values = [float(p["value"]) for p in out["grid"]]
-    step = values[-1] - values[-2] if len(values) > 1 else (values[-1] if values else tolerance)
     res = confirm_upper(res, out["grid"], tolerance, solve, max_solves - len(rechecks), step,
                         meta.get("experiment"))
     res = retry_undecided(res, out["grid"], tolerance, solve, max_solves - len(rechecks))
