@@ -33,16 +33,20 @@ push_study:
 # feasibility boundary 1.5-10 min (two starts), and `make chapter5` with both robots 47 min on
 # 2 cores. Add `constrained` here to build it with everything.
 sweep_solvers: [penalty]
-# The feasibility boundary (mode constrained, workflow/rules/sweeps.smk): between the largest
-# feasible and the smallest infeasible grid value, bisect until the interval is at most
-# `tolerance` wide (m; `tolerances`: per sweep); where no grid point is feasible, halve the
-# smallest infeasible value towards 0 first, and where all are, step past the largest feasible
-# one (docs/sweeps.md); the upper end is confirmed from the feasible plan a tolerance below it
-# and probed two tolerances above it (the bracket moves up when either is feasible); at most
-# `max_solves` solves per robot and sweep (24: measured, RH5 forward used 16 to move up four
-# times and stopped short of closing). `experiments` (optional): the sweeps to bisect
-# (default: every sweep with at least two values).
-sweep_boundary: {tolerance: 0.01, tolerances: {jump_forward: 0.02}, max_solves: 24}
+# The feasibility boundary (mode constrained, workflow/rules/sweeps.smk, docs/sweeps.md), to
+# `tolerance` (m; `tolerances`: per sweep). `method: march` (default): from the largest feasible
+# grid value, step up a tolerance at a time, each value from the plan below it, until one is
+# certified infeasible (from a plan a tolerance away), then probe two tolerances above it once
+# (feasible: the march goes on). `bisect`: bisect between the largest feasible and the smallest
+# infeasible grid value, confirm the upper end from the plan a tolerance below it and probe
+# above it (measured 2026-12-25: certificates from farther than a tolerance were contradicted
+# one after the other, so the bisection spent its solves on confirmations). Where no grid point
+# is feasible, halve the smallest infeasible value towards 0 first (both methods). At most
+# `max_solves` solves per robot and sweep (Talos forward marches 20 steps from 0.30 m to its
+# boundary near 0.70 m). `experiments` (optional): the sweeps to bound (default: every sweep
+# with at least two values).
+sweep_boundary: {tolerance: 0.01, tolerances: {jump_forward: 0.02}, max_solves: 36,
+                 method: march}
 sweeps:
   jump_vertical: {key: jump.height, values: [0.01, 0.05, 0.10, 0.20, 0.30],            # (m)
                   limits: [joint_position, joint_velocity, apex]}

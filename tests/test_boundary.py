@@ -471,3 +471,76 @@ def test_a_feasible_probe_above_a_certified_end_moves_the_bracket_up():
     assert kinds[-2:] == [(0.52, "confirm", "infeasible"), (0.56, "probe", "infeasible")]
     assert out["interval_width"] <= 0.02 + 1e-12 and out["resolved"]
     assert out["infeasible_below_feasible"] == [0.4]  # reported: not monotone in the value
+
+
+# ------------------------------------------------------------ the march (method: march)
+
+def test_march_steps_a_tolerance_at_a_time_then_probes_above():
+    """From the largest feasible grid value, one tolerance at a time, each from the plan below
+    it; the first certificate is a step above the last feasible value, then one probe."""
+    solve = fake(0.13)
+    out = boundary(grid(v0_05="feasible", v0_1="feasible", v0_2="infeasible"), 0.01, solve,
+                   META, max_solves=30, method="march")
+    steps = [(s["value"], s["warm_from"], s["kind"], s["verdict"]) for s in out["bisection"]]
+    assert steps == [(0.11, 0.1, "march", "feasible"), (0.12, 0.11, "march", "feasible"),
+                     (0.13, 0.12, "march", "feasible"), (0.14, 0.13, "march", "infeasible"),
+                     (0.16, 0.13, "probe", "infeasible")]
+    assert out["interval"] == [0.13, 0.14] and out["resolved"] and out["method"] == "march"
+    # every grid point feasible: the march goes past the grid
+    out = boundary(grid(v0_05="feasible", v0_1="feasible"), 0.02, fake(0.15), META,
+                   max_solves=30, method="march")
+    assert out["past_grid"] == "above" and out["interval"] == [0.14, 0.16]
+    # a grid without an infeasible point above the largest feasible one is marched too
+    assert boundary(grid(v0_05="feasible", v0_1="undecided"), 0.01, fake(0.07), META,
+                    method="march")["interval"] == [0.07, 0.08]
+    with pytest.raises(ValueError, match="sweep_boundary.method"):
+        boundary(grid(v0_05="feasible"), 0.01, solve, META, method="newton")
+
+
+def test_march_goes_on_past_a_local_certificate_when_the_probe_is_feasible():
+    """Verdicts not monotone in the value (Talos forward 0.40 m certified from every start,
+    0.44 m feasible): the probe two steps above the certificate is feasible, the march goes
+    on from it; a grid certificate from far away is passed by the march."""
+    def solve(value, warm_from):
+        ok = value <= 0.5 + 1e-9 and abs(value - 0.4) > 1e-9
+        return {"verdict": "feasible" if ok else "infeasible", "status": "x"}
+
+    out = boundary(grid(v0_3="feasible", v0_4="infeasible", v0_5="infeasible"), 0.02, solve,
+                   META, max_solves=30, method="march")
+    kinds = [(s["value"], s["kind"], s["verdict"]) for s in out["bisection"]]
+    assert kinds[:4] == [(0.32, "march", "feasible"), (0.34, "march", "feasible"),
+                         (0.36, "march", "feasible"), (0.38, "march", "feasible")]
+    assert (0.4, "march", "infeasible") in kinds and (0.44, "probe", "feasible") in kinds
+    assert out["interval"] == [0.5, 0.52] and kinds[-1] == (0.56, "probe", "infeasible")
+    assert out["infeasible_below_feasible"] == [0.4]
+    g = {e["value"]: e for e in out["grid"]}
+    assert g[0.5]["verdict"] == "feasible" and g[0.5]["grid_verdict"] == "infeasible"
+    # the budget ends the march before a certificate: not resolved
+    out = boundary(grid(v0_3="feasible", v0_4="infeasible"), 0.02, solve, META, max_solves=3,
+                   method="march")
+    assert out["bisection_stopped"] == "max_solves" and not out["resolved"]
+
+
+def test_march_steps_around_an_undecided_value():
+    """An undecided step: half a step below it, the value again from that plan, half a step
+    above it; an undecided side stops the march."""
+    solve = fake(0.15, undecided=(0.13,))
+    out = boundary(grid(v0_1="feasible", v0_2="infeasible"), 0.01, solve, META,
+                   max_solves=30, method="march")
+    kinds = [(s["value"], s["kind"], s["verdict"]) for s in out["bisection"]]
+    assert kinds[:6] == [(0.11, "march", "feasible"), (0.12, "march", "feasible"),
+                         (0.13, "march", "undecided"), (0.125, "side", "feasible"),
+                         (0.13, "retry", "undecided"), (0.135, "side", "feasible")]
+    assert kinds[6] == (0.145, "march", "feasible")
+    assert out["interval"] == [0.145, 0.155]
+    # decided from the nearer plan: the march goes on from it
+    solve = fake(0.15, undecided_from={0.13: 0.12})
+    kinds = [(s["value"], s["kind"], s["verdict"]) for s in boundary(
+        grid(v0_1="feasible", v0_2="infeasible"), 0.01, solve, META, max_solves=30,
+        method="march")["bisection"]]
+    assert kinds[2:6] == [(0.13, "march", "undecided"), (0.125, "side", "feasible"),
+                          (0.13, "retry", "feasible"), (0.14, "march", "feasible")]
+    # both sides undecided: stops there
+    out = boundary(grid(v0_1="feasible", v0_2="infeasible"), 0.01,
+                   fake(0.15, undecided=(0.12, 0.115)), META, max_solves=30, method="march")
+    assert out["bisection_stopped"] == "undecided midpoint" and not out["resolved"]

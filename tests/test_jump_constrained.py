@@ -121,13 +121,23 @@ def test_joint_bound_residuals(talos):
 
 def test_terminal_rest_rows(talos):
     """The terminal rest equality: base velocity and the velocities of the joints off the
-    support legs (14 rows on Talos with free arms); Jacobian vs finite differences."""
+    support legs (14 rows on Talos with free arms), and the band on the legs' 12 joint speeds
+    (``terminal_leg_speed``); Jacobian vs finite differences."""
     cfg = yaml.safe_load((ROOT / "configs/experiments/jump_forward.yaml").read_text())
+    speed = cfg["terminal_leg_speed"]
+    without = dict(cfg)
+    del without["terminal_leg_speed"]
+    term = build_problem(build_jump(talos, without), talos, roles=("cost",),
+                         constraint_roles=("penalty",)).terminal
+    assert term.nc == talos.model.nv - 12 and set(term.g_kinds) == {"rest"}
+    assert np.all(term.g_lower == 0.0) and np.all(term.g_upper == 0.0)
     desc = build_jump(talos, cfg)
     prob = build_problem(desc, talos, roles=("cost",), constraint_roles=("penalty",))
     term, state = prob.terminal, prob.state
-    assert term.nc == talos.model.nv - 12 and set(term.g_kinds) == {"rest"}
-    assert np.all(term.g_lower == 0.0) and np.all(term.g_upper == 0.0)
+    assert term.nc == talos.model.nv and set(term.g_kinds) == {"rest"}
+    assert np.count_nonzero(term.g_lower == -speed) == 12
+    assert np.count_nonzero(term.g_upper == speed) == 12
+    assert np.count_nonzero((term.g_lower == 0.0) & (term.g_upper == 0.0)) == talos.model.nv - 12
     rng = np.random.default_rng(3)
     x = state.integrate(prob.x0, 0.1 * rng.standard_normal(state.ndx))
     d = term.create_data()

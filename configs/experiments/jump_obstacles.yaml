@@ -40,6 +40,8 @@ baumgarte: {alpha: 0.0, beta: 100.0}   # thesis (grid search): position gain 0, 
 restitution: 0.0
 applied_limits: [torque, joint_position]   # thesis: torques only; wbto adds the joint range (above)
 stability: [cop, friction]             # penalised in mode `penalty`, hard in mode `constrained`
+terminal_leg_speed: 0.025                # wbto: (rad/s) support legs' joint speeds at the last knot
+                                       # (band row; the task check's final rest: 0.05)
 cop_fraction: 0.9                      # wbto: CoP rectangle = 90 % of the sole (thesis 1.0), the wbc cop_margin
 min_normal_force: 0.0                  # (N) unilaterality f_z >= this
 weights:                               # Crocoddyl weights: w * 0.5 |W r|^2 (thesis values)

@@ -29,6 +29,8 @@ baumgarte: {alpha: 0.0, beta: 100.0}   # thesis (grid search): position gain 0, 
 restitution: 0.0
 applied_limits: [torque]               # thesis: torques only in the jumps (hard box on u)
 stability: [cop, friction]             # penalised in mode `penalty`, hard in mode `constrained`
+terminal_leg_speed: 0.025                # wbto: (rad/s) support legs' joint speeds at the last knot
+                                       # (band row; the task check's final rest: 0.05)
 cop_fraction: 1.0                      # CoP rectangle = the whole 0.20 x 0.08 m (RH5) sole
 min_normal_force: 0.0                  # (N) unilaterality f_z >= this
 weights:                               # Crocoddyl weights: w * 0.5 |W r|^2 (thesis values)

@@ -31,7 +31,8 @@ rule sweep_boundary:
         # (m) width of the final interval: `tolerances` of the experiment, else `tolerance`
         tolerance=lambda w: (SWEEP_BOUNDARY.get("tolerances") or {}).get(
             w.experiment, SWEEP_BOUNDARY.get("tolerance", 0.01)),
-        max_solves=SWEEP_BOUNDARY.get("max_solves", 10),  # bisection solves at most
+        max_solves=SWEEP_BOUNDARY.get("max_solves", 10),  # boundary solves at most
+        method=SWEEP_BOUNDARY.get("method", "march"),  # march | bisect
         violation_tolerance=1.0e-6,  # within every limit: violation <= this (as the hard table)
         # run times stay out of the boundary JSON (byte-identical rebuilds)
         timing="logs/timings/sweeps/{robot}/{experiment}_boundary.json",

@@ -37,6 +37,7 @@ from __future__ import annotations
 from ..analysis.limits import TOLERANCE, verdict
 
 CASES = ("bracketed", "above_grid", "below_grid", "undecided")
+METHODS = ("march", "bisect")
 # a grid entry decided again by a later solve: the key it gets (true), else resolved_by: kind
 MARKS = {"confirm": "confirmed", "retry": "retried"}
 
@@ -128,6 +129,67 @@ def bisect(lo: float, hi: float, tolerance: float, solve, max_solves: int = 20) 
         if kind == "retry" and rec["verdict"] != "undecided":
             queue = []  # decided from the nearer plan: the bisection goes on
     return {"lo": lo, "hi": hi, "width": round(hi - lo, 9), "solves": solves, "stopped": stopped}
+
+
+def march(lo: float, step: float, solve, max_solves: int = 32) -> dict:
+    """From the feasible value ``lo``, step up by ``step`` (the tolerance), each value solved
+    from the plan one step below it (``solve(value, warm_from)``, ``kind: march``), until one is
+    infeasible: its certificate then comes from a plan a tolerance away, the bracket ``[lo,
+    hi]`` is a step wide. That end is probed once, two steps above it, from the plan at ``lo``
+    (``kind: probe``); feasible there, the march goes on from the probe's value (the
+    certificate was local), else it stops (``stopped``: ``tolerance``). An undecided value is
+    stepped around as in :func:`bisect` (``side`` half a step below it from ``lo``, ``retry``
+    of it from that plan when feasible, ``side`` half a step above it); an undecided side
+    stops the march (``undecided midpoint``). Every certificate of the result is thus from a
+    plan at most a step below it, and every feasible value was reached from the one before,
+    so no midpoint is solved from far away (the bisection's confirmations). Returns the dict
+    of :func:`bisect` (``stopped`` also ``max_solves``)."""
+    if not step > 0:
+        raise ValueError(f"sweep_boundary.tolerance: {step!r} must be > 0")
+    solves, hi, stopped, queue, probed = [], None, "max_solves", [], set()
+
+    def record(value, kind):
+        rec = dict(solve(value, lo))
+        solves.append({"step": len(solves) + 1, "value": value, "warm_from": lo,
+                       "kind": kind, **rec})
+        return rec["verdict"]
+
+    while len(solves) < max_solves:
+        if queue:
+            value, kind = queue.pop(0)
+        elif hi is not None:
+            if hi in probed:
+                stopped = "tolerance"
+                break
+            probed.add(hi)
+            value, kind = round(hi + 2.0 * step, 6), "probe"
+        else:
+            value, kind = round(lo + step, 6), "march"
+        verdict = record(value, kind)
+        if verdict == "feasible":
+            lo, queue = value, ([q for q in queue if q[0] > value] if kind == "side" else [])
+            if kind == "probe":
+                hi = None  # the end's certificate was local: march on from the probe
+            continue
+        if verdict == "infeasible":
+            if kind == "probe":
+                stopped = "tolerance"
+                break
+            hi, queue = value, []
+            continue
+        if kind == "probe":
+            stopped = "tolerance"  # the end stands on its certificate
+            break
+        if kind == "side":
+            stopped = "undecided midpoint"
+            break
+        if kind == "march":
+            half = round(0.5 * step, 6)
+            queue = [(round(value - half, 6), "side"), (value, "retry"),
+                     (round(value + half, 6), "side")]
+        # an undecided retry: the side above it follows (still in the queue)
+    width = round(hi - lo, 9) if hi is not None else None
+    return {"lo": lo, "hi": hi, "width": width, "solves": solves, "stopped": stopped}
 
 
 def _probe(solve, value, warm_from, solves) -> dict:
@@ -333,7 +395,7 @@ def retry_undecided(res: dict, grid: list, tolerance: float, solve, max_solves: 
 
 
 def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 20,
-             start: float | None = None) -> dict:
+             start: float | None = None, method: str = "bisect") -> dict:
     """The boundary JSON of one robot and swept experiment. ``grid``: ``[{value, point,
     **verdict}]`` of the grid points; ``solve``: as in :func:`bisect`, with ``warm_from`` None
     for a value below every feasible one (no plan to start from); ``meta``: ``{robot,
@@ -343,11 +405,20 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
     solves first in ``bisection`` with ``kind`` search; ``start``: as :func:`search_below`).
     Keys: docs/sweeps.md, "The boundary
     JSON". First the grid points below a feasible one that are not feasible are re-solved
-    from above (:func:`recheck_below`; ``kind`` recheck in ``bisection``, ``rechecked``)."""
+    from above (:func:`recheck_below`; ``kind`` recheck in ``bisection``, ``rechecked``).
+    ``method`` (config.yaml ``sweep_boundary.method``): ``bisect`` as above, or ``march``: from
+    the largest feasible grid value (whatever the grid's case, unless none is feasible) the
+    values a tolerance apart are solved one after the other (:func:`march`), each from the
+    plan below it, so its upper end needs no confirmation; without a feasible grid value the
+    search below the grid comes first, as with ``bisect``."""
+    if method not in METHODS:
+        raise ValueError(f"sweep_boundary.method: '{method}' is not available (allowed: "
+                         f"{list(METHODS)})")
     grid, rechecks = recheck_below(grid, solve)
     br = grid_bracket(grid)
     out = dict(meta)
-    out.update({"tolerance": float(tolerance), "case": br["case"], "case_text": br["text"],
+    out.update({"tolerance": float(tolerance), "method": method, "case": br["case"],
+                "case_text": br["text"],
                 "grid": sorted(grid, key=lambda p: float(p["value"])),
                 "bracket_grid": {"feasible": br["largest_feasible_grid"],
                                  "infeasible": br["smallest_infeasible_grid"]},
@@ -358,7 +429,12 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
     values = [float(p["value"]) for p in out["grid"]]
     # the step of a search above the grid: its last spacing
     step = values[-1] - values[-2] if len(values) > 1 else (values[-1] if values else tolerance)
-    if br["case"] == "bracketed":
+    marched = method == "march" and lo is not None
+    if marched:
+        if br["case"] == "above_grid":
+            out["past_grid"] = "above"
+        res = march(lo, tolerance, solve, max_solves - len(rechecks))
+    elif br["case"] == "bracketed":
         res = bisect(lo, hi, tolerance, solve, max_solves)
     elif br["case"] == "below_grid":
         out["past_grid"] = "below"
@@ -369,8 +445,9 @@ def boundary(grid: list, tolerance: float, solve, meta: dict, max_solves: int = 
     else:
         res = {"lo": lo, "hi": hi, "solves": [], "stopped": f"not run ({br['case']})",
                "width": round(hi - lo, 9) if lo is not None and hi is not None else None}
-    res = confirm_upper(res, out["grid"], tolerance, solve, max_solves - len(rechecks), step,
-                        meta.get("experiment"))
+    if not marched:
+        res = confirm_upper(res, out["grid"], tolerance, solve, max_solves - len(rechecks),
+                            step, meta.get("experiment"))
     res = retry_undecided(res, out["grid"], tolerance, solve, max_solves - len(rechecks))
     lo, hi = res["lo"], res["hi"]
     if lo is not None and hi is not None:
@@ -427,7 +504,7 @@ def grid_entries(solution_jsons, tolerance: float = TOLERANCE) -> list:
 def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, spec: dict,
         grid_solutions: list, grid_problems: list, out_json, solves_dir, tolerance: float,
         max_solves: int = 20, timing_json=None, timing_dir=None,
-        violation_tolerance: float = TOLERANCE, origin=None) -> dict:
+        violation_tolerance: float = TOLERANCE, origin=None, method: str = "bisect") -> dict:
     """The stage ``sweep_boundary``: the boundary JSON of one robot and swept experiment.
 
     ``spec``: the sweep ``{experiment, key, values, limits}``; ``grid_solutions``: ``[(npz,
@@ -438,7 +515,7 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
     ``solves_dir/{point}/constrained.npz/.json``, warm-started by continuation from the last
     feasible plan (grid point or midpoint); ``origin`` = (npz, json, problem json): the
     constrained plan of the sweep's origin (the sweep at value 0), the start of the search
-    below the grid (None: the sweep has none). Run times: ``timing_json`` (the stage) and
+    below the grid (None: the sweep has none); ``method``: as :func:`boundary`. Run times: ``timing_json`` (the stage) and
     ``timing_dir/{point}.json`` (each solve), never in ``out_json``."""
     import sys
     import time
@@ -518,7 +595,7 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
                     "leaf": key.rsplit(".", 1)[-1], "unit": "m", "origin": spec.get("origin"),
                     "violation_tolerance": float(violation_tolerance),
                     "max_solves": int(max_solves)}, max_solves,
-                   start=0.0 if origin is not None else None)
+                   start=0.0 if origin is not None else None, method=method)
     print(f"[boundary] {name}/{experiment}: {out['case']}: {out['case_text']}; largest "
           f"feasible {out['largest_feasible']}, interval {out['interval']}",
           file=sys.stderr, flush=True)

@@ -197,15 +197,28 @@ def terminal_knot(robot: Robot, exp: dict, x_target) -> dict:
     """The terminal entry of a description: state cost towards ``x_target`` (``terminal``
     weight, ``terminal_weights``) and the rest of the base and of every joint off the support
     legs (role ``penalty``: an equality in mode constrained), and the joint limits the
-    experiment applies (every knot's state is within them, the last one included)."""
+    experiment applies (every knot's state is within them, the last one included). With
+    ``terminal_leg_speed`` (rad/s), the support legs' joint speeds are a band row of kind
+    ``rest`` too (``|v_i| <= terminal_leg_speed``): the base and the other joints at rest stop
+    the legs only away from a stretched knee, where the legs can still move with the soles
+    still (measured: a vertical jump's plan ended within every row with its knees moving at
+    1.1 rad/s, docs/sweeps.md)."""
     weights = exp["weights"]
     rest_rows = free_velocity_indices(robot)
+    speed = exp.get("terminal_leg_speed")
+    legs = [i for i in range(6, robot.model.nv) if i not in rest_rows]
+    band = [] if speed is None or not legs else [{
+        "name": "terminal_leg_rest", "role": "penalty", "kind": "rest",
+        "weight": float(weights["terminal_velocity"]),
+        "residual": {"type": "velocity", "indices": legs},
+        "activation": {"type": "quadratic_barrier", "lower": [-float(speed)] * len(legs),
+                       "upper": [float(speed)] * len(legs)}}]
     return {"kind": "terminal", "terms": [
         state_term("terminal_posture", x_target, state_weights(robot, exp["terminal_weights"]),
                    weights["terminal"]),
         term("terminal_rest", {"type": "velocity", "indices": rest_rows}, [1.0] * len(rest_rows),
              weights["terminal_velocity"], role="penalty", kind="rest", equality=True)]
-        + joint_limit_terms(robot, exp, weights)}
+        + band + joint_limit_terms(robot, exp, weights)}
 
 
 def dynamics_settings(robot: Robot, exp: dict) -> dict:
