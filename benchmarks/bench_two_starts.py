@@ -19,7 +19,10 @@ per solve: ``sweep_starts: 1``, the full ``max_iterations``) from each of two st
 
 * ``chain``: the constrained plan of the nearest smaller point of the study within limits
   (else the sweep's origin), resampled (the continuation start);
-* ``penalty``: the point's own penalty plan (saved by the workflow, else solved here).
+* ``penalty``: the point's own penalty plan (saved by the workflow, else solved here);
+* ``cold``: the penalty config's initial guess (``warm_start: none``), the issue's "cold start".
+
+``--starts`` picks two or more of them (default: ``chain cold``).
 
 A start the workflow already ran with a decided verdict (``warm_start.starts`` of the point's
 solution JSON) is not solved again: its row says ``source: workflow``. One CSV row per start,
@@ -109,6 +112,8 @@ def solve_one(task: dict) -> dict:
     work = Path(tempfile.mkdtemp(prefix="two_starts_"))
     cfg = dict(load_config(ROOT / "configs" / "solvers" / "constrained.yaml", "solver"),
                sweep_starts=1, verbose=False)
+    if task["start"] == "cold":
+        cfg["warm_start"] = "none"
     (work / "solver.yaml").write_text(yaml.safe_dump(cfg))
     if task.get("desc") is not None:  # a value beyond the study's points: generated here
         problem = work / "problem.json"
@@ -119,7 +124,7 @@ def solve_one(task: dict) -> dict:
     meta = solve_stage.run(
         problem, work / "solver.yaml", work / "constrained.npz", work / "constrained.json",
         warm_start_cfg_path=ROOT / "configs" / "solvers" / "penalty.yaml",
-        warm_start_solution=task.get("penalty"),
+        warm_start_solution=task.get("penalty") if task["start"] == "penalty" else None,
         warm_start_neighbours=task.get("neighbours") if task["start"] == "chain" else None)
     v = verdict(meta)
     return dict(task["row"], source="benchmark", verdict=v["verdict"], status=v["status"],
@@ -133,6 +138,8 @@ def main() -> None:
     ap.add_argument("--robots", nargs="+", default=["rh5", "talos"])
     ap.add_argument("--experiments", nargs="+", default=["jump_vertical", "jump_forward"])
     ap.add_argument("--per-side", type=int, default=4)
+    ap.add_argument("--starts", nargs="+", default=["chain", "cold"],
+                    choices=["chain", "penalty", "cold"])
     ap.add_argument("--extra", nargs="*", default=[],
                     help="robot:experiment:v1,v2 values beyond the study's points")
     ap.add_argument("--jobs", type=int, default=1, help="solves in parallel (processes)")
@@ -182,7 +189,7 @@ def main() -> None:
                             if vd != "undecided"}
                 else:
                     desc, done = generate_point(robot, point), {}
-                for start in ("chain", "penalty"):
+                for start in args.starts:
                     r = dict(row, start=start)
                     if start in done:
                         vd, it, st = done[start]
@@ -227,13 +234,13 @@ def main() -> None:
             r["verdict"])
     sides = {}
     for (robot, exp, value, side), vs in sorted(summary.items()):
-        agree = len(vs) == 2 and vs[0] == vs[1] and vs[0] != "undecided"
+        agree = len(vs) == len(args.starts) and len(set(vs)) == 1 and vs[0] != "undecided"
         sides.setdefault((robot, exp, side), []).append(agree)
         print(f"{robot} {exp} {value:g} ({side}): {' / '.join(vs)}"
               f"{'  agree' if agree else ''}")
     for (robot, exp, side), a in sorted(sides.items()):
         print(f"{robot} {exp} {side} side: {sum(a)} of {len(a)} points with the same verdict "
-              "from both starts")
+              f"from the starts {', '.join(args.starts)}")
     print(f"wrote {args.out}")
 
 

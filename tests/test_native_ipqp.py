@@ -126,3 +126,24 @@ def test_sqp_backends_agree_on_the_double_integrator():
         assert out[0].iterations == out[1].iterations
         assert abs(out[0].cost - out[1].cost) < 1e-9 * max(1.0, abs(out[0].cost))
         assert np.abs(np.array(out[0].us) - np.array(out[1].us)).max() < 1e-7
+
+
+@pytest.mark.parametrize("where", ["R", "lo", "c"])
+def test_qps_with_non_finite_data_fail_at_once(where):
+    """A QP whose data are not finite (a diverged rollout's rows in the SQP's second-order
+    correction) is `failed` at once in both backends: before, the compiled factorisation
+    retried with 100x the regularisation while it stayed below 1e-4 x an infinite Hessian
+    entry, for ever (measured: an RH5 forward jump's boundary solve ran 40 minutes)."""
+    from wbto.solvers.native_ipqp import solve_lq_qp_native
+    knots = random_qp(np.random.default_rng(0), tight=True)
+    if where == "R":
+        knots[1].R[0, 0] = np.inf
+    elif where == "lo":
+        knots[1].lo[0] = knots[1].hi[0] = np.inf
+    else:
+        knots[2].c[0] = np.nan
+    for solve in (solve_lq_qp, solve_lq_qp_native):
+        res = solve(knots)
+        assert res.status == "failed" and res.iterations == 0
+        assert f"QP knot {1 if where != 'c' else 2}" in res.residuals["reason"]
+    assert solve_lq_qp(random_qp(np.random.default_rng(0), tight=True)).status != "failed"

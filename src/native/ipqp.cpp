@@ -412,6 +412,10 @@ IPResult solve_lq_qp(const std::vector<LQKnot>& knots, const IPSettings& st) {
     double hmax = 1.0;  // retries relative to the largest Hessian entry (see ipqp.py)
     for (const auto& h : Huu)
       if (h.size()) hmax = std::max(hmax, h.diagonal().cwiseAbs().maxCoeff());
+    if (!std::isfinite(hmax)) {  // a non-finite Hessian: no regularisation helps (and the
+      res.status = "failed";     // retries below would never end, reg <= inf for ever)
+      break;
+    }
     for (double reg = st.regularisation; reg <= 1e-4 * hmax;
          reg = 100.0 * std::max(reg, st.regularisation * hmax)) {
       if (riccati_factor(knots, Hxx, Hxu, Huu, reg, fac)) {

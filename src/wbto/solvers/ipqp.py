@@ -192,9 +192,45 @@ def riccati_solve(knots, fac, gx, gu, e):
     return dx, du, lam
 
 
+def invalid_data(knots: list) -> str | None:
+    """Why the data of ``knots`` cannot make a QP (None: they can): a non-finite entry of a
+    Hessian, gradient, dynamics or row Jacobian, a NaN bound, a lower bound at +inf or an upper
+    one at -inf. (A rollout that diverged gave such rows to the second-order correction of
+    the SQP; the compiled interior point then retried its factorisation for ever.)"""
+    for k, kn in enumerate(knots):
+        for name in ("Q", "q", "R", "S", "r", "A", "B", "c", "G_x", "G_u"):
+            v = getattr(kn, name)
+            if v is not None and not np.all(np.isfinite(v)):
+                return f"QP knot {k}: {name} has a non-finite entry"
+        for name in ("lo", "hi", "du_lo", "du_hi"):
+            if np.any(np.isnan(getattr(kn, name))):
+                return f"QP knot {k}: {name} has a NaN"
+        if np.any(np.asarray(kn.lo) == np.inf) or np.any(np.asarray(kn.hi) == -np.inf) or \
+                np.any(np.asarray(kn.du_lo) == np.inf) or np.any(np.asarray(kn.du_hi) == -np.inf):
+            return f"QP knot {k}: a lower bound at +inf or an upper bound at -inf"
+    return None
+
+
+def failed_result(knots: list, reason: str) -> IPResult:
+    """The :class:`IPResult` of a QP that was not solved (status ``failed``, zero steps)."""
+    N = len(knots) - 1
+    zeros = [np.zeros(kn.Q.shape[0]) for kn in knots]
+    return IPResult(status="failed", dx=zeros, du=[np.zeros(kn.nu) for kn in knots[:N]]
+                    + [np.zeros(0)], s=[np.zeros(np.size(kn.lo)) for kn in knots],
+                    z_row=[np.zeros(np.size(kn.lo)) for kn in knots],
+                    z_box=[np.zeros(kn.nu) for kn in knots[:N]], costate=list(zeros),
+                    K=[np.zeros((kn.nu, kn.Q.shape[0])) for kn in knots[:N]], iterations=0,
+                    objective=float("nan"), elastic=float("nan"), slack_sum=float("nan"),
+                    residuals={"reason": reason})
+
+
 def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
-    """Solve the whole-horizon QP of ``knots`` (N running + 1 terminal)."""
+    """Solve the whole-horizon QP of ``knots`` (N running + 1 terminal); status ``failed`` at
+    once when their data cannot make one (:func:`invalid_data`)."""
     st = settings or IPSettings()
+    reason = invalid_data(knots)
+    if reason:
+        return failed_result(knots, reason)
     N = len(knots) - 1
     ineq = [_Ineq(kn, st.big) for kn in knots]
     ndx = [kn.Q.shape[0] for kn in knots]
@@ -289,6 +325,9 @@ def solve_lq_qp(knots: list, settings: IPSettings | None = None) -> IPResult:
         # 100x the regularisation, relative to the largest Hessian entry after the first
         hmax = max([1.0] + [float(np.max(np.abs(np.diag(h[2])), initial=0.0)) for h in H])
         fac, reg = None, st.regularisation
+        if not np.isfinite(hmax):  # a non-finite Hessian: no regularisation helps (and the
+            status = "failed"      # retries below would never end, reg <= inf for ever)
+            break
         while fac is None and reg <= 1e-4 * hmax:
             try:
                 fac = riccati_factor(knots, H, reg)

@@ -8,7 +8,7 @@ from dataclasses import asdict
 import numpy as np
 
 from ..native import load
-from .ipqp import IPResult, IPSettings, LQKnot
+from .ipqp import IPResult, IPSettings, LQKnot, failed_result, invalid_data
 
 
 def check_shapes(knots: list[LQKnot]) -> None:
@@ -35,5 +35,8 @@ def check_shapes(knots: list[LQKnot]) -> None:
 def solve_lq_qp_native(knots: list[LQKnot], settings: IPSettings | None = None) -> IPResult:
     st = settings or IPSettings()
     check_shapes(knots)
+    reason = invalid_data(knots)
+    if reason:  # as the NumPy reference: failed at once
+        return failed_result(knots, reason)
     out = load().solve_lq_qp([vars(kn) for kn in knots], asdict(st))
     return IPResult(**out)

@@ -669,7 +669,8 @@ class WholeHorizonSQP:
                     accepted = trial
                     break
                 if alpha == 1.0 and restoration and s.restoration == "l1" and \
-                        s.second_order_correction and pt.max_gap <= s.violation_tolerance:
+                        s.second_order_correction and pt.max_gap <= s.violation_tolerance \
+                        and np.isfinite(m1):  # a diverged rollout's rows correct nothing
                     soc = self._solve_qp(self._soc_knots(pt, qp, trial, prox), s.qp)
                     qp_iterations += soc.iterations
                     if soc.status != "failed":
