@@ -248,10 +248,12 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
     assert hard_table.boundary_rows([recheck])[0][1].endswith("(re-solved from the plan at 0.2)")
     side = dict(b, bisection=[dict(b["bisection"][0], kind="side")])
     assert hard_table.boundary_rows([side])[0][1].endswith(
-        "(bisection, beside an undecided midpoint)")
+        "(beside an undecided value)")
     retry = dict(b, bisection=[dict(b["bisection"][0], kind="retry", warm_from=0.145)])
     assert hard_table.boundary_rows([retry])[0][1].endswith(
-        "(bisection, again from the plan at 0.145)")
+        "(again from the plan at 0.145)")
+    march = dict(b, bisection=[dict(b["bisection"][0], kind="march", warm_from=0.14)])
+    assert hard_table.boundary_rows([march])[0][1].endswith("(march, from the plan at 0.14)")
     confirm = dict(b, bisection=[dict(b["bisection"][0], kind="confirm", warm_from=0.09375)])
     assert hard_table.boundary_rows([confirm])[0][1].endswith(
         "(bracket's upper end, again from the plan at 0.09375)")

@@ -29,5 +29,10 @@ rule solve:
         runtime=90,  # min (largest run: 2284 s, a constrained sweep point)
         mem_mb=8000,  # MB (peak RSS: 4000 MB, balance_one_leg constrained)
     threads: 1
+    # the solves before the simulations and figures: the sweeps' continuation chains and
+    # their boundaries are the longest path of `make chapter5` (measured 2026-12-25: with no
+    # priority the greedy scheduler ran RH5's chain and the figures first, and Talos's grid only
+    # started after 30 of 47 minutes)
+    priority: 10
     script:
         "../scripts/solve.py"

@@ -47,5 +47,6 @@ rule sweep_boundary:
         runtime=240,  # min (largest run: 4 bisection solves x 25 min)
         mem_mb=3000,  # MB (peak RSS: as solve)
     threads: 1
+    priority: 10  # as the solves (workflow/rules/solve.smk)
     script:
         "../scripts/boundary.py"

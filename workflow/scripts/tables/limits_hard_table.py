@@ -75,21 +75,24 @@ def hard_rows(plans: list, tolerance: float) -> tuple:
 
 
 def step_kind(step: dict) -> str:
-    """How a boundary step was solved, for its row label: a search past the grid, a grid point
+    """How a boundary step was solved, for its row label: a search past the grid, a step of the
+    march from the plan one tolerance below it, a grid point
     re-solved from the plan above it (``warm_from``: that value), a bisection midpoint, a value
     half a tolerance beside an undecided midpoint, that midpoint again from the plan below, the
     bracket's upper end again from the plan at its lower end, or a probe two tolerances above
     it."""
     if step.get("kind") == "search":
         return "search past the grid"
+    if step.get("kind") == "march":
+        return f"march, from the plan at {step.get('warm_from'):g}"
     if step.get("kind") == "side":
-        return "bisection, beside an undecided midpoint"
+        return "beside an undecided value"
     if step.get("kind") == "confirm":
         return f"bracket's upper end, again from the plan at {step.get('warm_from'):g}"
     if step.get("kind") == "probe":
         return f"probe above the bracket, from the plan at {step.get('warm_from'):g}"
     if step.get("kind") == "retry":
-        return f"bisection, again from the plan at {step.get('warm_from'):g}"
+        return f"again from the plan at {step.get('warm_from'):g}"
     if step.get("kind") == "recheck":
         above = step.get("warm_from")
         return "re-solved from the plan " + (f"at {above:g}" if above is not None else "above")
