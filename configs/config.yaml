@@ -42,8 +42,8 @@ sweep_solvers: [penalty]
 # above it (measured 2026-12-25: certificates from farther than a tolerance were contradicted
 # one after the other, so the bisection spent its solves on confirmations). Where no grid point
 # is feasible, halve the smallest infeasible value towards 0 first (both methods). At most
-# `max_solves` solves per robot and sweep (Talos forward marches 20 steps from 0.30 m to its
-# boundary near 0.70 m). `experiments` (optional): the sweeps to bound (default: every sweep
+# `max_solves` solves per robot and sweep (measured 2026-12-25: Talos forward took 17, from
+# 0.40 m to [0.68, 0.70] m). `experiments` (optional): the sweeps to bound (default: every sweep
 # with at least two values).
 sweep_boundary: {tolerance: 0.01, tolerances: {jump_forward: 0.02}, max_solves: 36,
                  method: march}
