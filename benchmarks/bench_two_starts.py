@@ -20,7 +20,10 @@ per solve: ``sweep_starts: 1``, the full ``max_iterations``) from each of two st
 * ``chain``: the constrained plan of the nearest smaller point of the study within limits
   (else the sweep's origin), resampled (the continuation start);
 * ``penalty``: the point's own penalty plan (saved by the workflow, else solved here);
-* ``cold``: the penalty config's initial guess (``warm_start: none``), the issue's "cold start".
+* ``cold``: the penalty config's initial guess (``warm_start: none``), the issue's "cold start";
+* ``limits``: the cold start of a sweep point (``warm_start: cold``,
+  ``wbto.pipeline.solve.limits_penalised``): a penalty solve from the initial guess with the
+  sweep's limit rows penalised (``sweep_cold_limit_weight``, ``--limit-weight``), then the SQP.
 
 ``--starts`` picks two or more of them (default: ``chain cold``).
 
@@ -96,7 +99,9 @@ def recorded_starts(json_path) -> list:
         name = s["start"]
         if name.endswith(", continued"):
             continue  # the same start, more iterations
-        out.append(("penalty" if name == "penalty" else "chain", s["verdict"],
+        # (the workflow's cold start, from: cold, is this script's start `limits`)
+        kind = {"penalty": "penalty", "cold": "limits"}.get(name, "chain")
+        out.append((kind, s["verdict"],
                     s.get("iterations"), s.get("status")))
     return out
 
@@ -114,6 +119,10 @@ def solve_one(task: dict) -> dict:
                sweep_starts=1, verbose=False)
     if task["start"] == "cold":
         cfg["warm_start"] = "none"
+    elif task["start"] == "limits":
+        cfg["warm_start"] = "cold"
+        if task.get("limit_weight"):
+            cfg["sweep_cold_limit_weight"] = task["limit_weight"]
     (work / "solver.yaml").write_text(yaml.safe_dump(cfg))
     if task.get("desc") is not None:  # a value beyond the study's points: generated here
         problem = work / "problem.json"
@@ -139,7 +148,9 @@ def main() -> None:
     ap.add_argument("--experiments", nargs="+", default=["jump_vertical", "jump_forward"])
     ap.add_argument("--per-side", type=int, default=4)
     ap.add_argument("--starts", nargs="+", default=["chain", "cold"],
-                    choices=["chain", "penalty", "cold"])
+                    choices=["chain", "penalty", "cold", "limits"])
+    ap.add_argument("--limit-weight", type=float, default=None,
+                    help="start limits: the limit rows' weight (default: constrained.yaml's)")
     ap.add_argument("--extra", nargs="*", default=[],
                     help="robot:experiment:v1,v2 values beyond the study's points")
     ap.add_argument("--jobs", type=int, default=1, help="solves in parallel (processes)")
@@ -197,7 +208,8 @@ def main() -> None:
                                          status=st))
                     else:
                         tasks.append(dict(row=r, start=start, problem=problem, desc=desc,
-                                          penalty=penalty, neighbours=neighbours))
+                                          penalty=penalty, neighbours=neighbours,
+                                          limit_weight=args.limit_weight))
     print(f"{len(rows)} starts from the workflow's solutions, {len(tasks)} to solve",
           flush=True)
     for r in rows:

@@ -56,7 +56,10 @@ sweeps:
                  # the forward points below which no forward point is within limits
                  origin: {sweep: jump_vertical, value: 0.10}}
   jump_obstacles: {key: jump.length, values: [0.60],                 # 3 jumps, h = 0.25 m
-                   limits: [joint_position, joint_velocity]}
+                   limits: [joint_position, joint_velocity],
+                   # each jump first starts from the experiment's own constrained plan (the same
+                   # knots without the velocity rows), then from the point's penalty plan
+                   experiment_start: true}
 figures:
   tracking_joints: 4             # number of key joints in mujoco_tracking.pdf
   dpi: 150

@@ -270,3 +270,62 @@ def test_later_segments_are_not_solved_after_a_certified_first_one():
     assert np.all(joined.xs[-1] == 2.0)  # the first jump's last state, held
     assert joined.cost == 1.0 and joined.max_violation == 0.3 and joined.qp_iterations == 7
     assert joined.feasibility["verdict"] == "infeasible"
+
+
+def test_each_segment_from_two_starts(monkeypatch):
+    """solve_sequence with a second start (a sequence sweep point, ``experiment_start``): each
+    segment is solved from its slice of the first plan with its slice of the second as
+    ``other``, the slices keeping their ``from``."""
+    from wbto.pipeline.sequence import solve_sequence
+    import wbto.pipeline.sequence as sequence
+
+    desc = {"x0": [0.0, 0.0], "torque_bounds": {"lower": [-1.0]},
+            "knots": [{"kind": "contact"}] * 4,
+            "segments": [{"name": "jump1", "first_knot": 0, "knots": 2},
+                         {"name": "jump2", "first_knot": 2, "knots": 2}]}
+    plan = {"xs": np.arange(5.0)[:, None] * np.ones(2), "us": np.zeros((4, 1)), "meta": {}}
+    first, second = dict(plan, **{"from": "jump_obstacles"}), dict(plan, **{"from": "penalty"})
+    seen = []
+
+    def solve_one(sub, cfg, pen, warm, other):
+        seen.append((sub["segment"], warm["from"], warm["xs"][0, 0], other["from"],
+                     other["xs"][0, 0]))
+        r = _segment("feasible", [])
+        r.xs, r.us = list(warm["xs"]), list(warm["us"])
+        r.K, r.k = [np.zeros((1, 2))] * 2, [np.zeros(1)] * 2
+        return SimpleNamespace(model=SimpleNamespace(nv=1)), None, r
+
+    monkeypatch.setattr(sequence, "segment_description",
+                        lambda d, seg, x0: {"segment": seg["name"]})
+    monkeypatch.setattr(sequence, "build_problem", lambda *a, **k: None)
+    solve_sequence(desc, solve_one, {"name": "constrained"}, None, first, second)
+    assert seen == [("jump1", "jump_obstacles", 0.0, "penalty", 0.0),
+                    ("jump2", "jump_obstacles", 2.0, "penalty", 2.0)]
+
+
+def test_experiment_start_is_checked_against_the_point(tmp_path):
+    """load_experiment_start: the experiment's plan must solve the problem file given with it
+    and that problem must have the point's knots and segments."""
+    from wbto.pipeline.io import write_json
+
+    def problem(experiment, kinds, sha, sweep=None):
+        d = {"experiment": experiment, "knots": [{"kind": k} for k in kinds],
+             "segments": [{"first_knot": 0, "knots": len(kinds)}],
+             "provenance": {"config_sha256": sha}}
+        return dict(d, sweep=sweep) if sweep else d
+
+    point = problem("jump_obstacles", ["contact", "impulse"], "p", {"point": "x"})
+    write_json(tmp_path / "base.json", problem("jump_obstacles", ["contact", "impulse"], "b"))
+    write_json(tmp_path / "other.json", problem("jump_obstacles", ["contact", "contact"], "o"))
+    np.savez(tmp_path / "s.npz", xs=np.zeros((3, 2)), us=np.zeros((2, 1)))
+    write_json(tmp_path / "s.json", {"problem_config_sha256": "b", "solver": "constrained"})
+    write_json(tmp_path / "o.json", {"problem_config_sha256": "o", "solver": "constrained"})
+    warm = solve.load_experiment_start(tmp_path / "s.npz", tmp_path / "s.json",
+                                       tmp_path / "base.json", point)
+    assert warm["from"] == "jump_obstacles" and warm["xs"].shape == (3, 2)
+    with pytest.raises(ValueError, match="solves another problem"):
+        solve.load_experiment_start(tmp_path / "s.npz", tmp_path / "s.json",
+                                    tmp_path / "other.json", point)
+    with pytest.raises(ValueError, match="same knots"):
+        solve.load_experiment_start(tmp_path / "s.npz", tmp_path / "o.json",
+                                    tmp_path / "other.json", point)

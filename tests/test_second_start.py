@@ -195,3 +195,71 @@ def test_after_a_certificate_the_second_start_gets_the_capped_budget(monkeypatch
         _, _, res = solve.solve_from_starts(desc, cfg, {}, {"from": "chain"}, other)
         assert budgets == expected, first
         assert verdict_of(res) == first
+
+
+def test_limits_penalised_weights_only_the_sweeps_unweighted_limit_terms():
+    """The cold start's description: the penalty terms of the sweep's limit kinds without a
+    weight of their own get the cold weight; weighted ones, other kinds, costs and the input
+    stay as they are."""
+    def term(kind, weight, role="penalty"):
+        return {"kind": kind, "weight": weight, "role": role}
+
+    desc = {"sweep": {"limits": ["joint_velocity", "apex"]},
+            "knots": [{"terms": [term("joint_velocity", 0.0), term("apex", 0.0),
+                                 term("joint_position", 0.0), term("cop", 1e3),
+                                 term("joint_velocity", 0.0, "cost")]}],
+            "terminal": {"terms": [term("joint_velocity", 5.0)]},
+            "segments": [{"terminal": {"terms": [term("apex", 0.0)]}}]}
+    out = solve.limits_penalised(desc, 1e6)
+    assert [t["weight"] for t in out["knots"][0]["terms"]] == [1e6, 1e6, 0.0, 1e3, 0.0]
+    assert out["terminal"]["terms"][0]["weight"] == 5.0
+    assert out["segments"][0]["terminal"]["terms"][0]["weight"] == 1e6
+    assert desc["knots"][0]["terms"][0]["weight"] == 0.0  # a copy
+
+
+def test_the_cold_second_start(monkeypatch):
+    """``sweep_second_start: cold``: after a continuation start the other start is the cold
+    one (its weight from the config, else 1e6); after the penalty or the cold start, the plan
+    of the nearest smaller point as before."""
+    desc = {"sweep": {"point": "jump_vertical@height=0.1"}, "robot": {"name": "talos"}}
+    chain = {"from": "jump_vertical@height=0.05", "xs": [], "us": [], "meta": {}}
+    cfg = {"sweep_second_start": "cold", "sweep_cold_limit_weight": 1e3}
+    assert solve.second_start(desc, chain, ("p.npz", "p.json"), None, cfg) == \
+        {"from": "cold", "limit_weight": 1e3}
+    assert solve.second_start(desc, chain, None, None, {"sweep_second_start": "cold"}) == \
+        {"from": "cold", "limit_weight": 1e6}
+    assert solve.second_start(desc, {"from": "cold"}, None, [], cfg) is solve.NO_START
+
+
+def test_a_cold_start_is_solved_from_the_initial_guess(tmp_path):
+    """``warm_start: cold`` through the pipeline stage: the velocity-limited jump with its
+    velocity terms unweighted (as a sweep adds them) is started by a penalty solve of the
+    description with those terms at the cold weight, recorded in ``warm_start``; the SQP finds
+    a plan within every row from it."""
+    import yaml
+
+    from conftest import config, velocity_limited_description
+    from wbto.analysis.io import load_json
+    from wbto.analysis.limits import verdict
+    from wbto.pipeline.io import write_json
+
+    desc = velocity_limited_description(joint_position=True)
+    for knot in desc["knots"]:
+        for t in knot["terms"]:
+            if t.get("kind") in ("joint_velocity", "joint_position"):
+                t["weight"] = 0.0
+    desc["provenance"] = {"config_sha256": "cold-test"}
+    desc["sweep"] = {"point": "jump_vertical@height=0.03", "experiment": "jump_vertical",
+                     "key": "jump.height", "value": 0.03,
+                     "limits": ["joint_position", "joint_velocity"]}
+    write_json(tmp_path / "problem.json", desc)
+    cfg = dict(config("solvers", "constrained"), verbose=False, warm_start="cold",
+               sweep_starts=1, sweep_cold_limit_weight=1e4)
+    (tmp_path / "constrained.yaml").write_text(yaml.safe_dump(cfg))
+    solve.run(tmp_path / "problem.json", tmp_path / "constrained.yaml", tmp_path / "s.npz",
+              tmp_path / "s.json")
+    meta = load_json(tmp_path / "s.json")
+    ws = meta["warm_start"]
+    assert ws["from"] == "cold" and ws["solver"] == "penalty" and ws["limit_weight"] == 1e4
+    assert ws["iterations"] > 0 and not ws["from_file"]
+    assert verdict(meta)["verdict"] == "feasible", verdict(meta)

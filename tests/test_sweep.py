@@ -149,6 +149,21 @@ def test_shipped_sweeps_validate():
     assert {p.get("origin") for p in points if p["experiment"] == "jump_forward"} == \
         {"jump_vertical@height=0.1"}
     assert not any(p.get("origin") for p in points if p["experiment"] != "jump_forward")
+    # the obstacle sequence first starts from the experiment's own plan
+    assert [p["point"] for p in points if p.get("experiment_start")] == \
+        ["jump_obstacles@length=0.6"]
+
+
+def test_experiment_start_needs_the_experiments_own_value(tmp_path):
+    """``experiment_start``: the experiment's own plan starts each point, so every value must be
+    the experiment config's own (jump_obstacles: jump.length 0.60)."""
+    configs = copy_configs(tmp_path)
+    project = yaml.safe_load((configs / "config.yaml").read_text())
+    project["sweeps"]["jump_obstacles"]["values"] = [0.60, 0.55]
+    with pytest.raises(ConfigError) as err:
+        validate_all(configs / "config.yaml", config=project)
+    text = str(err.value)
+    assert "sweeps.jump_obstacles.values[1]" in text and "must be jump.length" in text, text
 
 
 def test_each_point_is_its_own_target():

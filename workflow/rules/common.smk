@@ -179,6 +179,21 @@ def sweep_neighbours(wildcards, what):
                        what)
 
 
+def sweep_experiment_start(wildcards, what):
+    """A mode-constrained solve of a point of a sweep with ``experiment_start: true`` (config.yaml
+    ``sweeps``): the constrained solution (``what`` = npz / json) or problem (``problem``) of the
+    sweep's experiment itself, the point without the sweep's added limits; it is the point's
+    first start (wbto.pipeline.solve.load_experiment_start). Nothing otherwise."""
+    if wildcards.solver != "constrained" or "@" not in wildcards.experiment:
+        return []
+    me = next((p for p in SWEEP_POINTS if p["point"] == wildcards.experiment), None)
+    if me is None or not me.get("experiment_start"):
+        return []
+    if what == "problem":
+        return [f"data/problems/{wildcards.robot}/{me['experiment']}.json"]
+    return [f"data/solutions/{wildcards.robot}/{me['experiment']}/constrained.{what}"]
+
+
 def sweep_plans(robot, points, what):
     """The constrained solutions (``what`` = npz / json) or problems (``problem``) of sweep
     ``points`` of ``robot``."""

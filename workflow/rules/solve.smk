@@ -12,6 +12,11 @@ rule solve:
         neighbour_npz=lambda w: sweep_neighbours(w, "npz"),
         neighbour_json=lambda w: sweep_neighbours(w, "json"),
         neighbour_problem=lambda w: sweep_neighbours(w, "problem"),
+        # a point of a sweep with `experiment_start` (the obstacle sequence) in mode
+        # constrained: the constrained plan and problem of its experiment itself, its first start
+        experiment_npz=lambda w: sweep_experiment_start(w, "npz"),
+        experiment_json=lambda w: sweep_experiment_start(w, "json"),
+        experiment_problem=lambda w: sweep_experiment_start(w, "problem"),
         code=CODE_SOLVE,
     output:
         npz="data/solutions/{robot}/{experiment}/{solver}.npz",

@@ -24,4 +24,9 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
             as_list(snakemake.input.get("neighbour_npz", [])),
             as_list(snakemake.input.get("neighbour_json", [])),
             as_list(snakemake.input.get("neighbour_problem", [])))) or None,
+        # a sequence point's first start: its experiment's constrained plan (no added limits)
+        warm_start_experiment=(
+            (snakemake.input.experiment_npz, snakemake.input.experiment_json,
+             snakemake.input.experiment_problem)
+            if snakemake.input.get("experiment_npz") else None),
     )

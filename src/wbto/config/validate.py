@@ -890,6 +890,15 @@ def _check_sweeps(project: dict, experiments: dict, cdir: Path, file) -> list:
                 _fail(file, f"sweeps.{name}.values[{i}]", value,
                       f"{spec['key']} = {value:g} makes an invalid experiment: "
                       f"{err.problems[0] if getattr(err, 'problems', None) else err}")
+        if spec.get("experiment_start"):
+            # the experiment's own plan starts each point: the point must be the experiment
+            # with only the sweep's limits added (its key at the config's own value)
+            for i, value in enumerate(spec["values"]):
+                if float(value) != float(current):
+                    _fail(file, f"sweeps.{name}.values[{i}]", value,
+                          f"with experiment_start every value must be {spec['key']} of "
+                          f"configs/experiments/{name}.yaml ({current:g}): the experiment's "
+                          f"own plan starts the point")
     sweeps = project.get("sweeps") or {}
     for name, spec in sweeps.items():
         if spec.get("origin"):

@@ -20,6 +20,9 @@ from ..analysis.limits import sequence_verdict
 from ..problems import build_problem
 
 
+ONE_START = object()  # solve_sequence: each segment from one start
+
+
 def segment_description(desc: dict, seg: dict, x0) -> dict:
     """The description of one segment, starting at ``x0`` (nx,): its knots, its phases
     (``first_knot`` counted from the segment's first knot), its terminal entry and its slice of
@@ -42,12 +45,13 @@ def segment_description(desc: dict, seg: dict, x0) -> dict:
 
 
 def segment_warm_start(warm: dict | None, seg: dict) -> dict | None:
-    """The slice of a saved solution of the whole sequence that belongs to ``seg``."""
+    """The slice of a saved solution of the whole sequence that belongs to ``seg`` (its other
+    keys, e.g. ``from``, kept)."""
     if warm is None:
         return None
     first, n = int(seg["first_knot"]), int(seg["knots"])
-    return {"xs": np.asarray(warm["xs"])[first:first + n + 1],
-            "us": np.asarray(warm["us"])[first:first + n], "meta": warm["meta"]}
+    return dict(warm, xs=np.asarray(warm["xs"])[first:first + n + 1],
+                us=np.asarray(warm["us"])[first:first + n])
 
 
 def not_solved(desc: dict, seg: dict, x0, robot) -> SimpleNamespace:
@@ -141,11 +145,14 @@ class SequenceResult:
 
 
 def solve_sequence(desc: dict, solve_one, solver_cfg: dict, penalty_cfg: dict | None = None,
-                   warm_start: dict | None = None):
+                   warm_start: dict | None = None, second_start=ONE_START):
     """(robot, problem of all knots, :class:`SequenceResult`) of a description with
     ``segments``. ``solve_one(sub_description, solver_cfg, penalty_cfg, warm_start)`` solves one
     segment (:func:`wbto.pipeline.solve.solve_description`); ``warm_start`` (a saved solution of
-    the whole sequence) is cut into the segments' slices."""
+    the whole sequence) is cut into the segments' slices. With ``second_start`` (another saved
+    plan of the whole sequence, or None: a new penalty solve) each segment is solved by
+    ``solve_one(..., warm_start, other=its slice of second_start)``
+    (:func:`wbto.pipeline.solve.solve_segment`: two starts)."""
     x0 = np.asarray(desc["x0"], float)
     names, results, robot = [], [], None
     for seg in desc["segments"]:
@@ -162,8 +169,10 @@ def solve_sequence(desc: dict, solve_one, solver_cfg: dict, penalty_cfg: dict | 
         sub = segment_description(desc, seg, x0)
         print(f"[sequence] {seg['name']}: {seg['knots']} knots from knot {seg['first_knot']}",
               file=sys.stderr, flush=True)
+        more = ({} if second_start is ONE_START else
+                {"other": segment_warm_start(second_start, seg)})
         robot, _, result = solve_one(sub, solver_cfg, penalty_cfg,
-                                     segment_warm_start(warm_start, seg))
+                                     segment_warm_start(warm_start, seg), **more)
         print(f"[sequence] {seg['name']}: {result.status} after {result.iterations} "
               f"iterations, cost {result.cost:.6g}", file=sys.stderr, flush=True)
         names.append(seg["name"])

@@ -1,6 +1,7 @@
 """Stage ``solve``: problem description -> solution npz + json (docs/data-format.md)."""
 from __future__ import annotations
 
+import copy
 import functools
 import json
 import math
@@ -63,6 +64,57 @@ def load_warm_start(npz_path, json_path, desc: dict) -> dict:
     return {"xs": arrays["xs"], "us": arrays["us"], "meta": meta}
 
 
+def load_experiment_start(npz_path, json_path, problem_json, desc: dict) -> dict:
+    """The constrained plan of a sweep point's experiment itself (its own config: the point
+    without the sweep's added limits, ``experiment_start`` in config.yaml ``sweeps``) as a
+    warm start of the point: {xs, us, meta, from = the experiment}. ValueError when the plan is
+    stale (not of ``problem_json``) or that problem has other knots or segments than ``desc``."""
+    meta, base = load_json(json_path), load_json(problem_json)
+    if meta.get("problem_config_sha256") != base["provenance"]["config_sha256"]:
+        raise ValueError(f"warm start {json_path} solves another problem than {problem_json} "
+                         f"(config hash {meta.get('problem_config_sha256')} != "
+                         f"{base['provenance']['config_sha256']}): rebuild it first")
+    def layout(d):
+        return ([k["kind"] for k in d["knots"]],
+                [(s["first_knot"], s["knots"]) for s in d.get("segments", [])])
+    if base.get("experiment") != desc["experiment"] or base.get("sweep") or \
+            layout(base) != layout(desc):
+        raise ValueError(f"warm start {problem_json}: not the experiment "
+                         f"{desc['experiment']} of this sweep point with the same knots and "
+                         f"segments")
+    arrays = load_npz(npz_path)
+    return {"xs": arrays["xs"], "us": arrays["us"], "meta": meta, "from": desc["experiment"]}
+
+
+COLD_LIMIT_WEIGHT = 1.0e6  # sweep_cold_limit_weight's default (solver.schema.json)
+
+
+def cold_start(solver_cfg: dict) -> dict:
+    """The marker of a sweep point's cold start (:func:`limits_penalised`): solved by
+    :func:`solve_description` as its warm start, from no plan of another point."""
+    return {"from": "cold", "limit_weight": float(solver_cfg.get("sweep_cold_limit_weight",
+                                                                 COLD_LIMIT_WEIGHT))}
+
+
+def limits_penalised(desc: dict, weight: float) -> dict:
+    """A copy of a sweep point's description in which the penalty terms of its sweep's limits
+    (``sweep.limits``: kinds ``joint_position``, ``joint_velocity``, ``apex``) that carry no
+    weight of their own (0: mode penalty solves the experiment's own formulation,
+    wbto.pipeline.sweep.point_config) get ``weight``. Its penalty plan is a plan near the
+    point's limits from the initial guess alone: the cold start of the point's constrained
+    solve (docs/sweeps.md "Two starts")."""
+    kinds = set((desc.get("sweep") or {}).get("limits", []))
+    out = copy.deepcopy(desc)
+    entries = out["knots"] + [out["terminal"]] + [s["terminal"]
+                                                  for s in out.get("segments", [])]
+    for entry in entries:
+        for term in entry.get("terms", []):
+            if term.get("kind") in kinds and term.get("role") == "penalty" and \
+                    float(term.get("weight", 0.0)) == 0.0:
+                term["weight"] = float(weight)
+    return out
+
+
 def solve_sqp(problem, solver_cfg: dict, xs0, us0):
     """:class:`WholeHorizonSQP` of ``problem`` from (xs0, us0), one solve that owns its
     globalisation (merit line search, restoration) and its verdict. The knots and the QP are
@@ -91,7 +143,9 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
     ``configs/solvers/penalty.yaml``); its status and iterations are reported in
     ``result.warm_start``. With ``warm_start: none`` it starts cold from the initial guess
     (``initial_guess`` of ``penalty_cfg``) and ``warm_start`` (a saved solution) is ignored; the
-    augmented-Lagrangian phase of :class:`ConstrainedFDDP` globalises it.
+    augmented-Lagrangian phase of :class:`ConstrainedFDDP` globalises it. ``warm_start`` =
+    :func:`cold_start` (a marker, no plan): the penalty plan of :func:`limits_penalised` solved
+    here from the initial guess.
     """
     mode = solver_cfg["name"]
     if mode not in MODES:
@@ -118,6 +172,15 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         xs0, us0 = xs, us
         info = {"solver": "none", "initial_guess": start, "status": "none", "iterations": 0,
                 "from_file": False}
+    elif warm_start is not None and warm_start.get("from") == "cold":
+        weight = float(warm_start["limit_weight"])
+        cold = build_problem(limits_penalised(desc, weight), robot, roles=("cost", "penalty"))
+        penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
+        warm = box_fddp(cold, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
+        xs0, us0 = warm.xs, warm.us
+        info = {"from": "cold", "solver": "penalty", "limit_weight": weight,
+                "status": warm.status, "iterations": warm.iterations,
+                "solve_time_s": warm.timings["total"], "from_file": False}
     elif warm_start is not None:
         w = warm_start["meta"]
         xs0 = list(warm_start["xs"])
@@ -435,14 +498,20 @@ def second_start_applies(desc: dict, solver_cfg: dict, result) -> bool:
             and solver_cfg.get("algorithm") == "sqp" and verdict_of(result) != "feasible")
 
 
-def second_start(desc: dict, warm, warm_start_solution=None, neighbours=None):
+def second_start(desc: dict, warm, warm_start_solution=None, neighbours=None,
+                 solver_cfg: dict | None = None):
     """The other start of a sweep point (:func:`second_start_applies`): after the plan of a
     smaller point (continuation), this problem's penalty plan (the saved one, else None: solved
     by :func:`solve_description`); after the penalty plan, the plan of the nearest smaller
     point of the sweep (else its origin) whatever its verdict (e.g. the certified
     minimum-violation plan of an
-    infeasible point), resampled; :data:`NO_START` when there is none."""
-    if start_name(warm) != "penalty":
+    infeasible point), resampled; :data:`NO_START` when there is none. With
+    ``sweep_second_start: cold`` (``solver_cfg``) the other start of a continuation start is
+    the :func:`cold_start` instead of the penalty plan."""
+    if start_name(warm) not in ("penalty", "cold") and \
+            (solver_cfg or {}).get("sweep_second_start", "penalty") == "cold":
+        return cold_start(solver_cfg)
+    if start_name(warm) not in ("penalty", "cold"):
         if warm_start_solution:
             return dict(load_warm_start(*warm_start_solution, desc), **{"from": "penalty"})
         return None
@@ -517,6 +586,15 @@ def solve_from_starts(desc: dict, solver_cfg: dict, penalty_cfg: dict, warm, oth
     return robot, problem, result
 
 
+def solve_segment(desc: dict, solver_cfg: dict, penalty_cfg: dict, warm, other=None):
+    """One segment of a sequence (:func:`wbto.pipeline.sequence.solve_sequence`) from ``warm``
+    and, as a sweep point's second start (:func:`solve_from_starts`), from ``other`` (its slice
+    of another plan of the sequence; None: a new penalty solve, as in
+    :func:`solve_description`)."""
+    return solve_from_starts(desc, solver_cfg, penalty_cfg, warm,
+                             lambda: other)
+
+
 def for_description(solver_cfg: dict, desc: dict) -> dict:
     """``solver_cfg`` as it applies to ``desc``: a sweep point (its ``sweep`` block; the limit
     study's grid and bisection points) in mode constrained is solved with ``sweep_algorithm``
@@ -556,7 +634,7 @@ def screened(solver_cfg: dict, after: str) -> tuple:
 
 def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=None,
         warm_start_solution=None, timing_json=None, warm_start_neighbours=None,
-        warm_start_plan=None) -> dict:
+        warm_start_plan=None, warm_start_experiment=None) -> dict:
     """Solve a problem description; mode ``constrained`` starts from the saved penalty
     solution ``warm_start_solution`` = (npz, json) of the same problem, or else from a new
     penalty solve with the settings ``warm_start_cfg_path`` (default
@@ -564,8 +642,12 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
     constrained solutions of the smaller points, :func:`choose_warm_start`) from the nearest
     one within limits; with ``warm_start_plan`` = (npz, json, problem json) from that plan of
     another point of the sweep, whatever its value (the boundary's recheck from above,
-    :func:`wbto.pipeline.boundary.recheck_below`). Run times go to ``timing_json`` (when given),
-    not into the solution JSON. Returns the metadata with the run times."""
+    :func:`wbto.pipeline.boundary.recheck_below`). A sequence point with
+    ``warm_start_experiment`` = (npz, json, problem json), the constrained plan of its
+    experiment without the sweep's added limits (:func:`load_experiment_start`), starts each
+    segment from that plan first and from its penalty plan second. Run times go to
+    ``timing_json`` (when given), not into the solution JSON. Returns the metadata with the run
+    times."""
     desc = load_json(problem_json)
     solver_cfg = load_config(solver_cfg_path, "solver")
     penalty_cfg = load_config(warm_start_cfg_path or PENALTY_CONFIG, "solver")
@@ -583,8 +665,13 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
         warm = resampled_start(chosen, desc)
         print(f"[solve] warm start: the constrained plan of {chosen['point']} resampled onto "
               f"{len(desc['knots'])} knots", file=sys.stderr, flush=True)
+    elif solver_cfg["name"] == "constrained" and desc.get("sweep") and \
+            solver_cfg.get("warm_start") == "cold":
+        warm = cold_start(solver_cfg)  # a sweep point from no plan (limits_penalised)
+        print(f"[solve] warm start: cold, a penalty solve with the sweep's limits penalised "
+              f"({warm['limit_weight']:g})", file=sys.stderr, flush=True)
     elif solver_cfg["name"] == "constrained" and \
-            solver_cfg.get("warm_start", "penalty") == "penalty":
+            solver_cfg.get("warm_start", "penalty") in ("penalty", "cold"):
         warm = choose_warm_start(desc, warm_start_solution, warm_start_neighbours)
         after = continuation.screened_by((warm or {}).get("skipped", []))
         record = None
@@ -594,13 +681,24 @@ def run(problem_json, solver_cfg_path, out_npz, out_json, warm_start_cfg_path=No
             warm["screening"] = record
             print(f"[solve] screening: {after} is certified infeasible and no point between is "
                   f"within limits: budgets {record}", file=sys.stderr, flush=True)
-    if desc.get("segments"):  # a sequence of problems (jump_obstacles), solved in order
+    if desc.get("segments") and solver_cfg["name"] == "constrained" and \
+            warm_start_experiment is not None and desc.get("sweep"):
+        # a sequence point (jump_obstacles): each segment from the plan without the sweep's
+        # limits, then from its penalty plan (measured, docs/sweeps.md "The obstacle sequence")
+        first = load_experiment_start(*warm_start_experiment, desc)
+        print(f"[solve] warm start: the constrained plan of {desc['experiment']} (without the "
+              f"sweep's limits); second start: this problem's penalty plan", file=sys.stderr,
+              flush=True)
+        robot, problem, result = solve_sequence(desc, solve_segment, solver_cfg, penalty_cfg,
+                                                first, warm)
+    elif desc.get("segments"):  # a sequence of problems (jump_obstacles), solved in order
         robot, problem, result = solve_sequence(desc, solve_description, solver_cfg,
                                                 penalty_cfg, warm)
     else:
         # (a recheck from above is itself the other start of a grid point)
         other = None if warm_start_plan is not None else functools.cache(
-            lambda: second_start(desc, warm, warm_start_solution, warm_start_neighbours))
+            lambda: second_start(desc, warm, warm_start_solution, warm_start_neighbours,
+                                 solver_cfg))
         robot, problem, result = solve_from_starts(desc, solver_cfg, penalty_cfg, warm, other)
     try:
         with np.errstate(all="ignore"):

@@ -102,7 +102,9 @@ def origin_point(sweeps: dict, experiment: str) -> str | None:
 
 def sweep_points(sweeps: dict) -> list:
     """Every point of the ``sweeps`` block, in config order: ``[{point, experiment, key, value,
-    limits}]``, and ``origin`` (:func:`origin_point`) for the points of a sweep that has one."""
+    limits}]``, ``origin`` (:func:`origin_point`) for the points of a sweep that has one, and
+    ``experiment_start: True`` for those of a sweep that sets it (each point first starts from
+    the constrained plan of its experiment itself: wbto.pipeline.solve.load_experiment_start)."""
     out = []
     for experiment, spec in (sweeps or {}).items():
         origin = origin_point(sweeps, experiment)
@@ -112,6 +114,8 @@ def sweep_points(sweeps: dict) -> list:
                         "limits": list(spec.get("limits", []))})
             if origin:
                 out[-1]["origin"] = origin
+            if spec.get("experiment_start"):
+                out[-1]["experiment_start"] = True
     return out
 
 
