@@ -30,11 +30,22 @@ sweep_algorithm: sqp          # stagewise | sqp
 # every row (RH5 h = 0.05 m: at iteration 35 of 100).
 sweep_stop: feasible          # feasible | kkt
 # sweep_starts: 2 = a sweep point whose first start finds no plan within every row is solved
-# again from a second start (its penalty plan after a continuation start, else the nearest
-# smaller point's plan): `feasible` when either finds one, `infeasible` when one is certified
-# and neither finds one, the evidence naming both (the l1 certificate is local: RH5 h = 0.10 m
-# was certified from the continuation start and feasible from another, docs/sweeps.md).
+# again from a second start (after a continuation start: sweep_second_start, below; else the
+# nearest smaller point's plan): `feasible` when either finds one, `infeasible` when one is
+# certified and neither finds one, the evidence naming both (the l1 certificate is local: RH5
+# h = 0.10 m was certified from the continuation start and feasible from another,
+# docs/sweeps.md).
 sweep_starts: 2               # 1 | 2
+# sweep_second_start: the other start of a point whose continuation start finds no plan within
+# every row: `cold` = a penalty solve from the initial guess with the sweep's limit rows
+# penalised at sweep_cold_limit_weight (wbto.pipeline.solve.limits_penalised; no plan of another
+# point: the issue's cold start), `penalty` = the point's penalty plan (its sweep limits
+# unweighted). Measured (benchmarks/two_starts_*.csv, docs/sweeps.md "Two starts", Talos, run 6's
+# data): from the cold start the vertical points 0.11-0.14 m were feasible as from the chain,
+# 0.17 / 0.20 / 0.30 m certified infeasible as from the chain, and 0.15 m, certified from the
+# chain, feasible; the penalty plans certified feasible points infeasible (0 of 8 agreed).
+sweep_second_start: cold      # cold | penalty
+sweep_cold_limit_weight: 1.0e+6
 # sweep_first_iterations: the first of two starts stops after this many iterations; the other
 # start follows, and when it does not decide either the first goes on from where it stopped
 # with the rest of max_iterations. Measured (make chapter5, 2026-12-24 late, RH5): the starts
