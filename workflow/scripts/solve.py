@@ -26,7 +26,8 @@ with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
             as_list(snakemake.input.get("neighbour_problem", [])))) or None,
         # a sequence point's first start: its experiment's constrained plan (no added limits)
         warm_start_experiment=(
-            (snakemake.input.experiment_npz, snakemake.input.experiment_json,
-             snakemake.input.experiment_problem)
+            (as_list(snakemake.input.experiment_npz)[0],
+             as_list(snakemake.input.experiment_json)[0],
+             as_list(snakemake.input.experiment_problem)[0])
             if snakemake.input.get("experiment_npz") else None),
     )
