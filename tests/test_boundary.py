@@ -544,3 +544,23 @@ def test_march_steps_around_an_undecided_value():
     out = boundary(grid(v0_1="feasible", v0_2="infeasible"), 0.01,
                    fake(0.15, undecided=(0.12, 0.115)), META, max_solves=30, method="march")
     assert out["bisection_stopped"] == "undecided midpoint" and not out["resolved"]
+
+
+def test_march_steps_around_a_certificate_of_the_other_start_only():
+    """A march step whose plan below ended undecided and whose other (cold) start certified
+    it: not the march's certificate, so it is stepped around; from the side's plan the value
+    is feasible and the march goes on. A step certified from the plan below stands."""
+    def solve(value, warm_from):
+        if abs(value - 0.13) < 1e-9 and abs(warm_from - 0.12) < 1e-9:
+            return {"verdict": "infeasible", "status": "infeasible",
+                    "first_start_verdict": "undecided"}
+        ok = value <= 0.15 + 1e-9
+        return {"verdict": "feasible" if ok else "infeasible", "status": "x",
+                "first_start_verdict": "feasible" if ok else "infeasible"}
+
+    out = boundary(grid(v0_1="feasible", v0_2="infeasible"), 0.01, solve, META,
+                   max_solves=30, method="march")
+    kinds = [(s["value"], s["kind"], s["verdict"]) for s in out["bisection"]]
+    assert kinds[2:6] == [(0.13, "march", "infeasible"), (0.125, "side", "feasible"),
+                          (0.13, "retry", "feasible"), (0.14, "march", "feasible")]
+    assert out["interval"] == [0.15, 0.16]

@@ -140,10 +140,14 @@ def march(lo: float, step: float, solve, max_solves: int = 32) -> dict:
     certificate was local), else it stops (``stopped``: ``tolerance``). An undecided value is
     stepped around as in :func:`bisect` (``side`` half a step below it from ``lo``, ``retry``
     of it from that plan when feasible, ``side`` half a step above it); an undecided side
-    stops the march (``undecided midpoint``). Every certificate of the result is thus from a
-    plan at most a step below it, and every feasible value was reached from the one before,
-    so no midpoint is solved from far away (the bisection's confirmations). Returns the dict
-    of :func:`bisect` (``stopped`` also ``max_solves``)."""
+    stops the march (``undecided midpoint``). A march step certified only by its other start
+    (the record's ``first_start_verdict``, the verdict from the plan below, is not
+    ``infeasible``: e.g. the cold start certified where the plan below ended undecided) is
+    stepped around the same way: the march's certificate is the one from the plan below.
+    Every certificate of the result is thus from a plan at most a step below it, and every
+    feasible value was reached from the one before, so no midpoint is solved from far away (the
+    bisection's confirmations). Returns the dict of :func:`bisect` (``stopped`` also
+    ``max_solves``)."""
     if not step > 0:
         raise ValueError(f"sweep_boundary.tolerance: {step!r} must be > 0")
     solves, hi, stopped, queue, probed = [], None, "max_solves", [], set()
@@ -152,6 +156,9 @@ def march(lo: float, step: float, solve, max_solves: int = 32) -> dict:
         rec = dict(solve(value, lo))
         solves.append({"step": len(solves) + 1, "value": value, "warm_from": lo,
                        "kind": kind, **rec})
+        if kind == "march" and rec["verdict"] == "infeasible" and \
+                rec.get("first_start_verdict", "infeasible") != "infeasible":
+            return "undecided"  # not certified from the plan below: stepped around
         return rec["verdict"]
 
     while len(solves) < max_solves:
@@ -578,6 +585,9 @@ def run(robot_cfg_path, experiment_cfg_path, solver_cfg_path, penalty_cfg_path, 
                                    else None),
             warm_start_plan=plans[warm_from] if above else None)
         rec = {"point": point, **verdict(meta, violation_tolerance)}
+        starts = (meta.get("warm_start") or {}).get("starts")
+        if starts:  # the verdict of the first start (the plan below), for the march
+            rec["first_start_verdict"] = starts[0]["verdict"]
         timings.append({"point": point, "value": float(value),
                         "wall_s": time.perf_counter() - start,
                         "solve_time_s": meta.get("solve_time_s")})
