@@ -160,6 +160,14 @@ def sweep_chain_problems(robot, experiment):
     return [f"data/problems/{robot}/{p['point']}.json" for p in points]
 
 
+def constrained_sweep_point(wildcards):
+    """The sweep point ({point, experiment, key, value, ...}) of a mode-constrained solve's
+    wildcards, or None (mode penalty, or a plain experiment)."""
+    if wildcards.solver != "constrained" or "@" not in wildcards.experiment:
+        return None
+    return next((p for p in SWEEP_POINTS if p["point"] == wildcards.experiment), None)
+
+
 def sweep_neighbours(wildcards, what):
     """Continuation (wbto.pipeline.continuation): a mode-constrained solve of a sweep point
     takes the constrained solutions (``what`` = npz / json) or problems (``problem``) of the
@@ -167,9 +175,7 @@ def sweep_neighbours(wildcards, what):
     another sweep that is this one at value 0); it starts from the nearest one within limits,
     else from its own penalty solution. So each sweep is a chain. Nothing for mode penalty or
     a plain experiment."""
-    if wildcards.solver != "constrained" or "@" not in wildcards.experiment:
-        return []
-    me = next((p for p in SWEEP_POINTS if p["point"] == wildcards.experiment), None)
+    me = constrained_sweep_point(wildcards)
     if me is None:
         return []
     smaller = [p["point"] for p in sorted(
@@ -184,9 +190,7 @@ def sweep_experiment_start(wildcards, what):
     ``sweeps``): the constrained solution (``what`` = npz / json) or problem (``problem``) of the
     sweep's experiment itself, the point without the sweep's added limits; it is the point's
     first start (wbto.pipeline.solve.load_experiment_start). Nothing otherwise."""
-    if wildcards.solver != "constrained" or "@" not in wildcards.experiment:
-        return []
-    me = next((p for p in SWEEP_POINTS if p["point"] == wildcards.experiment), None)
+    me = constrained_sweep_point(wildcards)
     if me is None or not me.get("experiment_start"):
         return []
     if what == "problem":

@@ -68,12 +68,11 @@ def load_experiment_start(npz_path, json_path, problem_json, desc: dict) -> dict
     """The constrained plan of a sweep point's experiment itself (its own config: the point
     without the sweep's added limits, ``experiment_start`` in config.yaml ``sweeps``) as a
     warm start of the point: {xs, us, meta, from = the experiment}. ValueError when the plan is
-    stale (not of ``problem_json``) or that problem has other knots or segments than ``desc``."""
-    meta, base = load_json(json_path), load_json(problem_json)
-    if meta.get("problem_config_sha256") != base["provenance"]["config_sha256"]:
-        raise ValueError(f"warm start {json_path} solves another problem than {problem_json} "
-                         f"(config hash {meta.get('problem_config_sha256')} != "
-                         f"{base['provenance']['config_sha256']}): rebuild it first")
+    stale (not of ``problem_json``, :func:`load_warm_start`) or that problem has other knots or
+    segments than ``desc``."""
+    base = load_json(problem_json)
+    warm = load_warm_start(npz_path, json_path, base)  # (its hash checked against base)
+
     def layout(d):
         return ([k["kind"] for k in d["knots"]],
                 [(s["first_knot"], s["knots"]) for s in d.get("segments", [])])
@@ -82,8 +81,7 @@ def load_experiment_start(npz_path, json_path, problem_json, desc: dict) -> dict
         raise ValueError(f"warm start {problem_json}: not the experiment "
                          f"{desc['experiment']} of this sweep point with the same knots and "
                          f"segments")
-    arrays = load_npz(npz_path)
-    return {"xs": arrays["xs"], "us": arrays["us"], "meta": meta, "from": desc["experiment"]}
+    return dict(warm, **{"from": desc["experiment"]})
 
 
 COLD_LIMIT_WEIGHT = 1.0e6  # sweep_cold_limit_weight's default (solver.schema.json)
@@ -172,16 +170,7 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         xs0, us0 = xs, us
         info = {"solver": "none", "initial_guess": start, "status": "none", "iterations": 0,
                 "from_file": False}
-    elif warm_start is not None and warm_start.get("from") == "cold":
-        weight = float(warm_start["limit_weight"])
-        cold = build_problem(limits_penalised(desc, weight), robot, roles=("cost", "penalty"))
-        penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
-        warm = box_fddp(cold, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
-        xs0, us0 = warm.xs, warm.us
-        info = {"from": "cold", "solver": "penalty", "limit_weight": weight,
-                "status": warm.status, "iterations": warm.iterations,
-                "solve_time_s": warm.timings["total"], "from_file": False}
-    elif warm_start is not None:
+    elif warm_start is not None and warm_start.get("from") != "cold":
         w = warm_start["meta"]
         xs0 = list(warm_start["xs"])
         us0 = [u if st.nu else np.zeros(0) for u, st in zip(warm_start["us"], problem.stages)]
@@ -195,12 +184,19 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
         if "screening" in warm_start:  # above a certified infeasible point: reduced budgets
             info["screening"] = warm_start["screening"]
     else:
+        # a new penalty solve from the initial guess: of this problem's own formulation, or of
+        # the cold start's (cold_start: the sweep's limits penalised, limits_penalised)
+        start_problem, head = penalised, {"from": "penalty", "solver": "penalty"}
+        if warm_start is not None:
+            weight = float(warm_start["limit_weight"])
+            start_problem = build_problem(limits_penalised(desc, weight), robot,
+                                          roles=("cost", "penalty"))
+            head = {"from": "cold", "solver": "penalty", "limit_weight": weight}
         penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
-        warm = box_fddp(penalised, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
+        warm = box_fddp(start_problem, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
         xs0, us0 = warm.xs, warm.us
-        info = {"from": "penalty", "solver": "penalty", "status": warm.status,
-                "iterations": warm.iterations, "solve_time_s": warm.timings["total"],
-                "from_file": False}
+        info = {**head, "status": warm.status, "iterations": warm.iterations,
+                "solve_time_s": warm.timings["total"], "from_file": False}
     algorithm = solver_cfg.get("algorithm", "sqp")
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm: '{algorithm}' is not available (allowed: "
@@ -508,10 +504,9 @@ def second_start(desc: dict, warm, warm_start_solution=None, neighbours=None,
     infeasible point), resampled; :data:`NO_START` when there is none. With
     ``sweep_second_start: cold`` (``solver_cfg``) the other start of a continuation start is
     the :func:`cold_start` instead of the penalty plan."""
-    if start_name(warm) not in ("penalty", "cold") and \
-            (solver_cfg or {}).get("sweep_second_start", "penalty") == "cold":
-        return cold_start(solver_cfg)
-    if start_name(warm) not in ("penalty", "cold"):
+    if start_name(warm) not in ("penalty", "cold"):  # after a continuation start
+        if (solver_cfg or {}).get("sweep_second_start", "penalty") == "cold":
+            return cold_start(solver_cfg)
         if warm_start_solution:
             return dict(load_warm_start(*warm_start_solution, desc), **{"from": "penalty"})
         return None
