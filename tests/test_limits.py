@@ -231,6 +231,9 @@ def test_hard_limit_table_feasible_or_verdict(hard_table):
     tail = hard_table.largest_rows(largest, plans, [b])
     assert tail[0][-1].startswith("0.069 m (bisected to 0.005 m")
     assert "feasible 0.069, infeasible 0.073; grid 0.05--0.20" in tail[0][-1]
+    # found by the march: the cell says so
+    marched = hard_table.largest_rows(largest, plans, [dict(b, method="march")])
+    assert marched[0][-1].startswith("0.069 m (marched to 0.005 m")
     brow, = hard_table.boundary_rows([b])
     assert brow[1] == "vertical, $h = 0.125$ m (bisection)"
     assert limits.value_text(0.2) == "0.20" and limits.value_text(0.14375) == "0.14375"

@@ -130,7 +130,8 @@ def largest_cell(value, b: dict | None) -> str:
             "below_grid": lambda: f"searched below the grid's {g['infeasible']:.2f}",
             "above_grid": lambda: f"searched above the grid's {g['feasible']:.2f}"}
     if lo is not None and hi is not None and case in grid:
-        text = (f"{lo:.3f} m (bisected to {latex.num(b['interval_width'])} m: "
+        how = "marched" if b.get("method") == "march" else "bisected"
+        text = (f"{lo:.3f} m ({how} to {latex.num(b['interval_width'])} m: "
                 f"feasible {lo:.3f}, infeasible {hi:.3f}; {grid[case]()})")
         if not b.get("resolved"):
             text += f", stopped: {b['bisection_stopped']}"
