@@ -192,3 +192,19 @@ def test_thesis_log(check):
     assert len(failures) == 3  # reference, skipped figure, overfull box
     clean = "wbto: figure chapter4/rh5/walk_static/joint_states.pdf was not built, skipped"
     assert check.check_thesis(clean, cfg, True, "with RH5")[0] == []
+
+
+def test_executability_gate(check):
+    """`make check` fails a plan whose soles sink by more than the limit when the CI config
+    requires `sole_sink` (a plan with the thesis's Baumgarte gains: RH5's jumps sink 2 mm)."""
+    ok = {"ok": True, "value": 1e-4, "unit": "m", "limit": 5e-4, "knot": 3, "foot": "left"}
+    sunk = dict(ok, ok=False, value=2.05e-3, knot=76)
+    meta = {"executability": {"executable": False, "failed": ["sole_sink"],
+                              "checks": {"sole_sink": sunk, "sole_slip": ok}}}
+    assert check.check_executability("p.json", meta, None) == []
+    assert check.check_executability("p.json", meta, {"required": ["sole_slip"]}) == []
+    failures = check.check_executability("p.json", meta, {"required": ["sole_sink"]})
+    assert len(failures) == 1 and "sole_sink 0.00205 m" in failures[0]
+    assert "knot 76" in failures[0]
+    assert "no executability report" in check.check_executability("p.json", {},
+                                                                  {"required": ["sole_sink"]})[0]

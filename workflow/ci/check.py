@@ -304,6 +304,7 @@ def check_plan(rel: str, meta: dict, cfg: dict) -> list:
         if ("max_placement_error_m" in td
                 and ft["placement_error_m"] > td["max_placement_error_m"]):
             out.append(f"{rel}: touchdown placement error {ft['placement_error_m']:.3g} m")
+    out += check_executability(rel, meta, cfg.get("executability"))
     final = meta.get("final_state")
     if final is None:
         out.append(f"{rel}: no final_state report")
@@ -311,6 +312,28 @@ def check_plan(rel: str, meta: dict, cfg: dict) -> list:
         limit = cfg["final_state"]["max_abs_velocity"]
         if not final.get("max_abs_velocity", math.inf) <= limit:
             out.append(f"{rel}: final max |v| {final.get('max_abs_velocity')} > {limit}")
+    return out
+
+
+def check_executability(rel: str, meta: dict, cfg: dict | None) -> list:
+    """Failures of a solution JSON's ``executability`` report (wbto.analysis.admissibility)
+    against check.yaml ``plans.executability``: every condition named in ``required`` must hold
+    (e.g. ``sole_sink``: the soles sink at most 0.5 mm where they landed)."""
+    if not cfg:
+        return []
+    report = meta.get("executability")
+    if report is None:
+        return [f"{rel}: no executability report"]
+    out = []
+    for name in cfg.get("required") or []:
+        check = (report.get("checks") or {}).get(name)
+        if check is None:
+            out.append(f"{rel}: executability has no condition '{name}'")
+        elif not check.get("ok"):
+            where = ", ".join(f"{k} {check[k]}" for k in ("foot", "joint", "knot")
+                              if k in check)
+            out.append(f"{rel}: not executable: {name} {check['value']:.3g} {check['unit']} "
+                       f"({where}; limit {check['limit']:.3g})")
     return out
 
 

@@ -323,6 +323,7 @@ def chapter_targets(chapter):
         )
         targets.append("thesis/generated/chapter6/validation_table.tex")
         targets.append("thesis/generated/chapter6/difficulty_table.tex")
+        targets.append("thesis/generated/chapter6/executability_table.tex")
         if PUSH_CONTROLLERS:  # the push study (config push_study) and its figure
             targets.append("figures/chapter6/pushes.pdf")
         targets.append("thesis/generated/chapter6/macros.tex")

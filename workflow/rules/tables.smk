@@ -110,6 +110,29 @@ rule table_validation:
         "../scripts/tables/validation_table.py"
 
 
+rule table_executability:
+    """Chapter 6: can flat rigid soles execute each plan (sink, slip, CoP, yaw, joint range)?"""
+    input:
+        solutions=expand(
+            "data/solutions/{robot}/{experiment}/{solver}.json",
+            robot=ROBOTS,
+            experiment=EXPERIMENTS,
+            solver=SOLVERS,
+        ),
+        code=["workflow/scripts/tables/executability_table.py", CODE_ANALYSIS],
+    output:
+        tex="thesis/generated/chapter6/executability_table.tex",
+        csv="thesis/generated/chapter6/executability_table.csv",
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter6/executability_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter6/executability_table.tsv"
+    script:
+        "../scripts/tables/executability_table.py"
+
+
 rule macros_chapter6:
     """Chapter 6: the validation numbers the thesis text quotes, as LaTeX macros (from the
     validation and push-study JSONs)."""

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..residuals import center_of_pressure, cop_matrix, friction_matrix
+from ..residuals import center_of_pressure, cop_matrix, friction_matrix, yaw_matrix
 
 
 def stage_wrenches(problem, xs, us, feet: dict) -> dict:
@@ -71,15 +71,17 @@ def stability_violation(wrenches: dict, robot, cop_fraction: float, min_normal_f
     from the saved wrenches (impulses at impact knots, where ``f_min`` is 0).
 
     ``friction`` (N): largest row of the friction pyramid ``|f_x| - mu f_z``, ``|f_y| - mu f_z``
-    and of unilaterality ``f_min - f_z``. ``cop`` (N m): largest row of the 4x6 CoP form
+    and of unilaterality ``f_min - f_z``. ``yaw`` (N m): largest row of the sole's yaw-moment
+    bounds (:func:`wbto.residuals.yaw_matrix`, the whole sole). ``cop`` (N m): largest row of the 4x6 CoP form
     ``A_cop w <= 0`` (chapter 3) of the region ``cop_fraction`` of the sole
     (``impulse_cop_fraction`` at impulse knots, default the same); ``cop_distance`` (m): how far
     the CoP lies outside that region.
     """
     mu = robot.friction_coefficient
-    fric = cop = dist = 0.0
+    fric = cop = dist = yaw = 0.0
     for foot, w in wrenches.items():
         spec = robot.feet[foot]
+        A_yaw = yaw_matrix(mu, 0.5 * spec.length, 0.5 * spec.width)
         frac_impulse = cop_fraction if impulse_cop_fraction is None else impulse_cop_fraction
         A_fric = friction_matrix(mu)
         for k in np.flatnonzero(w["contact"]):
@@ -93,10 +95,12 @@ def stability_violation(wrenches: dict, robot, cop_fraction: float, min_normal_f
             rows[4] += fmin
             fric = max(fric, float(rows.max()))
             cop = max(cop, float((A_cop @ f).max()))
+            yaw = max(yaw, float((A_yaw @ f).max()))
             if f[2] > 1e-9:
                 p = center_of_pressure(f)
                 dist = max(dist, abs(p[0]) - X, abs(p[1]) - Y)
-    return {"friction": max(fric, 0.0), "cop": max(cop, 0.0), "cop_distance": float(max(dist, 0.0))}
+    return {"friction": max(fric, 0.0), "cop": max(cop, 0.0), "cop_distance": float(max(dist, 0.0)),
+            "yaw": max(yaw, 0.0)}
 
 
 def touchdown_report(robot, desc: dict, xs) -> list:

@@ -498,6 +498,8 @@ REQUIRED_WEIGHTS = (
      ("rest_velocity", "rest_wrench")),
     (lambda e: "friction" in e.get("stability", []), ("friction_penalty",)),
     (lambda e: "cop" in e.get("stability", []), ("cop_penalty",)),
+    (lambda e: "yaw" in e.get("stability", []), ("yaw_penalty",)),
+    (lambda e: bool(e.get("contact_hold")), ("contact_hold_penalty",)),
     (lambda e: {"joint_position", "joint_velocity"} & set(e.get("applied_limits", [])),
      ("joint_limit_penalty",)),
     (lambda e: isinstance(e.get("jump"), dict) and e["jump"].get("apex_bounds") is not None,

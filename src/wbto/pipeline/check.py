@@ -6,6 +6,12 @@ writes ``data/checks/{robot}/{experiment}/{solver}.json`` (the keys of
 ``per_knot_relative``, identification and provenance keys). The check itself never raises on a
 failing plan: :func:`failure_message` tells the caller (the workflow script exits with it).
 
+The check JSON also has ``executability``: the contact admissibility of the plan
+(:func:`wbto.analysis.admissibility.contact_admissibility`: unilaterality, friction, CoP and yaw
+moment of every sole in contact, the soles held where they landed, joints within their range).
+A plan that fails it is "not executable": flagged in the printed line and in the tables, but not
+a failure of the check (the thesis's formulation is kept as a variant that fails it).
+
 With obstacles (``scene.boxes`` in the solution JSON) the check JSON also has ``obstacles``,
 the clearance of :func:`wbto.simulation.clearance.obstacle_clearance` (feet and shanks vs each
 box at every knot). A plan that passes through a box is flagged there (``passed: false``) and
@@ -15,6 +21,7 @@ from __future__ import annotations
 
 import sys
 
+from ..analysis.admissibility import contact_admissibility, summary
 from ..analysis.io import load_npz
 from ..provenance import provenance
 from ..simulation.clearance import obstacle_clearance
@@ -57,6 +64,7 @@ def run(solution_npz, solution_json, robot_cfg_path, out_json, sim_cfg_path=None
         "plan_config_sha256": meta.get("config_sha256"),
         **check,
     }
+    result["executability"] = contact_admissibility(robot, arrays)
     boxes = scene_boxes(meta)
     if boxes:
         result["obstacles"] = obstacle_clearance(robot, arrays["xs"], boxes, sim_cfg,
@@ -69,9 +77,27 @@ def run(solution_npz, solution_json, robot_cfg_path, out_json, sim_cfg_path=None
           f" N s ({check['impulse_base_relative']:.1e} m g dt), joints "
           f"{check['joint_residual_max_Nm']:.2e} N m: "
           f"{'passed' if check['passed'] else 'FAILED'}", file=sys.stderr, flush=True)
+    print(executability_line(result), file=sys.stderr, flush=True)
     if boxes:
         print(obstacle_line(result), file=sys.stderr, flush=True)
     return result
+
+
+def executability_line(result: dict) -> str:
+    """One line on the contact admissibility of a check result (flagged, never a failure: the
+    thesis's formulation is kept as a variant that is not executable)."""
+    report = result["executability"]
+    s = summary(report)
+
+    def num(value, scale=1.0, digits=2):
+        return "n/a" if value is None else f"{scale * value:.{digits}f}"
+    verdict = ("executable" if report["executable"] else
+               f"NOT EXECUTABLE ({', '.join(report['failed'])}; not a check failure)")
+    return (f"[check_physics] {result['robot']['name']}/{result['experiment']}/"
+            f"{result['solver']}: soles sink {num(s['sink_mm'])} mm, slip {num(s['slip_mm'])} "
+            f"mm, turn {num(s['rotation_deg'], digits=3)} deg, CoP margin "
+            f"{num(s['cop_margin_mm'])} mm, joint margin {num(s['joint_margin_rad'], digits=3)}"
+            f" rad: {verdict}")
 
 
 def obstacle_line(result: dict) -> str:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.admissibility import contact_admissibility
 from ..analysis.io import load_json, load_npz
 from ..analysis.solution import (final_state_report, jump_report, kinematics, limit_excess,
                                  stability_violation, stage_wrenches, task_achievement,
@@ -295,6 +296,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
     physics = newton_euler_residual(robot, arrays)
     physics.pop("per_knot_relative", None)
     meta["physics_check"] = physics
+    # can flat rigid soles execute it? (not part of task_achieved: docs/data-format.md)
+    meta["executability"] = contact_admissibility(robot, arrays)
     if hasattr(result, "qp_iterations"):
         meta["qp_iterations"] = result.qp_iterations
         meta["qp_backend"] = QP_BUILD

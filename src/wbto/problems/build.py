@@ -10,7 +10,8 @@ from ..dynamics import ContactDynamicsModel, ImpulseDynamicsModel, MultibodyStat
 from ..residuals import (CoMPositionResidual, ControlResidual, FramePlacementResidual,
                          FrameTranslationResidual,
                          JointPositionResidual, JointVelocityResidual, StateResidual,
-                         VelocityResidual, WrenchLinearResidual, cop_matrix, friction_matrix)
+                         VelocityResidual, WrenchLinearResidual, cop_matrix, friction_matrix,
+                         yaw_matrix)
 from ..robots import Robot
 from ..solvers.problem import ShootingProblem
 from .stages import ContactStage, ImpulseStage, TerminalStage
@@ -59,6 +60,10 @@ def residual(spec: dict, robot: Robot, state: MultibodyState, nu: int):
         fid = robot.feet[spec["foot"]].frame_id
         return WrenchLinearResidual(cop_matrix(spec["half_length"], spec["half_width"]), fid,
                                     ndx, nu, "cop")
+    if kind == "yaw":
+        fid = robot.feet[spec["foot"]].frame_id
+        return WrenchLinearResidual(yaw_matrix(spec["mu"], spec["half_length"],
+                                               spec["half_width"]), fid, ndx, nu, "yaw")
     raise ValueError(f"residual.type: unknown '{kind}'")
 
 

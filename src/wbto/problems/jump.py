@@ -34,8 +34,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..robots import Robot
-from .terms import (control_term, dynamics_settings, joint_limit_terms, piecewise_linear,
-                    placement_term, quasi_static_torques, se3_dict, stability_terms, state_term,
+from .terms import (contact_hold_terms, control_term, dynamics_settings, joint_limit_terms,
+                    piecewise_linear, placement_term, quasi_static_torques, se3_dict, stability_terms, state_term,
                     state_weights, task_terms, terminal_knot)
 from .walk import swing_reference
 
@@ -194,6 +194,8 @@ def build_jump(robot: Robot, exp: dict) -> dict:
                                           role="penalty", kind="touchdown", equality=True)
                           for f in contacts]
                 terms += stability_terms(robot, exp, contacts, weights, impulse=True)
+                # the sole where it lands, the first state of its contact (contact_hold)
+                terms += contact_hold_terms(robot, exp, {f: land[f] for f in contacts}, weights)
                 # the joint limits on the state before the impact too (the flight's last knot
                 # constrains the state it starts from, not the one it ends in): without them a
                 # plan within every row reached the touchdown 6.6 rad/s beyond a velocity limit
@@ -222,6 +224,8 @@ def build_jump(robot: Robot, exp: dict) -> dict:
                                                    i == n // 2, weights))
                     terms += task_terms(robot, tasks, contacts, targets, weights, robot.nu)
                     terms += stability_terms(robot, exp, contacts, weights)
+                    terms += contact_hold_terms(robot, exp, {f: ref[f] for f in contacts},
+                                                weights)
                     terms += joint_limit_terms(robot, exp, weights)
                     knots.append({"kind": "contact", "phase": prefix + phase["name"], "dt": dt,
                                   "contacts": contacts,

@@ -19,8 +19,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..robots import Robot
-from .terms import (control_term, dynamics_settings, joint_limit_terms, quasi_static_torques,
-                    se3_dict, stability_terms, state_term, state_weights, term, terminal_knot)
+from .terms import (contact_hold_terms, control_term, dynamics_settings, joint_limit_terms,
+                    quasi_static_torques, se3_dict, stability_terms, state_term, state_weights, term, terminal_knot)
 
 #: timings of ``squat.timing`` (s), in phase order
 TIMINGS = ("squat", "hold")
@@ -82,6 +82,7 @@ def build_squat(robot: Robot, exp: dict) -> dict:
                          term("com", {"type": "com_position", "reference": c.tolist()},
                               [1.0] * 3, weights["com"])]
                 terms += stability_terms(robot, exp, feet, weights)
+                terms += contact_hold_terms(robot, exp, placements, weights)
                 terms += joint_limit_terms(robot, exp, weights)
                 knots.append({"kind": "contact", "phase": name, "dt": dt, "contacts": feet,
                               "placements": {f: se3_dict(placements[f]) for f in feet},

@@ -123,6 +123,14 @@ def stability_terms(robot: Robot, exp: dict, feet, weights: dict, impulse=False)
                 "residual": {"type": "friction", "foot": foot, "mu": robot.friction_coefficient},
                 "activation": {"type": "quadratic_barrier", "lower": [None] * 5,
                                "upper": [0.0, 0.0, 0.0, 0.0, -fmin]}})
+        if "yaw" in exp["stability"]:  # the yaw moment of a flat sole (wbto, docs/jumps.md)
+            terms.append({
+                "name": f"yaw_{foot}", "role": "penalty", "kind": "yaw",
+                "weight": float(weights["yaw_penalty"]),
+                "residual": {"type": "yaw", "foot": foot, "mu": robot.friction_coefficient,
+                             "half_length": 0.5 * spec.length, "half_width": 0.5 * spec.width},
+                "activation": {"type": "quadratic_barrier", "lower": [None] * 8,
+                               "upper": [0.0] * 8}})
         if "cop" in exp["stability"]:
             terms.append({
                 "name": f"cop_{foot}", "role": "penalty", "kind": "cop",
@@ -133,6 +141,27 @@ def stability_terms(robot: Robot, exp: dict, feet, weights: dict, impulse=False)
                 "activation": {"type": "quadratic_barrier", "lower": [None] * 4,
                                "upper": [0.0] * 4}})
     return terms
+
+
+def contact_hold_terms(robot: Robot, exp: dict, placements: dict, weights: dict) -> list:
+    """With ``contact_hold`` (wbto): per sole in contact a band on its placement error against
+    the contact's reference placement (``placements``: foot -> pin.SE3), ``|r_t| <=
+    translation`` (m) and ``|r_r| <= rotation_deg`` for ``r = log6(M_ref^-1 M)`` (role
+    ``penalty``: a quadratic barrier of weight ``contact_hold_penalty`` in mode penalty, hard
+    rows in mode constrained). The rigid-contact dynamics hold the sole's acceleration, not its
+    position: the symplectic Euler step moves a sole in contact by ``dt^2 Jdot v`` (measured:
+    0.8 mm in the first knot after a jump's touchdown, whatever the Baumgarte gains,
+    docs/jumps.md). The band makes the plan keep that drift within it."""
+    hold = exp.get("contact_hold")
+    if not hold:
+        return []
+    band = [float(hold["translation"])] * 3 + [float(np.radians(hold["rotation_deg"]))] * 3
+    return [{"name": f"hold_{f}", "role": "penalty", "kind": "contact_hold",
+             "weight": float(weights["contact_hold_penalty"]),
+             "residual": placement_residual(f, robot.feet[f].frame, M),
+             "activation": {"type": "quadratic_barrier", "lower": [-b for b in band],
+                            "upper": band}}
+            for f, M in sorted(placements.items())]
 
 
 def joint_limit_terms(robot: Robot, exp: dict, weights: dict) -> list:

@@ -39,8 +39,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..robots import Robot
-from .terms import (control_term, dynamics_settings, joint_limit_terms, placement_term,
-                    quasi_static_torques, se3_dict, stability_terms, state_term, state_weights,
+from .terms import (contact_hold_terms, control_term, dynamics_settings, joint_limit_terms,
+                    placement_term, quasi_static_torques, se3_dict, stability_terms, state_term, state_weights,
                     task_terms, term, terminal_knot)
 
 #: timings of ``walk.timing`` (s), in the order of the phases they time
@@ -325,6 +325,9 @@ def build_walk(robot: Robot, exp: dict) -> dict:
                                         weights=(1.0, 1.0, 1.0, 0.0, 0.0, 0.0), role="penalty",
                                         kind="touchdown", equality=True))
             terms += stability_terms(robot, exp, list(ph.contacts), weights, impulse=True)
+            # the soles where they are at the impact, the first state of the contact
+            terms += contact_hold_terms(robot, exp, {f: current[f] for f in ph.contacts},
+                                        weights)
             knots.append({"kind": "impulse", "phase": ph.name, "dt": 0.0,
                           "contacts": list(ph.contacts),
                           "placements": {f: se3_dict(current[f]) for f in ph.contacts},
@@ -351,6 +354,8 @@ def build_walk(robot: Robot, exp: dict) -> dict:
                                       com_xy, weights["com"]))
                 terms += task_terms(robot, ph.tasks, contacts, {}, weights, robot.nu)
                 terms += stability_terms(robot, exp, contacts, weights)
+                terms += contact_hold_terms(robot, exp, {f: current[f] for f in contacts},
+                                            weights)
                 terms += joint_limit_terms(robot, exp, weights)
                 knots.append({"kind": "contact", "phase": ph.name, "dt": dt,
                               "contacts": contacts,

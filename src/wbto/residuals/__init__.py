@@ -2,7 +2,8 @@
 contact wrench."""
 from .base import KnotContext, Residual
 from .com import CoMPositionResidual
-from .contact_wrench import WrenchLinearResidual, center_of_pressure, cop_matrix, friction_matrix
+from .contact_wrench import (WrenchLinearResidual, center_of_pressure, cop_matrix,
+                             friction_matrix, yaw_matrix)
 from .frame import FramePlacementResidual, FrameTranslationResidual
 from .state import (ControlResidual, JointPositionResidual, JointVelocityResidual, StateResidual,
                     VelocityResidual)
@@ -10,4 +11,5 @@ from .state import (ControlResidual, JointPositionResidual, JointVelocityResidua
 __all__ = ["CoMPositionResidual", "ControlResidual", "FramePlacementResidual", "FrameTranslationResidual",
            "JointPositionResidual",
            "JointVelocityResidual", "KnotContext", "Residual", "StateResidual",
-           "VelocityResidual", "WrenchLinearResidual", "center_of_pressure", "cop_matrix", "friction_matrix"]
+           "VelocityResidual", "WrenchLinearResidual", "center_of_pressure", "cop_matrix", "friction_matrix",
+           "yaw_matrix"]

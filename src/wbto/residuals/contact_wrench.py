@@ -37,6 +37,22 @@ def cop_matrix(half_length: float, half_width: float) -> np.ndarray:
     return A
 
 
+def yaw_matrix(mu: float, half_length: float, half_width: float) -> np.ndarray:
+    """(8, 6): rows (each <= 0) of ``tau_min <= tau_z <= tau_max``, the yaw moment of a
+    rectangular sole with the friction pyramid at its corners (Caron, Pham, Nakamura, ICRA 2015):
+    for every sign pair ``(s, t)``, ``-mu (X + Y) f_z + s (Y f_x - mu tau_x) + t (X f_y - mu
+    tau_y) - tau_z`` and ``-mu (X + Y) f_z + s (Y f_x + mu tau_x) + t (X f_y + mu tau_y) +
+    tau_z``. With the friction and CoP rows it is the exact wrench cone of the sole."""
+    X, Y = half_length, half_width
+    rows = []
+    for sign_z in (-1.0, 1.0):
+        for s in (-1.0, 1.0):
+            for t in (-1.0, 1.0):
+                rows.append([s * Y, t * X, -mu * (X + Y), sign_z * s * mu, sign_z * t * mu,
+                             sign_z])
+    return np.array(rows)
+
+
 def center_of_pressure(wrench: np.ndarray) -> np.ndarray:
     """(2,) CoP ``(p_x, p_y)`` in the sole frame of a wrench (6,) with ``f_z > 0``."""
     return np.array([-wrench[4], wrench[3]]) / wrench[2]
