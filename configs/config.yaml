@@ -3,8 +3,12 @@
 # description is not on this machine (RH5 without WBTO_RH5_DIR or ../shared/robots/rh5) are skipped.
 # Override on the command line, e.g. `snakemake --config robots='[talos]'`.
 robots: [talos, rh5]
+# `{id}_thesis`: the thesis's formulation of an experiment whose default (wbto's) makes plans that
+# flat rigid soles can execute (docs/validation.md "The executability table"), built beside it
 experiments: [walk_static, walk_dynamic, walk_dynamic_cop50, balance_one_leg, squats, jump_vertical,
-              jump_forward, jump_obstacles]
+              jump_forward, jump_obstacles, walk_static_thesis, walk_dynamic_thesis,
+              walk_dynamic_cop50_thesis, balance_one_leg_thesis, squats_thesis,
+              jump_vertical_thesis, jump_forward_thesis]
 solvers: [penalty, constrained]
 controllers: [pd, feedback, wbc]
 validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo

@@ -45,7 +45,15 @@ def load_script(path: str, name: str):
 
 
 def config(kind: str, name: str) -> dict:
-    return yaml.safe_load((ROOT / "configs" / kind / f"{name}.yaml").read_text())
+    """A shipped config as a standalone mapping: an experiment's ``extends`` resolved (and
+    dropped, so that the mapping can be written anywhere as a config of its own)."""
+    path = ROOT / "configs" / kind / f"{name}.yaml"
+    if kind == "experiments":
+        from wbto.config.validate import read_experiment
+        cfg = read_experiment(path)
+        cfg.pop("extends", None)
+        return cfg
+    return yaml.safe_load(path.read_text())
 
 
 def one_experiment_project(tmp_path, exp):
@@ -72,12 +80,15 @@ def jump_cfg():
     return config("experiments", "jump_vertical")
 
 
-def write_short_jump(folder: Path, modes=("penalty", "constrained"), height: float = 0.03):
+def write_short_jump(folder: Path, modes=("penalty", "constrained"), height: float = 0.03,
+                     experiment: str = "jump_vertical_thesis"):
     """A short Talos-sized vertical jump for fast pipeline tests, written into ``folder``:
     0.15 s ground, a ``height`` flight, the touchdown, 0.05 s recovery (about 1 s to solve);
-    solver configs of ``modes`` quiet and capped at 100 iterations. Returns (experiment path,
-    {mode: solver config path})."""
-    exp = config("experiments", "jump_vertical")
+    solver configs of ``modes`` quiet and capped at 100 iterations. ``experiment``: the config
+    it is cut from (default: the thesis's formulation, whose numbers the tests measured; its id
+    written as jump_vertical). Returns (experiment path, {mode: solver config path})."""
+    exp = config("experiments", experiment)
+    exp["id"] = "jump_vertical"
     ground, flight, touchdown, recovery = exp["phases"][:4]
     exp["jump"]["height"] = height
     exp["phases"] = [dict(ground, duration=0.15), flight, touchdown,
@@ -101,8 +112,10 @@ def velocity_limited_description(joint_position: bool = False) -> dict:
     """The short Talos vertical jump (0.15 s ground, 3 cm flight, touchdown, 0.05 s recovery;
     37 knots) with the torque box and the joint velocity limits applied as hard rows (penalty
     weight 100 in mode penalty): the problem of tests/test_infeasibility_jump.py; with
-    ``joint_position`` the joint position limits as well (as the sweeps apply them)."""
-    exp = config("experiments", "jump_vertical")
+    ``joint_position`` the joint position limits as well (as the sweeps apply them). Cut from the
+    thesis's formulation (jump_vertical_thesis, its id written as jump_vertical)."""
+    exp = config("experiments", "jump_vertical_thesis")
+    exp["id"] = "jump_vertical"
     ground, flight, touchdown, recovery = exp["phases"][:4]
     exp["phases"] = [dict(ground, duration=0.15), flight, touchdown, dict(recovery, duration=0.05)]
     exp["jump"]["height"] = 0.03

@@ -1,6 +1,8 @@
 """Contact admissibility of a plan (wbto.analysis.admissibility): the wrench cone of a flat
 sole against the cone its corner forces span, and each condition on plans built to pass or fail
 it by a known amount."""
+import json
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -131,24 +133,41 @@ def test_a_turned_sole_fails_the_rotation(talos):
     assert report["checks"]["sole_rotation"]["value"] == pytest.approx(0.2, rel=1e-6)
 
 
-def test_a_jump_with_the_thesis_gains_is_not_executable(tmp_path):
-    """The solve stage writes the report into the solution JSON, and a short Talos jump with
-    the thesis's Baumgarte gains (0, 100) sinks its soles by more than 0.5 mm (the first knot
-    after the touchdown moves them by dt^2 Jdot v), which `make check` then fails once it
-    requires `sole_sink`. The check stage's report is the same."""
-    import importlib.util
-    import json
+def solved_short_jump(folder, thesis: bool) -> dict:
+    """The solution JSON of a short Talos jump (10 cm high, conftest.write_short_jump) in mode
+    penalty, in the default formulation or, with ``thesis``, in the thesis's (the overrides of
+    configs/experiments/jump_vertical_thesis.yaml)."""
+    import yaml
 
     from conftest import ROOT, write_short_jump
-    from wbto.pipeline import check, generate, solve
+    from wbto.pipeline import generate, solve
 
     cfg = ROOT / "configs"
-    exp, solvers = write_short_jump(tmp_path, modes=("penalty",), height=0.10)
-    generate.run(cfg / "config.yaml", cfg / "robots/talos.yaml", exp, tmp_path / "problem.json")
-    solve.run(tmp_path / "problem.json", solvers["penalty"], tmp_path / "sol.npz",
-              tmp_path / "sol.json")
-    meta = json.loads((tmp_path / "sol.json").read_text())
+    exp, solvers = write_short_jump(folder, modes=("penalty",), height=0.10,
+                                    experiment="jump_vertical_thesis" if thesis
+                                    else "jump_vertical")
+    # (the default formulation's short jump takes about 150 Box-FDDP iterations)
+    solver = yaml.safe_load(solvers["penalty"].read_text())
+    solvers["penalty"].write_text(yaml.safe_dump(dict(solver, max_iterations=500)))
+    generate.run(cfg / "config.yaml", cfg / "robots/talos.yaml", exp, folder / "problem.json")
+    solve.run(folder / "problem.json", solvers["penalty"], folder / "sol.npz",
+              folder / "sol.json")
+    return json.loads((folder / "sol.json").read_text())
+
+
+def test_a_jump_with_the_thesis_gains_is_not_executable(tmp_path):
+    """The solve stage writes the report into the solution JSON, and a short Talos jump with
+    the thesis's Baumgarte gains (0, 100) and 10 ms knots sinks its soles by more than 0.5 mm
+    (the first knot after the touchdown moves them by dt^2 Jdot v), which `make check` fails
+    (check.yaml requires `sole_sink` of a default plan). The check stage's report is the same."""
+    import importlib.util
+
+    from conftest import ROOT
+    from wbto.pipeline import check
+
+    meta = solved_short_jump(tmp_path, thesis=True)
     assert meta["status"] == "converged" and meta["task_achieved"] is True
+    assert meta["formulation"] == "thesis"
     report = meta["executability"]
     assert report["executable"] is False and "sole_sink" in report["failed"]
     sink = report["checks"]["sole_sink"]
@@ -156,8 +175,20 @@ def test_a_jump_with_the_thesis_gains_is_not_executable(tmp_path):
     spec = importlib.util.spec_from_file_location("ci_check", ROOT / "workflow/ci/check.py")
     ci = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(ci)
-    assert ci.check_executability("sol.json", meta, {"required": ["sole_sink"]})
-    result = check.run(tmp_path / "sol.npz", tmp_path / "sol.json", cfg / "robots/talos.yaml",
+    as_default = dict(meta, formulation="executable")
+    assert ci.check_executability("sol.json", as_default, {"required": ["sole_sink"]})
+    assert ci.check_executability("sol.json", meta, {"thesis_fails": ["sole_sink"]}) == []
+    result = check.run(tmp_path / "sol.npz", tmp_path / "sol.json", ROOT / "configs/robots/talos.yaml",
                        tmp_path / "check.json")
     assert result["passed"] is True  # the dynamics hold: a separate verdict
     assert result["executability"] == report
+
+
+def test_the_default_jump_is_executable(tmp_path):
+    """The same jump in the default formulation (Baumgarte position gain, 1 ms knots around the
+    touchdown and the take-off, the yaw-moment bounds, the joint range) passes every condition."""
+    meta = solved_short_jump(tmp_path, thesis=False)
+    assert meta["status"] == "converged" and meta["task_achieved"] is True
+    assert meta["formulation"] == "executable"
+    assert meta["executability"]["executable"] is True, meta["executability"]["failed"]
+    assert meta["executability"]["checks"]["sole_sink"]["value"] < 5e-4

@@ -6,6 +6,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
+import conftest
 from conftest import ROOT, write_short_jump
 from wbto.pipeline import generate, solve
 
@@ -64,12 +65,13 @@ def test_linear_momentum_balance(solved, talos):
     with a_com from the saved states (symplectic Euler: a_k = (v_k+1 - v_k) / dt)."""
     desc, arrays, _, _ = solved
     model, data = talos.model, talos.model.createData()
-    nq, dt, xs = model.nq, desc["dt"], arrays["xs"]
+    nq, xs = model.nq, arrays["xs"]
+    dts = np.diff(arrays["t"])  # (the knots around the touchdown and take-off are shorter)
     gravity = np.array([0.0, 0.0, -G])
     checked = 0
     for k in np.flatnonzero(arrays["knot_kind"] == "contact"):
         q, v = xs[k, :nq], xs[k, nq:]
-        a = (xs[k + 1, nq:] - v) / dt
+        a = (xs[k + 1, nq:] - v) / dts[k]
         pin.centerOfMass(model, data, q, v, a)
         pin.framesForwardKinematics(model, data, q)
         force = np.zeros(3)
@@ -122,14 +124,25 @@ def test_same_inputs_give_the_same_files(tmp_path, jump_cfg):
 
 
 def test_thesis_timing(solved):
-    """45 ground knots, round(2 sqrt(2 h / g) / dt) flight knots, the touchdown impulse, 25
-    recovery knots and the final standing phase."""
+    """0.45 s of ground knots, round(2 sqrt(2 h / g) / dt) flight knots, the touchdown impulse,
+    0.25 s of recovery and the final standing phase; the thesis's formulation has 45 and 25
+    knots of dt, the default splits the 3 knots before the take-off and after the touchdown into
+    10 each (contact_refinement)."""
     desc, arrays, _, _ = solved
     knots = {p["name"]: p["knots"] for p in desc["phases"]}
     h, dt = desc["experiment_config"]["jump"]["height"], desc["dt"]
-    assert knots["ground"] == 45 and knots["recovery"] == 25 and knots["touchdown"] == 1
+    t = np.asarray(arrays["t"])
+    seconds = {p["name"]: t[p["first_knot"] + p["knots"]] - t[p["first_knot"]]
+               for p in desc["phases"]}
+    assert np.isclose(seconds["ground"], 0.45) and np.isclose(seconds["recovery"], 0.25)
+    assert knots["ground"] == 45 + 27 and knots["recovery"] == 25 + 27
+    assert knots["touchdown"] == 1
     assert knots["flight"] == round(2 * np.sqrt(2 * h / G) / dt) == 29
     assert list(arrays["knot_kind"]).count("impulse") == 1
+    thesis = generate.describe(conftest.config("robots", "talos"),
+                               conftest.config("experiments", "jump_vertical_thesis"))
+    assert {p["name"]: p["knots"] for p in thesis["phases"]} == dict(
+        knots, ground=45, recovery=25)
 
 
 def test_touchdown_on_the_ground_and_plan_ends_at_rest(solved, talos):

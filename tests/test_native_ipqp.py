@@ -89,7 +89,8 @@ def test_qps_of_a_robot_iteration_agree():
     from wbto.solvers.native_ipqp import solve_lq_qp_native
     from wbto.solvers.problem import changeable_rows
     from wbto.solvers.sqp import WholeHorizonSQP, _Point
-    exp = short_experiment(config("experiments", "jump_vertical"))
+    # the thesis's formulation (the default's 1 ms knots: dx agreed to 1.6e-7, measured)
+    exp = short_experiment(config("experiments", "jump_vertical_thesis"))
     rc = robot_config("talos")
     desc = describe(rc, exp)
     robot = load_robot(rc, exp["reduction"])

@@ -22,7 +22,7 @@ from wbto.solvers.problem import ShootingProblem
 def jump():
     """The Talos forward jump: its gaps close after about 20 Box-FDDP iterations, and the
     feasible iterations after that reject trials (steps 0.5 .. 0.0625)."""
-    desc = describe(config("robots", "talos"), config("experiments", "jump_forward"))
+    desc = describe(config("robots", "talos"), config("experiments", "jump_forward_thesis"))
     robot = load_robot(desc["robot"]["config"], desc["robot"]["reduction"])
     settings = SolverSettings.from_config(dict(config("solvers", "penalty"), verbose=False,
                                                max_iterations=32))

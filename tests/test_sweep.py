@@ -58,9 +58,12 @@ def test_limits_are_zero_weight_rows_in_penalty_and_hard_in_constrained(talos):
     assert cfg["applied_limits"] == ["torque", "joint_position", "joint_velocity"]
     desc = generate.describe(config("robots", "talos"), cfg)
     plain = generate.describe(config("robots", "talos"), point_config(exp, "jump.height", 0.05))
-    limits = [t for k in desc["knots"] for t in k["terms"]
-              if t.get("kind") in ("joint_position", "joint_velocity")]
+    # the velocity rows weigh nothing; the position range is the experiment's own (its weight)
+    limits = [t for k in desc["knots"] for t in k["terms"] if t.get("kind") == "joint_velocity"]
     assert limits and all(t["weight"] == 0.0 for t in limits)
+    position = [t for k in desc["knots"] for t in k["terms"] if t.get("kind") == "joint_position"]
+    assert position and all(t["weight"] == exp["weights"]["joint_position_penalty"]
+                            for t in position)
     pen, pen0 = (build_problem(d, talos, roles=("cost", "penalty")) for d in (desc, plain))
     xs, us = [pen.x0] * (pen.horizon + 1), [np.zeros(s.nu) for s in pen.stages]
     for k in (0, 20, len(pen.stages) - 1):
@@ -134,7 +137,7 @@ def test_bad_sweep_origin_is_rejected_with_its_key(tmp_path, origin, key, words)
 def test_origin_with_other_limits_is_rejected(tmp_path):
     configs = copy_configs(tmp_path)
     project = yaml.safe_load((configs / "config.yaml").read_text())
-    project["sweeps"]["jump_vertical"]["limits"] = ["joint_velocity"]
+    project["sweeps"]["jump_vertical"]["limits"] = ["joint_position", "apex"]
     with pytest.raises(ConfigError) as err:
         validate_all(configs / "config.yaml", config=project)
     assert "differ in applied_limits" in str(err.value), str(err.value)
@@ -254,7 +257,7 @@ def test_apex_limit_makes_the_apex_task_check_rows(talos):
 
     exp = config("experiments", "jump_vertical")
     cfg = point_config(exp, "jump.height", 0.05, ["joint_velocity", "apex"])
-    assert cfg["applied_limits"] == ["torque", "joint_velocity"]
+    assert cfg["applied_limits"] == ["torque", "joint_position", "joint_velocity"]
     assert cfg["jump"]["apex_bounds"] == [1 - APEX_RELATIVE_TOLERANCE + APEX_ROW_MARGIN,
                                           1 + APEX_RELATIVE_TOLERANCE - APEX_ROW_MARGIN]
     # within the rows to the solver's violation tolerance is within the task check's band

@@ -32,7 +32,7 @@ def describe(name, **walk):
 
 
 def test_dynamic_walk_phases_follow_the_thesis_knot_counts():
-    desc = describe("walk_dynamic")
+    desc = describe("walk_dynamic_thesis")  # the default splits knots (contact_refinement)
     got = [(p["name"], p["knots"], p["contacts"]) for p in desc["phases"]]
     assert got == [("initial", 15, ["left", "right"]),
                    ("step1_right", 45, ["left"]),
@@ -69,7 +69,7 @@ def test_static_walk_has_90_knot_phases_and_a_com_reference_over_the_stance_foot
 
 
 def test_footsteps_and_touchdown_rows(talos_free):
-    desc = describe("walk_dynamic")
+    desc = describe("walk_dynamic_thesis")  # (the knots of the thesis's 30 ms grid)
     start = nominal_placements(talos_free)
     steps = desc["task"]["footsteps"]
     assert [(s["foot"], s["knot"]) for s in steps] == [("right", 60), ("left", 121)]

@@ -13,7 +13,8 @@ from wbto.pipeline import generate, solve
 def write_short_walk(folder):
     """walk_dynamic cut short: two 0.10 m steps, 0.90 s single support, 0.15 s double supports
     (82 knots; with 0.45 s single support the sole does not reach its apex)."""
-    exp = config("experiments", "walk_dynamic")
+    exp = config("experiments", "walk_dynamic_thesis")  # the thesis's formulation, as measured
+    exp["id"] = "walk_dynamic"
     exp["reduction"] = "fixed_arms"
     exp["walk"]["footsteps"] = [{"foot": "right", "forward": 0.10}, {"foot": "left", "forward": 0.10}]
     exp["walk"]["timing"] = {"initial": 0.15, "single_support": 0.90, "double_support": 0.15,

@@ -35,7 +35,7 @@ def chapter4():
 
 
 def exp_config(name):
-    return yaml.safe_load((ROOT / "configs" / "experiments" / f"{name}.yaml").read_text())
+    return conftest.config("experiments", name)
 
 
 def solution(status="converged", achieved=True, length=0.4, apex=0.044, cop=True, warm=False):
@@ -125,12 +125,13 @@ def test_constraint_rows_from_the_configs(constraints):
     exps = [exp_config(w) for w in WALKS]
     rows = {r[0]: r[1:] for r in constraints.constraint_rows(exps, {"talos": 0.7, "rh5": 0.7})}
     assert all(len(v) == 3 for v in rows.values())
-    assert rows["CoP rectangle"][:2] == ["--", "100 % of the sole: pen. $10^{2}$ / hard"]
+    # wbto's default: the static walk with a CoP condition (the thesis's: none, "--")
+    assert rows["CoP rectangle"][:2] == ["95 % of the sole: pen. $10^{4}$ / hard"] * 2
     assert rows["CoP rectangle"][2].startswith("50 % of the sole")
     exps[2] = dict(exps[2], cop_fraction=0.5, impulse_cop_fraction=1.0)
     rows = {r[0]: r[1:] for r in constraints.constraint_rows(exps, {"talos": 0.7})}
     assert rows["CoP rectangle"][2] == ("50 % of the sole (impulses: 100 %): "
-                                        "pen. $10^{2}$ / hard")
+                                        "pen. $10^{4}$ / hard")
     assert rows["friction pyramid ($\\mu = 0.7$)"] == ["pen. $10^{2}$ / hard"] * 3
     assert rows["joint velocity limits"] == ["pen. $10^{1}$ / hard"] * 3
     assert rows["torque limits"] == ["hard box (both)"] * 3
@@ -197,9 +198,10 @@ def test_macros_file_defines_each_macro_once(chapter4, tmp_path):
     assert values["walkRhfiveDynamicPenaltyStanceImpulse"] == "$-$0.10"
     assert values["walkRhfiveDynamicPenaltyTouchdownSpeed"] == "6.667"
     # running knots only; sole 0.20 m long: 0.12 - 0.10 (CoP100), 0.12 - 0.05 (CoP50)
-    assert values["walkRhfiveDynamicPenaltyCopDistanceRunningMm"] == "20"
+    assert values["walkRhfiveDynamicPenaltyCopDistanceRunningMm"] == "25"  # 95 % of the sole
     assert values["walkRhfiveDynamicCopfiftyPenaltyCopDistanceRunningMm"] == "70"
-    assert "walkRhfiveStaticPenaltyCopDistanceRunningMm" not in values  # no CoP term
+    # the default static walk has a CoP term (wbto; the thesis's has none)
+    assert "walkRhfiveStaticPenaltyCopDistanceRunningMm" in values
     assert values["walkRhfiveDynamicPenaltyCopForwardPercent"] == "120"
     assert values["walkRhfiveDynamicPenaltyFrictionWorstAt"] == "a touchdown, on the standing sole"
     assert values["walkDynamicCopfiftyCopPercent"] == "50"

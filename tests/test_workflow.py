@@ -111,9 +111,13 @@ def test_bad_value_stops_snakemake_before_any_job(tmp_path):
 
 def test_default_configs_are_valid():
     result = validate_all(ROOT / "configs" / "config.yaml")
-    assert set(result["experiments"]) == {"walk_static", "walk_dynamic", "walk_dynamic_cop50",
-                                           "balance_one_leg", "squats", "jump_vertical",
-                                           "jump_forward", "jump_obstacles"}
+    defaults = {"walk_static", "walk_dynamic", "walk_dynamic_cop50", "balance_one_leg", "squats",
+                "jump_vertical", "jump_forward", "jump_obstacles"}
+    variants = {f"{e}_thesis" for e in defaults - {"jump_obstacles"}}
+    assert set(result["experiments"]) == defaults | variants
+    for name in variants:  # the thesis's formulation, derived from the default config
+        assert result["experiments"][name]["formulation"] == "thesis"
+        assert result["experiments"][name]["extends"] == name[:-len("_thesis")]
     assert set(result["solvers"]) == {"penalty", "constrained"}
     assert {"talos", "rh5"} <= set(result["robots"])
     for name in ("robots", "experiments", "solvers", "controllers"):

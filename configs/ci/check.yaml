@@ -12,13 +12,14 @@ plans:                       # every data/solutions/{robot}/{experiment}/{solver
   final_state:
     max_abs_velocity: 0.05          # plans end at rest
   # contact admissibility of every plan (solution JSON `executability`, docs/validation.md):
-  # the conditions that must hold. Measured 2026-12-25 on the CI plans (the thesis's
-  # formulation): every force, CoP, yaw, turn and joint condition holds; the soles sink 1.1 mm
-  # (Talos) and 2.0 mm (RH5) into the ground during the push-off and the first knot after the
-  # touchdown (limit 0.5 mm), RH5's lift 0.6 mm at the take-off and slip 0.50 mm, so sole_sink,
-  # sole_lift and sole_slip are not required yet (issue 28: no default plan passes them).
+  # `required`, the conditions a plan of the default formulation must meet (every one: the soles
+  # sink, lift and slip at most 0.5 mm and turn at most 0.1 deg where they landed); the plans of
+  # the thesis's formulation (`formulation: thesis`) must fail `thesis_fails` (measured
+  # 2026-12-25: its jumps sink 1.1 mm (Talos) and 2.0 mm (RH5), the check sees it).
   executability:
-    required: [normal_force, friction, cop, yaw_moment, sole_rotation, joint_range]
+    required: [normal_force, friction, cop, yaw_moment, sole_sink, sole_lift, sole_slip,
+               sole_rotation, joint_range]
+    thesis_fails: [sole_sink]
 numbers:                     # sidecars (figures/**/*.json) and table cells (thesis/generated/**/*.csv)
   rtol: 1.0e-2               # |actual - expected| <= atol + rtol |expected|
   atol: 1.0e-6

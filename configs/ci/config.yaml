@@ -9,7 +9,9 @@
 # Measured on 2 cores: 2 min 22 s from scratch (`--fresh`, two controllers), about 30 s when
 # only figure/table code changed.
 robots: [talos, rh5]
-experiments: [jump_vertical, jump_forward]
+# jump_vertical_thesis: the thesis's formulation, whose plans make check requires to fail the
+# executability check (configs/ci/check.yaml `plans.executability.thesis_fails`)
+experiments: [jump_vertical, jump_forward, jump_vertical_thesis]
 solvers: [penalty, constrained]
 controllers: [pd, feedback, wbc]
 validation_solver: penalty

@@ -11,6 +11,11 @@
 # walk_static.yaml (the thesis: CoM tracking x, y only 1e6, friction 1e2, joint limit penalty
 # 1e1); the same deviations of wbto (standing phase and terminal rest, torque box hard in both
 # modes), and one more: torque regularisation 1e-3 instead of the thesis's 1e-1 (below).
+# wbto, so that flat rigid soles can execute the plans (docs/walks.md "Can flat feet execute"):
+# the CoP within the sole (penalty 1e2, as the dynamic walk; the thesis: no CoP term, Talos's
+# CoP at knot 0 was 5.5 cm beyond the toe). The formulation without it is the variant
+# `balance_one_leg_thesis`.
+formulation: executable
 id: balance_one_leg
 chapter: 6
 motion: walk
@@ -33,10 +38,11 @@ baumgarte: {alpha: 100.0, beta: 35.0}  # choose: a position gain, unlike the wal
                                        # with 100: 0.05 mm
 restitution: 0.0
 applied_limits: [torque, joint_position, joint_velocity]
-stability: [friction]
+stability: [cop, friction]             # wbto: the CoP (thesis: friction only)
 min_normal_force: 0.0
 weights:
   friction_penalty: 1.0e+2
+  cop_penalty: 1.0e+2                  # wbto
   joint_limit_penalty: 1.0e+1
   posture: 1.0e+1
   torque: 1.0e-3           # choose (thesis 1e-1). With 1e-1, over the 14.4 s of single support

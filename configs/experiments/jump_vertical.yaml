@@ -10,7 +10,12 @@
 # - mode constrained makes the friction, CoP, touchdown placement and terminal rest terms hard
 #   constraints (the thesis: penalties);
 # - torque regularisation towards the quasi-static standing torques (not zero), so that a plan at
-#   rest carries no internal squeeze between the feet.
+#   rest carries no internal squeeze between the feet;
+# - plans a flat rigid sole can execute (docs/jumps.md "Can flat feet execute the jumps?"): the
+#   Baumgarte position gain 200, the 3 knots after the touchdown and before the take-off split
+#   into 1 ms knots, the sole's yaw-moment bounds and the joint position range. The thesis's
+#   formulation is the variant `jump_vertical_thesis` (configs/experiments/jump_vertical_thesis.yaml).
+formulation: executable
 id: jump_vertical
 chapter: 5
 motion: jump
@@ -25,17 +30,23 @@ phases:              # in order; `contacts`: feet in contact; `impulse`: touchdo
   - {name: touchdown, impulse: true, contacts: [left, right]}
   - {name: recovery, duration: 0.25, contacts: [left, right], tasks: [com, feet, joint_posture]}
   - {name: standing, duration: 0.30, contacts: [left, right], tasks: [com, feet, joint_posture, rest]}
-baumgarte: {alpha: 0.0, beta: 100.0}   # thesis (grid search): position gain 0, velocity gain 100
+baumgarte: {alpha: 200.0, beta: 100.0}  # wbto: position gain 200 (thesis, grid search: 0, 100)
+contact_refinement: {knots: 3, split: 10}  # wbto: the 3 knots after the touchdown and before the
+                                       # take-off as 10 knots of 1 ms each (docs/jumps.md)
 restitution: 0.0
-applied_limits: [torque]               # thesis: torques only in the jumps (hard box on u)
-stability: [cop, friction]             # penalised in mode `penalty`, hard in mode `constrained`
+applied_limits: [torque, joint_position]  # thesis: torques only (hard box on u); wbto: the range
+stability: [cop, friction, yaw]        # penalised in mode `penalty`, hard in mode `constrained`;
+                                       # wbto: the yaw moment of the sole (thesis: cop, friction)
 terminal_leg_speed: 0.025                # wbto: (rad/s) support legs' joint speeds at the last knot
                                        # (band row; the task check's final rest: 0.05)
-cop_fraction: 1.0                      # CoP rectangle = the whole 0.20 x 0.08 m (RH5) sole
+cop_fraction: 0.95                     # wbto: CoP rectangle = 95 % of the sole (thesis: the whole
+                                       # 0.20 x 0.08 m of RH5): mode penalty's residual stays inside
 min_normal_force: 0.0                  # (N) unilaterality f_z >= this
 weights:                               # Crocoddyl weights: w * 0.5 |W r|^2 (thesis values)
   friction_penalty: 1.0e+2             # friction pyramid, 4 facets (mu of the robot config)
   cop_penalty: 1.0e+3                  # CoP rectangle
+  yaw_penalty: 1.0e+3                  # wbto: yaw-moment bounds of the sole
+  joint_position_penalty: 1.0e+6       # wbto: quadratic barrier on the joint position range
   posture: 1.0e+1                      # state regularisation towards the nominal state
   torque: 1.0e-1                       # control regularisation
   foot_tracking: 1.0e+6                # swing feet in flight, piecewise-linear reference

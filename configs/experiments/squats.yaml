@@ -8,6 +8,11 @@
 # takes 2.1 s and its hold 0.6 s. CoM tracking 1e6 in x, y and z (the squat is a CoM motion);
 # CoP (the whole sole) and friction as penalties, joint position / velocity limits penalty 1e1
 # and the torque box, as the walks; each problem ends at rest (terminal rest, as the walks).
+# wbto, so that flat rigid soles can execute the plans (docs/walks.md "Can flat feet execute"):
+# Baumgarte position gain 400 (with 0 the soles sink 8.1 mm (Talos) during the three squats) and
+# the joint position range at 1e8 (RH5's penalty plan left it by 0.055 rad at 1e1). The
+# formulation without them is the variant `squats_thesis`.
+formulation: executable
 id: squats
 chapter: 6
 motion: squat
@@ -19,7 +24,7 @@ squat:
   timing:
     squat: 2.10        # 70 knots: down by `depth` (at half) and back up
     hold: 0.60         # 20 knots: the CoM reference held at the nominal CoM
-baumgarte: {alpha: 0.0, beta: 35.0}   # as the walks (choose)
+baumgarte: {alpha: 400.0, beta: 35.0}  # wbto: position gain 400 (the walks' (0, 35): choose)
 restitution: 0.0
 applied_limits: [torque, joint_position, joint_velocity]
 stability: [cop, friction]
@@ -29,6 +34,7 @@ weights:
   friction_penalty: 1.0e+2
   cop_penalty: 1.0e+2
   joint_limit_penalty: 1.0e+1
+  joint_position_penalty: 1.0e+8       # wbto: the joint position range
   posture: 1.0e+1
   torque: 1.0e-1
   com: 1.0e+6                          # thesis: CoM tracking 1e6

@@ -12,6 +12,13 @@
 # box hard in both modes; mode constrained makes friction, joint limits, touchdown placements and
 # the terminal rest hard constraints. Baumgarte gains: the thesis gives them for the dynamic walk
 # only; the same (0, 35) here (choose).
+# wbto, so that flat rigid soles can execute the plans (docs/walks.md "Can flat feet execute"):
+# Baumgarte position gain 100 (with 0 the soles sink 1.0-1.4 mm, Talos), the CoP within 95 % of
+# the sole (penalty 1e4, the touchdown impulses' 1e8) and the yaw-moment bounds (the thesis: no
+# CoP term, stability from the CoM reference: RH5's left CoP 8.8 cm outside its sole), the
+# touchdown orientation weighed in mode penalty, the joint position range at 1e6. The
+# formulation without them is the variant `walk_static_thesis`.
+formulation: executable
 id: walk_static
 chapter: 4
 motion: walk
@@ -30,14 +37,20 @@ walk:
     double_support: 2.70       # 90 knots: CoM over the next stance foot
     final: 2.70                # 90 knots: CoM back to the middle
     standing: 0.30             # wbto: rest phase (10 knots)
-baumgarte: {alpha: 0.0, beta: 35.0}
+baumgarte: {alpha: 100.0, beta: 35.0}  # wbto (the dynamic walk's (0, 35) in the thesis)
+touchdown_orientation: true           # wbto: the landing sole's orientation in mode penalty too
 restitution: 0.0
 applied_limits: [torque, joint_position, joint_velocity]
-stability: [friction]
+stability: [cop, friction, yaw]        # wbto (thesis: friction only)
+cop_fraction: 0.95                     # wbto: CoP within 95 % of the sole
 min_normal_force: 0.0
 weights:
   friction_penalty: 1.0e+2
   joint_limit_penalty: 1.0e+1
+  joint_position_penalty: 1.0e+6       # wbto: the joint position range
+  cop_penalty: 1.0e+4                  # wbto
+  impulse_cop_penalty: 1.0e+8          # wbto: the touchdown impulses' CoP (N s m)
+  yaw_penalty: 1.0e+3                  # wbto
   posture: 1.0e+1
   torque: 1.0e-1
   foot_tracking: 1.0e+6

@@ -317,14 +317,24 @@ def check_plan(rel: str, meta: dict, cfg: dict) -> list:
 
 def check_executability(rel: str, meta: dict, cfg: dict | None) -> list:
     """Failures of a solution JSON's ``executability`` report (wbto.analysis.admissibility)
-    against check.yaml ``plans.executability``: every condition named in ``required`` must hold
-    (e.g. ``sole_sink``: the soles sink at most 0.5 mm where they landed)."""
+    against check.yaml ``plans.executability``: for a plan of the default formulation
+    (``formulation: executable``) every condition named in ``required`` must hold (e.g.
+    ``sole_sink``: the soles sink at most 0.5 mm where they landed); a plan of the thesis's
+    formulation (``formulation: thesis``) must fail every condition in ``thesis_fails`` (the
+    check sees what it is meant to see)."""
     if not cfg:
         return []
     report = meta.get("executability")
     if report is None:
         return [f"{rel}: no executability report"]
     out = []
+    if meta.get("formulation") == "thesis":
+        for name in cfg.get("thesis_fails") or []:
+            check = (report.get("checks") or {}).get(name)
+            if check is None or check.get("ok"):
+                out.append(f"{rel}: a plan of the thesis's formulation passes '{name}' (expected "
+                           f"to fail it: value {None if check is None else check['value']})")
+        return out
     for name in cfg.get("required") or []:
         check = (report.get("checks") or {}).get(name)
         if check is None:

@@ -4,6 +4,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from wbto.config.validate import experiment_files
 from wbto.pipeline.sweep import origin_point
 
 # Helpers shared by the rules: config paths and the target lists of each chapter.
@@ -216,6 +217,14 @@ def sweep_origin(robot, experiment, what):
 def cfg_path(kind, name):
     """Path of a robot/experiment/solver/controller config."""
     return f"{CONFIGS}/{kind}/{name}.yaml"
+
+
+def experiment_bases(name):
+    """The configs an experiment config extends (``extends``, e.g. jump_vertical.yaml of
+    jump_vertical_thesis.yaml): inputs of every rule that reads it, so that a change of the
+    base rebuilds the variant. ``name`` may be a sweep point (its experiment's bases)."""
+    experiment = name.split("@")[0]
+    return experiment_files(cfg_path("experiments", experiment))[1:]
 
 
 def solver_of(suffix):

@@ -5,6 +5,7 @@ rule generate:
     input:
         robot=cfg_path("robots", "{robot}"),
         experiment=cfg_path("experiments", "{experiment}"),
+        bases=lambda w: experiment_bases(w.experiment),
         code=CODE_GENERATE,
     output:
         json="data/problems/{robot}/{experiment}.json",
@@ -34,6 +35,7 @@ rule generate_point:
     input:
         robot=cfg_path("robots", "{robot}"),
         experiment=cfg_path("experiments", "{experiment}"),
+        bases=lambda w: experiment_bases(w.experiment),
         code=CODE_GENERATE,
     output:
         json="data/problems/{robot}/{experiment}@{leaf}={value}.json",

@@ -19,6 +19,7 @@ rule sweep_boundary:
         origin_problem=lambda w: sweep_origin(w.robot, w.experiment, "problem"),
         robot=cfg_path("robots", "{robot}"),
         experiment=cfg_path("experiments", "{experiment}"),
+        bases=lambda w: experiment_bases(w.experiment),
         solver=cfg_path("solvers", "constrained"),
         penalty=cfg_path("solvers", "penalty"),
         code=[CODE_SOLVE, CODE_BOUNDARY, "workflow/scripts/boundary.py"],

@@ -57,6 +57,7 @@ rule table_jump:
     """Chapter 5: jump characteristics, constraint set and solve statistics per robot/solver."""
     input:
         experiment=cfg_path("experiments", "{experiment}"),
+        bases=lambda w: experiment_bases(w.experiment),
         problems=expand("data/problems/{robot}/{{experiment}}.json", robot=ROBOTS),
         solutions=expand(
             "data/solutions/{robot}/{{experiment}}/{solver}.json", robot=ROBOTS, solver=SOLVERS
@@ -259,6 +260,7 @@ rule table_walk_constraints:
     measured in each mode (solution JSONs)."""
     input:
         experiments=[cfg_path("experiments", e) for e in WALKS],
+        bases=[b for e in WALKS for b in experiment_bases(e)],
         robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
         solutions=expand(
             "data/solutions/{robot}/{experiment}/{solver}.json",
@@ -300,6 +302,7 @@ rule macros_chapter4:
             solver=SOLVERS,
         ),
         experiments=[cfg_path("experiments", e) for e in WALKS],
+        bases=[b for e in WALKS for b in experiment_bases(e)],
         robots=expand(cfg_path("robots", "{robot}"), robot=ROBOTS),
         code=["workflow/scripts/tables/chapter4_macros.py", CODE_ANALYSIS],
     output:

@@ -10,7 +10,10 @@ checked alike: every condition is homogeneous in ``w``):
 * ``friction``: the friction pyramid of the robot's ``mu``, ``|f_x|, |f_y| <= mu f_z``;
 * ``cop``: the centre of pressure inside the sole rectangle (``length x width`` of the robot
   config, centred on the sole frame), reported as the margin to its nearest edge (m, negative
-  outside);
+  outside): ``-max(A_cop w) / f_z`` with ``A_cop`` the four CoP rows
+  (:func:`wbto.residuals.cop_matrix`); under a normal force below 1 % of the robot's weight
+  (a sole about to leave the ground or just landing) divided by that 1 % instead, so that the
+  ill-defined CoP of a vanishing force counts by the moment it leaves uncompensated;
 * ``yaw_moment``: the moment about the normal within the bounds of a rectangular sole with the
   friction pyramid at each corner (Caron, Pham, Nakamura, "Stability of surface contacts for
   humanoid robots", ICRA 2015, eq. 14), ``tau_min <= tau_z <= tau_max`` with::
@@ -47,6 +50,7 @@ LIMITS = {
     "sole_tangential_m": 5.0e-4,        # slip over a contact phase (m)
     "sole_rotation_deg": 0.1,           # rotation over a contact phase (deg)
     "joint_range_tolerance_rad": 1.0e-4,
+    "cop_force_floor_weight": 1.0e-2,   # of m g: the smallest f_z a CoP margin is divided by
 }
 """Acceptance limits of :func:`contact_admissibility` (SI units unless named)."""
 
@@ -64,16 +68,18 @@ def yaw_bounds(wrench: np.ndarray, mu: float, half_length: float, half_width: fl
     return lo, hi
 
 
-def wrench_rows(wrench: np.ndarray, mu: float, half_length: float, half_width: float) -> dict:
+def wrench_rows(wrench: np.ndarray, mu: float, half_length: float, half_width: float,
+                force_floor: float = 0.0) -> dict:
     """Per condition the violation of one wrench (> 0 violated): ``normal_force`` (N),
-    ``friction`` (N), ``yaw_moment`` (N m) and the CoP ``cop_margin`` (m, NaN without normal
-    force)."""
+    ``friction`` (N), ``yaw_moment`` (N m) and the CoP ``cop_margin`` (m: the distance of the
+    CoP inside the nearest sole edge, ``-max(A_cop w) / max(f_z, force_floor)``; NaN without
+    normal force)."""
     fx, fy, fz, tx, ty, tz = wrench
     lo, hi = yaw_bounds(wrench, mu, half_length, half_width)
     margin = np.nan
     if fz > 0:
-        px, py = -ty / fz, tx / fz
-        margin = min(half_length - abs(px), half_width - abs(py))
+        rows = (abs(ty) - half_length * fz, abs(tx) - half_width * fz)
+        margin = -max(rows) / max(fz, force_floor)
     return {"normal_force": -fz, "friction": max(abs(fx), abs(fy)) - mu * fz,
             "yaw_moment": max(lo - tz, tz - hi), "cop_margin": margin}
 
@@ -130,7 +136,7 @@ def contact_admissibility(robot, arrays: dict, limits: dict | None = None) -> di
         wrenches = np.asarray(arrays.get(f"wrench_{foot}", np.zeros((0, 6))), float)
         X, Y = 0.5 * spec.length, 0.5 * spec.width
         for k in np.flatnonzero(flags):
-            rows = wrench_rows(wrenches[k], mu, X, Y)
+            rows = wrench_rows(wrenches[k], mu, X, Y, lim["cop_force_floor_weight"] * weight)
             for name in ("normal_force", "friction", "yaw_moment"):
                 _worst(checks[name], rows[name], knot=int(k), foot=foot)
             if np.isfinite(rows["cop_margin"]) and rows["cop_margin"] < checks["cop"]["value"]:

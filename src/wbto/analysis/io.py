@@ -62,6 +62,14 @@ def load_yaml(path) -> dict:
     return yaml.safe_load(Path(path).read_text())
 
 
+def load_experiment_config(path) -> dict:
+    """An experiment config as written, with its ``extends`` resolved (a variant such as
+    ``jump_vertical_thesis.yaml`` lists only the keys that differ from its base)."""
+    from wbto.config.validate import read_experiment
+
+    return read_experiment(path)
+
+
 def load_robot_config(path) -> dict:
     """A robot config, validated, with its sole rectangle resolved (``sole: {from:
     collision}`` -> ``length``, ``width`` from the URDF's collision geometry)."""

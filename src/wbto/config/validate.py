@@ -345,11 +345,58 @@ def stop_message(error: ConfigError, merged_file=None) -> str:
     return f"wbto: invalid configuration, nothing was run.\n{error}{note}"
 
 
+def merged(base: dict, changes: dict) -> dict:
+    """``base`` with ``changes`` applied: mappings merged key by key (recursively), any other
+    value replaced, a key set to null removed."""
+    out = dict(base)
+    for key, value in changes.items():
+        if value is None:
+            out.pop(key, None)
+        elif isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merged(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def read_experiment(path, chain=()) -> dict:
+    """An experiment config as written, with ``extends: NAME`` resolved: the config NAME.yaml
+    of the same folder with this file's keys applied (:func:`merged`; ``extends`` itself is
+    kept, so the config says what it derives from). A variant of an experiment, e.g. the
+    thesis's formulation of a jump (``jump_vertical_thesis.yaml``), then lists only what differs."""
+    data = read_yaml(path)
+    parent = data.get("extends")
+    if parent is None:
+        return data
+    if not isinstance(parent, str) or not re.fullmatch(r"[a-z][a-z0-9_]*", parent):
+        _fail(path, "extends", parent, "the id of another experiment config (lower case, "
+              "digits, _)")
+    base = Path(path).with_name(f"{parent}.yaml")
+    if not base.is_file():
+        _fail(path, "extends", parent, f"no experiment config {base}")
+    if base.resolve() in chain or base.resolve() == Path(path).resolve():
+        _fail(path, "extends", parent, "a chain of extends that comes back to this file")
+    return merged(read_experiment(base, chain + (Path(path).resolve(),)), data)
+
+
+def experiment_files(path) -> list:
+    """The experiment config at ``path`` and the configs it extends (their paths, in order):
+    the inputs of a rule that reads it."""
+    files = [Path(path)]
+    while True:
+        parent = read_yaml(files[-1]).get("extends")
+        if not isinstance(parent, str) or len(files) > 10:
+            return [str(f) for f in files]
+        files.append(files[-1].with_name(f"{parent}.yaml"))
+
+
 def load_config(path, kind: str) -> dict:
     """Read the YAML config at ``path`` and validate it against the schema of ``kind``. A robot
     config's ``sole: {from: collision}`` is resolved to its length and width here (from the
-    URDF; left as it is when the robot's description is absent from this machine)."""
-    cfg = check(read_yaml(path), kind, path)
+    URDF; left as it is when the robot's description is absent from this machine). An
+    experiment config's ``extends`` is resolved first (:func:`read_experiment`)."""
+    data = read_experiment(path) if kind == "experiment" else read_yaml(path)
+    cfg = check(data, kind, path)
     if kind == "robot" and (cfg.get("sole") or {}).get("from"):
         from wbto.robots.loader import RobotUnavailable, SoleError, resolve_sole
 
@@ -500,14 +547,22 @@ REQUIRED_WEIGHTS = (
     (lambda e: "cop" in e.get("stability", []), ("cop_penalty",)),
     (lambda e: "yaw" in e.get("stability", []), ("yaw_penalty",)),
     (lambda e: bool(e.get("contact_hold")), ("contact_hold_penalty",)),
-    (lambda e: {"joint_position", "joint_velocity"} & set(e.get("applied_limits", [])),
+    (lambda e: "joint_velocity" in e.get("applied_limits", [])
+     or ("joint_position" in e.get("applied_limits", [])
+         and "joint_position_penalty" not in (e.get("weights") or {})),
      ("joint_limit_penalty",)),
     (lambda e: isinstance(e.get("jump"), dict) and e["jump"].get("apex_bounds") is not None,
      ("apex_penalty",)),
 )
 
 
-KNOWN_WEIGHTS = tuple(sorted({k for _, keys in REQUIRED_WEIGHTS for k in keys}))
+# weights that no config needs but any may set: the joint position range's own weight (else
+# joint_limit_penalty, wbto.problems.terms.joint_limit_terms) and the touchdown impulses' CoP
+# weight (else cop_penalty, wbto.problems.terms.stability_terms)
+OPTIONAL_WEIGHTS = ("impulse_cop_penalty", "joint_position_penalty")
+
+KNOWN_WEIGHTS = tuple(sorted({k for _, keys in REQUIRED_WEIGHTS for k in keys}
+                             | set(OPTIONAL_WEIGHTS)))
 
 
 def _check_walk(exp: dict, file) -> None:

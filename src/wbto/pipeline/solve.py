@@ -298,6 +298,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
     meta["physics_check"] = physics
     # can flat rigid soles execute it? (not part of task_achieved: docs/data-format.md)
     meta["executability"] = contact_admissibility(robot, arrays)
+    # executable (wbto's default) or thesis (the thesis's formulation, kept as a variant)
+    meta["formulation"] = desc["experiment_config"].get("formulation", "executable")
     if hasattr(result, "qp_iterations"):
         meta["qp_iterations"] = result.qp_iterations
         meta["qp_backend"] = QP_BUILD

@@ -35,8 +35,9 @@ import pinocchio as pin
 
 from ..robots import Robot
 from .terms import (contact_hold_terms, control_term, dynamics_settings, joint_limit_terms,
-                    piecewise_linear, placement_term, quasi_static_torques, se3_dict, stability_terms, state_term,
-                    state_weights, task_terms, terminal_knot)
+                    piecewise_linear, placement_term, quasi_static_torques, se3_dict,
+                    stability_terms, state_term, state_weights, task_terms, terminal_knot,
+                    refined_steps, touchdown_components)
 from .walk import swing_reference
 
 GRAVITY = 9.81
@@ -56,6 +57,23 @@ def phase_knots(phase: dict, dt: float, height: float) -> int:
         raise ValueError(f"phases.{phase['name']}.duration: {phase['duration']} is not a "
                          f"positive multiple of dt = {dt}")
     return n
+
+
+def knot_steps(exp: dict, phases: list, index: int, n: int) -> list:
+    """[(i, sub, s, parts)] of the ``n`` knots of the running phase ``phases[index]``: part
+    ``sub`` of knot ``i``, at the phase fraction ``s``, one of ``parts`` knots of ``dt / parts``. With
+    ``contact_refinement: {knots: K, split: P}`` (wbto) the first ``K`` knots of a contact phase
+    after a touchdown impulse and the last ``K`` of one before a take-off (the next phase has
+    fewer feet in contact) are each split into ``P`` knots: the symplectic Euler step moves a
+    sole in contact by ``dt^2 Jdot v`` per knot, largest where the legs move fast with the soles
+    on the ground (measured: 0.8 mm in the first 10 ms knot after a jump's touchdown, 0.19 mm in
+    ten 1 ms knots, docs/jumps.md). Otherwise every knot is whole: ``[(i, 0, i / n, 1)]``."""
+    phase = phases[index]
+    after_touchdown = index > 0 and bool(phases[index - 1].get("impulse", False))
+    nxt = phases[index + 1] if index + 1 < len(phases) else None
+    takeoff = (nxt is not None and not nxt.get("impulse", False)
+               and len(nxt["contacts"]) < len(phase["contacts"]))
+    return refined_steps(exp, n, after_touchdown, takeoff)
 
 
 def swing_placement(start: pin.SE3, land: pin.SE3, height: float, s: float,
@@ -180,7 +198,7 @@ def build_jump(robot: Robot, exp: dict) -> dict:
         prefix = f"jump{j + 1}_" if count > 1 else ""
         seg_first = len(knots)
         landed = False
-        for phase in exp["phases"]:
+        for index, phase in enumerate(exp["phases"]):
             contacts = sorted(phase["contacts"])
             first = len(knots)
             if phase.get("impulse", False):
@@ -190,7 +208,7 @@ def build_jump(robot: Robot, exp: dict) -> dict:
                 # thesis: translation only (1e8); mode constrained: the whole placement, r = 0
                 terms += [placement_term(f"touchdown_{f}", f, robot.feet[f].frame, land[f],
                                           weights["touchdown_placement"],
-                                          weights=(1.0, 1.0, 1.0, 0.0, 0.0, 0.0),
+                                          weights=touchdown_components(exp),
                                           role="penalty", kind="touchdown", equality=True)
                           for f in contacts]
                 terms += stability_terms(robot, exp, contacts, weights, impulse=True)
@@ -210,10 +228,10 @@ def build_jump(robot: Robot, exp: dict) -> dict:
                 swing = [f for f in feet_names if f not in contacts]
                 ref = land if landed else start
                 tasks = phase.get("tasks", [])
-                for i in range(n):
+                for i, sub, s, parts in knot_steps(exp, exp["phases"], index, n):
                     terms = [state_term("posture", x0, w_posture, weights["posture"]),
                              control_term(u_static, weights["torque"])]
-                    s = i / n  # the landing placement is reached at the touchdown knot (s = 1)
+                    # s: the landing placement is reached at the touchdown knot (s = 1)
                     for f in swing:
                         M = swing_placement(start[f], land[f], height, s, profile)
                         references.append((j, f, M))
@@ -221,14 +239,14 @@ def build_jump(robot: Robot, exp: dict) -> dict:
                                                      weights["foot_tracking"]))
                         if apex_bounds is not None:
                             terms.append(apex_term(robot, f, start[f], height, apex_bounds,
-                                                   i == n // 2, weights))
+                                                   i == n // 2 and sub == 0, weights))
                     terms += task_terms(robot, tasks, contacts, targets, weights, robot.nu)
                     terms += stability_terms(robot, exp, contacts, weights)
                     terms += contact_hold_terms(robot, exp, {f: ref[f] for f in contacts},
                                                 weights)
                     terms += joint_limit_terms(robot, exp, weights)
-                    knots.append({"kind": "contact", "phase": prefix + phase["name"], "dt": dt,
-                                  "contacts": contacts,
+                    knots.append({"kind": "contact", "phase": prefix + phase["name"],
+                                  "dt": dt / parts, "contacts": contacts,
                                   "placements": {f: se3_dict(ref[f]) for f in contacts},
                                   "terms": terms})
             phases.append({"name": prefix + phase["name"], "first_knot": first,

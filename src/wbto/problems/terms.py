@@ -132,15 +132,45 @@ def stability_terms(robot: Robot, exp: dict, feet, weights: dict, impulse=False)
                 "activation": {"type": "quadratic_barrier", "lower": [None] * 8,
                                "upper": [0.0] * 8}})
         if "cop" in exp["stability"]:
+            # impulse_cop_penalty (wbto): an impulse is a force x dt, so the same weight acts
+            # dt^2 weaker on its rows (measured: a 0.6 N s touchdown impulse of a static
+            # walk with its CoP 6 mm outside the sole at cop_penalty 1e4, docs/walks.md)
+            weight = weights.get("impulse_cop_penalty", weights["cop_penalty"]) if impulse \
+                else weights["cop_penalty"]
             terms.append({
                 "name": f"cop_{foot}", "role": "penalty", "kind": "cop",
-                "weight": float(weights["cop_penalty"]),
+                "weight": float(weight),
                 "residual": {"type": "cop", "foot": foot,
                              "half_length": 0.5 * frac * spec.length,
                              "half_width": 0.5 * frac * spec.width},
                 "activation": {"type": "quadratic_barrier", "lower": [None] * 4,
                                "upper": [0.0] * 4}})
     return terms
+
+
+def refined_steps(exp: dict, n: int, after_touchdown: bool, before_takeoff: bool) -> list:
+    """[(i, sub, s, parts)] of a running phase of ``n`` knots: part ``sub`` of knot ``i``, at
+    the phase fraction ``s``, one of ``parts`` knots of ``dt / parts``. With
+    ``contact_refinement: {knots: K, split: P}`` (wbto) the first ``K`` knots of a phase that
+    follows a touchdown impulse (``after_touchdown``) and the last ``K`` of one before the
+    contacts change, a foot leaving the ground or landing (``before_takeoff``), are each split
+    into ``P`` knots; otherwise every knot is whole, ``[(i, 0, i / n, 1)]``."""
+    refine = exp.get("contact_refinement") or {}
+    K, P = int(refine.get("knots", 0)), int(refine.get("split", 1))
+    steps = []
+    for i in range(n):
+        parts = P if (after_touchdown and i < K) or (before_takeoff and i >= n - K) else 1
+        steps += [(i, sub, (i + sub / parts) / n, parts) for sub in range(parts)]
+    return steps
+
+
+def touchdown_components(exp: dict) -> tuple:
+    """Activation weights of a touchdown placement term: the translation only (the thesis), or
+    the whole placement with ``touchdown_orientation: true`` (wbto: a sole that lands turned is
+    turned back by the Baumgarte position gain while it carries the robot, measured 0.27 deg in
+    a static walk, docs/walks.md). Mode constrained makes the whole placement an equality
+    either way."""
+    return (1.0,) * 6 if exp.get("touchdown_orientation") else (1.0, 1.0, 1.0, 0.0, 0.0, 0.0)
 
 
 def contact_hold_terms(robot: Robot, exp: dict, placements: dict, weights: dict) -> list:
@@ -171,8 +201,11 @@ def joint_limit_terms(robot: Robot, exp: dict, weights: dict) -> list:
     applied = exp.get("applied_limits", [])
     if "joint_position" in applied:
         lo, hi = robot.position_limits
+        # joint_position_penalty (wbto): the position range's own weight, e.g. in the jumps,
+        # whose sweeps add the velocity limits with joint_limit_penalty 0 (wbto.pipeline.sweep)
+        weight = weights.get("joint_position_penalty", weights.get("joint_limit_penalty"))
         terms.append({"name": "joint_position_limits", "role": "penalty", "kind": "joint_position",
-                      "weight": float(weights["joint_limit_penalty"]),
+                      "weight": float(weight),
                       "residual": {"type": "joint_position"},
                       "activation": {"type": "quadratic_barrier", "lower": lo.tolist(),
                                      "upper": hi.tolist()}})

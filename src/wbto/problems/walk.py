@@ -40,8 +40,9 @@ import pinocchio as pin
 
 from ..robots import Robot
 from .terms import (contact_hold_terms, control_term, dynamics_settings, joint_limit_terms,
-                    placement_term, quasi_static_torques, se3_dict, stability_terms, state_term, state_weights,
-                    task_terms, term, terminal_knot)
+                    placement_term, quasi_static_torques, se3_dict, stability_terms, state_term,
+                    refined_steps, state_weights, task_terms, term, terminal_knot,
+                    touchdown_components)
 
 #: timings of ``walk.timing`` (s), in the order of the phases they time
 TIMINGS = ("initial", "single_support", "double_support", "final", "standing")
@@ -311,7 +312,7 @@ def build_walk(robot: Robot, exp: dict) -> dict:
     data = model.createData()
     pin.centerOfMass(model, data, robot.q_nominal)
     com_z = float(data.com[0][2])
-    for ph in phases:
+    for index, ph in enumerate(phases):
         first = len(knots)
         stance = {f: current[f] for f in ph.contacts if f != ph.swing}
         if ph.impulse:
@@ -322,7 +323,7 @@ def build_walk(robot: Robot, exp: dict) -> dict:
             terms = [state_term("posture", x_ref, w_touchdown, weights["touchdown_posture"])]
             terms.append(placement_term(f"touchdown_{foot}", foot, robot.feet[foot].frame,
                                         current[foot], weights["touchdown_placement"],
-                                        weights=(1.0, 1.0, 1.0, 0.0, 0.0, 0.0), role="penalty",
+                                        weights=touchdown_components(exp), role="penalty",
                                         kind="touchdown", equality=True))
             terms += stability_terms(robot, exp, list(ph.contacts), weights, impulse=True)
             # the soles where they are at the impact, the first state of the contact
@@ -337,8 +338,14 @@ def build_walk(robot: Robot, exp: dict) -> dict:
         else:
             contacts = sorted(stance)
             x_ref = placed_state(robot, stance_frame(current))
-            for i in range(ph.knots):
-                s = i / ph.knots  # the footstep is reached at the touchdown knot (s = 1)
+            after_touchdown = index > 0 and phases[index - 1].impulse
+            nxt = phases[index + 1] if index + 1 < len(phases) else None
+            # before a foot leaves the ground or lands (the stance sole measured: 0.5 mm in the
+            # last 30 ms knot before a dynamic walk's touchdown)
+            change = nxt is not None and (nxt.impulse or len(
+                [f for f in nxt.contacts if f != nxt.swing]) < len(contacts))
+            for _i, _sub, s, parts in refined_steps(exp, ph.knots, after_touchdown, change):
+                # s: the footstep is reached at the touchdown knot (s = 1)
                 terms = [state_term("posture", x_ref, w_posture, weights["posture"]),
                          control_term(u_stand, weights["torque"])]
                 if ph.swing is not None:
@@ -348,7 +355,7 @@ def build_walk(robot: Robot, exp: dict) -> dict:
                                                 robot.feet[ph.swing].frame, M,
                                                 weights["foot_tracking"]))
                 if ph.com is not None:
-                    c = ph.com[0] + (ph.com[1] - ph.com[0]) * ((i + 1) / ph.knots)
+                    c = ph.com[0] + (ph.com[1] - ph.com[0]) * (s + 1.0 / (ph.knots * parts))
                     terms.append(term("com", {"type": "com_position",
                                               "reference": [float(c[0]), float(c[1]), com_z]},
                                       com_xy, weights["com"]))
@@ -357,7 +364,7 @@ def build_walk(robot: Robot, exp: dict) -> dict:
                 terms += contact_hold_terms(robot, exp, {f: current[f] for f in contacts},
                                             weights)
                 terms += joint_limit_terms(robot, exp, weights)
-                knots.append({"kind": "contact", "phase": ph.name, "dt": dt,
+                knots.append({"kind": "contact", "phase": ph.name, "dt": dt / parts,
                               "contacts": contacts,
                               "placements": {f: se3_dict(current[f]) for f in contacts},
                               "terms": terms})

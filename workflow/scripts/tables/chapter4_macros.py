@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from wbto.analysis import latex, sidecar
-from wbto.analysis.io import load_json, load_npz, load_robot_config, load_yaml, log_of, logged
+from wbto.analysis.io import (load_experiment_config, load_json, load_npz, load_robot_config,
+                             log_of, logged)
 
 ONES = ["zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten",
         "eleven", "twelve", "thirteen", "fourteen", "fifteen", "sixteen", "seventeen",
@@ -343,7 +344,7 @@ def main(smk) -> None:
             p = Path(json_path)
             plans[(p.parent.parent.name, p.parent.name, p.stem)] = (load_json(p),
                                                                     load_npz(npz_path))
-        configs = {name: load_yaml(path)
+        configs = {name: load_experiment_config(path)
                    for name, path in zip(smk.params.experiments, smk.input.experiments)}
         robots = {Path(p).stem: load_robot_config(p) for p in smk.input.robots}
         rows = macros(plans, configs, robots, dict(smk.params.linear_profile))

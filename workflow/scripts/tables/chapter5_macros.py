@@ -68,7 +68,11 @@ def problem_values(desc: dict) -> dict:
     for phase in desc["phases"]:
         if phase["first_knot"] < end and not phase["impulse"]:
             name = phase["name"].split("_", 1)[1] if segments else phase["name"]
-            knots[name] = phase["knots"]
+            # knots of dt: a phase's knots split into shorter ones (contact_refinement) count
+            # by their time
+            first = phase["first_knot"]
+            seconds = sum(k["dt"] for k in desc["knots"][first:first + phase["knots"]])
+            knots[name] = int(round(seconds / desc["dt"]))
     w = exp["weights"]
     out = {"dt": f"{desc['dt']:g}", "count": str(max(len(segments), 1)),
            "heightm": f"{exp['jump']['height']:.2f}", "heightcm": f"{100 * exp['jump']['height']:.0f}",
@@ -76,6 +80,11 @@ def problem_values(desc: dict) -> dict:
            "foottracking": power(w["foot_tracking"]),
            "touchdownplacement": power(w["touchdown_placement"]),
            "knotsperjump": str(end), "knots": str(len(desc["knots"]))}
+    refine = exp.get("contact_refinement") or {}
+    out["refineknots"] = str(refine.get("knots", 0))
+    out["refinesplit"] = str(refine.get("split", 1))
+    out["refinems"] = f"{1e3 * desc['dt'] / refine.get('split', 1):g}"
+    out["baumgartealpha"] = f"{exp['baumgarte']['alpha']:g}"
     for name, n in knots.items():
         out[f"{name}knots"] = str(n)
         out[f"{name}s"] = f"{n * desc['dt']:.2f}"

@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from wbto.analysis import latex, tables
-from wbto.analysis.io import load_json, load_yaml, log_of, logged
+from wbto.analysis.io import load_experiment_config, load_json, log_of, logged
 
 COST_DIGITS = 4
 CHARACTERISTICS = ["quantity", "value"]
@@ -158,7 +158,7 @@ def solve_frame(robots, solvers, solutions):
 
 with logged(log_of(snakemake)):  # noqa: F821 (injected by Snakemake)
     smk = snakemake  # noqa: F821
-    exp = load_yaml(smk.input.experiment)
+    exp = load_experiment_config(smk.input.experiment)
     robots, solvers = list(smk.params.robots), list(smk.params.solvers)
     problems = {r: load_json(p) for r, p in zip(robots, smk.input.problems)}
     solutions = {}

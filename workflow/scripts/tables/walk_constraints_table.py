@@ -12,7 +12,7 @@ largest velocity of the last state (the equality constraints of mode constrained
 from pathlib import Path
 
 from wbto.analysis import latex, tables
-from wbto.analysis.io import load_json, load_yaml, log_of, logged
+from wbto.analysis.io import load_experiment_config, load_json, load_yaml, log_of, logged
 
 # (key in max_violation, column header)
 KINDS = [("cop", "CoP (N$\\,$m)"), ("cop_distance", "CoP dist. (mm)"),
@@ -162,7 +162,7 @@ def constraints_table(parts: dict) -> str:
 def main(smk) -> None:
     with logged(log_of(smk)):
         names = list(smk.params.experiments)
-        exps = [load_yaml(p) for p in smk.input.experiments]
+        exps = [load_experiment_config(p) for p in smk.input.experiments]
         mu = {Path(p).stem: float(load_yaml(p).get("friction_coefficient", 0.0))
               for p in smk.input.robots}
         solutions = {}
