@@ -12,8 +12,12 @@ integrator: implicitfast
 hold_s: 3.0               # s, after the plan the last reference is held (q, zero v, last u);
                           # `upright` is decided at the end of the hold (long enough to reveal
                           # a slow fall: with 0.5 s most falls happened after the end)
-controls: cubic           # planned torques and gains between knots: cubic | linear | zoh
-                          # (states are always cubic splines, piecewise between impulses)
+controls: pchip           # planned torques and gains between knots: pchip | cubic | linear | zoh
+                          # (states are always cubic splines, piecewise between impulses).
+                          # pchip, the shape-preserving cubic: where the torques jump between
+                          # 1 ms knots (the take-off of the executable jumps) the cubic spline
+                          # overshot and the Riccati feedback lost RH5's jumps at 0.49 s
+                          # (docs/validation.md); pchip does not overshoot
 meshes: true              # load visual meshes (only inertias matter for dynamics)
 joint_limits: true        # enforce URDF joint position limits in MuJoCo
 rollout: true             # a controller whose ctrl does not depend on the measured state (pd

@@ -116,3 +116,23 @@ def test_pipeline_stage_with_feedback_gains(talos, tmp_path):
         np.testing.assert_allclose(arrays["base_deviation"],
                                    arrays["base_sim"] - arrays["base_ref"])
     assert not list((tmp_path / "out").glob(".*.tmp"))
+
+
+def test_pchip_controls_do_not_overshoot_a_torque_jump_between_short_knots():
+    """A take-off resolved in 1 ms knots: the torque ramps to its limit and jumps back (the
+    executable jumps' knee, -325 -> +54 N m). The cubic spline through the knots overshoots the
+    limit between them, the shape-preserving cubic (the default, configs/simulation.yaml) stays
+    within the knot values, and both pass through every knot value."""
+    from wbto.simulation.interpolation import _interpolate_controls
+
+    times = np.concatenate([np.arange(0.0, 0.40, 0.01), 0.40 + 0.001 * np.arange(31),
+                            0.431 + 0.01 * np.arange(1, 10)])
+    u = np.where(times < 0.4295, -325.0 * np.minimum(1.0, times / 0.4), 54.0)[:, None]
+    query = np.arange(0.0, times[-1], 1e-4)
+    for method in ("cubic", "pchip"):
+        at_knots = _interpolate_controls(times, u, times, method)
+        assert np.allclose(at_knots, u), method
+    cubic = _interpolate_controls(times, u, query, "cubic")
+    pchip = _interpolate_controls(times, u, query, "pchip")
+    assert cubic.min() < -330.0 or cubic.max() > 60.0  # the spline rings at the jump
+    assert -325.0 - 1e-9 <= pchip.min() and pchip.max() <= 54.0 + 1e-9

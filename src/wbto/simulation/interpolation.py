@@ -9,8 +9,10 @@ of consecutive knots) and renormalised.
 
 Controls and gains live on the intervals ``[t[k], t[k+1])`` of the non-impulse knots (impulse
 knots carry zero torques and are dropped): ``controls='cubic'`` splines them through the knot
-times, ``'linear'`` interpolates linearly, ``'zoh'`` holds each over its interval (the planner's
-own discretisation). After
+times, ``'pchip'`` with the shape-preserving cubic (no overshoot where the torques jump, e.g. at a
+take-off resolved in 1 ms knots: the ``cubic`` spline rang there, measured, docs/validation.md),
+``'linear'`` interpolates linearly, ``'zoh'`` holds each over its interval (the planner's own
+discretisation). After
 the last knot the reference can be held for ``hold_s`` seconds: last configuration, zero
 velocity, last torques and gains.
 """
@@ -19,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PchipInterpolator
 
 TIME_EPS = 1e-9
 
@@ -119,10 +121,15 @@ def _interpolate_controls(times, values, query, method) -> np.ndarray:
     elif method == "cubic":
         inside = np.clip(query, times[0], times[-1])
         out = _spline(times, flat, inside)
+    elif method == "pchip":
+        inside = np.clip(query, times[0], times[-1])
+        out = PchipInterpolator(times, flat, axis=0)(inside) if len(times) > 1 else \
+            np.repeat(flat[:1], len(query), axis=0)
     elif method == "linear":
         out = np.stack([np.interp(query, times, col) for col in flat.T], axis=1)
     else:
-        raise ValueError(f"controls: unknown interpolation '{method}' (cubic, linear or zoh)")
+        raise ValueError(f"controls: unknown interpolation '{method}' (pchip, cubic, linear or "
+                         "zoh)")
     return out.reshape((len(query),) + values.shape[1:])
 
 
