@@ -54,11 +54,14 @@ def test_conditions_are_the_wrench_cone_of_the_sole():
 
 
 def test_yaw_matrix_rows_match_the_closed_form():
+    """The 8 rows against Caron, Pham, Nakamura (ICRA 2015) eq. 14 written out."""
     A = yaw_matrix(MU, X, Y)
     rng = np.random.default_rng(1)
     for _ in range(200):
-        w = rng.normal(size=6)
-        assert (A @ w).max() == pytest.approx(wrench_rows(w, MU, X, Y)["yaw_moment"], abs=1e-12)
+        fx, fy, fz, tx, ty, tz = w = rng.normal(size=6)
+        lo = -MU * (X + Y) * fz + abs(Y * fx - MU * tx) + abs(X * fy - MU * ty)
+        hi = MU * (X + Y) * fz - abs(Y * fx + MU * tx) - abs(X * fy + MU * ty)
+        assert (A @ w).max() == pytest.approx(max(lo - tz, tz - hi), abs=1e-12)
 
 
 def test_contact_phases():
@@ -92,7 +95,6 @@ def test_standing_plan_is_executable(talos):
 
 def test_each_condition_fails_by_its_amount(talos):
     arrays = standing_plan(talos)
-    nq = talos.model.nq
     # the base (and so both soles) 0.8 mm lower from knot 10 on: both soles sink by 0.8 mm
     arrays["xs"][10:, 2] -= 8e-4
     # a tangential force beyond the pyramid at knot 3 of the left foot
@@ -116,7 +118,6 @@ def test_each_condition_fails_by_its_amount(talos):
     assert c["cop"]["value"] == pytest.approx(-0.01) and c["cop"]["foot"] == "right"
     assert c["joint_range"]["value"] == pytest.approx(-0.02)
     assert c["joint_range"]["joint"] == talos.actuated_joints[0]
-    assert nq == arrays["xs"].shape[1] - talos.model.nv
 
 
 def test_a_turned_sole_fails_the_rotation(talos):

@@ -43,6 +43,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ..residuals import cop_matrix, friction_matrix, yaw_matrix
+
 LIMITS = {
     "force_tolerance_weight": 1.0e-4,   # of m g: normal force, friction and yaw rows (N, N m)
     "cop_tolerance_m": 1.0e-4,          # CoP outside the sole by at most this (m)
@@ -59,29 +61,20 @@ CHECKS = ("normal_force", "friction", "cop", "yaw_moment", "sole_sink", "sole_li
 """The conditions, in report order."""
 
 
-def yaw_bounds(wrench: np.ndarray, mu: float, half_length: float, half_width: float) -> tuple:
-    """(tau_min, tau_max) of the moment about the sole normal (N m) for the wrench (6,)."""
-    fx, fy, fz, tx, ty = wrench[:5]
-    X, Y = half_length, half_width
-    lo = -mu * (X + Y) * fz + abs(Y * fx - mu * tx) + abs(X * fy - mu * ty)
-    hi = mu * (X + Y) * fz - abs(Y * fx + mu * tx) - abs(X * fy + mu * ty)
-    return lo, hi
-
-
 def wrench_rows(wrench: np.ndarray, mu: float, half_length: float, half_width: float,
                 force_floor: float = 0.0) -> dict:
     """Per condition the violation of one wrench (> 0 violated): ``normal_force`` (N),
     ``friction`` (N), ``yaw_moment`` (N m) and the CoP ``cop_margin`` (m: the distance of the
     CoP inside the nearest sole edge, ``-max(A_cop w) / max(f_z, force_floor)``; NaN without
-    normal force)."""
-    fx, fy, fz, tx, ty, tz = wrench
-    lo, hi = yaw_bounds(wrench, mu, half_length, half_width)
+    normal force). The rows are those of the planner's terms (:mod:`wbto.residuals`)."""
+    w = np.asarray(wrench, float)
+    fz = w[2]
     margin = np.nan
     if fz > 0:
-        rows = (abs(ty) - half_length * fz, abs(tx) - half_width * fz)
-        margin = -max(rows) / max(fz, force_floor)
-    return {"normal_force": -fz, "friction": max(abs(fx), abs(fy)) - mu * fz,
-            "yaw_moment": max(lo - tz, tz - hi), "cop_margin": margin}
+        margin = -float((cop_matrix(half_length, half_width) @ w).max()) / max(fz, force_floor)
+    return {"normal_force": -fz, "friction": float((friction_matrix(mu)[:4] @ w).max()),
+            "yaw_moment": float((yaw_matrix(mu, half_length, half_width) @ w).max()),
+            "cop_margin": margin}
 
 
 def contact_phases(flags: np.ndarray) -> list:

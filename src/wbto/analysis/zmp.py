@@ -29,17 +29,10 @@ MIN_NORMAL_FORCE = 1e-6
 
 def sole_rotations(robot, xs) -> dict:
     """(N+1, 3, 3) world rotation of each sole frame of ``robot`` along the states ``xs``
-    (forward kinematics with Pinocchio, as :func:`wbto.analysis.solution.kinematics`)."""
-    import pinocchio as pin
+    (forward kinematics with Pinocchio, :func:`wbto.analysis.admissibility.sole_poses`)."""
+    from .admissibility import sole_poses
 
-    model = robot.model
-    data = model.createData()
-    out = {f: [] for f in robot.feet}
-    for x in np.asarray(xs, float):
-        pin.framesForwardKinematics(model, data, x[:model.nq])
-        for f, spec in robot.feet.items():
-            out[f].append(data.oMf[spec.frame_id].rotation.copy())
-    return {f: np.array(v) for f, v in out.items()}
+    return {f: np.array([M.rotation for M in poses]) for f, poses in sole_poses(robot, xs).items()}
 
 
 def _rotations(rotations, n: int) -> np.ndarray:
