@@ -8,7 +8,7 @@ robots: [talos, rh5]
 experiments: [walk_static, walk_dynamic, walk_dynamic_cop50, balance_one_leg, squats, jump_vertical,
               jump_forward, jump_obstacles, walk_static_thesis, walk_dynamic_thesis,
               walk_dynamic_cop50_thesis, balance_one_leg_thesis, squats_thesis,
-              jump_vertical_thesis, jump_forward_thesis]
+              jump_vertical_thesis, jump_forward_thesis, jump_obstacles_thesis]
 solvers: [penalty, constrained]
 controllers: [pd, feedback, wbc]
 validation_solver: penalty       # the solution that chapter 6 tracks in MuJoCo

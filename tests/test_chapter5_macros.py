@@ -26,8 +26,9 @@ def test_problem_settings_of_the_obstacles(macros, talos):
     exp = config("experiments", "jump_obstacles")
     desc = dict(build_jump(talos, exp), experiment_config=exp)
     v = macros.problem_values(desc)
-    assert (v["count"], v["flightknots"], v["knotsperjump"], v["knots"]) == ("3", "45", "146",
-                                                                            "438")
+    assert (v["count"], v["flightknots"], v["knotsperjump"], v["knots"]) == ("3", "45", "200",
+                                                                            "600")
+    assert (v["baumgartealpha"], v["baumgartecontinuation"]) == ("5000", "400, 1000, 2500")
     assert v["boxes"] == "3" and v["boxsize"] == "0.20 \\times 1.00 \\times 0.10"
     assert float(v["referenceclearancecm"]) >= float(v["requiredclearancecm"]) == 2
 

@@ -145,6 +145,20 @@ def test_thesis_timing(solved):
         knots, ground=45, recovery=25)
 
 
+@pytest.mark.parametrize("take_off, ground", [(0, 45), (1, 45 + 9), (3, 45 + 27), (None, 72)])
+def test_refinement_before_the_take_off(take_off, ground):
+    """contact_refinement.take_off_knots: the last knots before the take-off split into 10 (by
+    default as many as after the touchdown, 3); the phases keep their durations."""
+    exp = conftest.config("experiments", "jump_vertical")
+    if take_off is not None:
+        exp["contact_refinement"] = dict(exp["contact_refinement"], take_off_knots=take_off)
+    desc = generate.describe(conftest.config("robots", "talos"), exp)
+    knots = {p["name"]: p["knots"] for p in desc["phases"]}
+    assert (knots["ground"], knots["recovery"]) == (ground, 25 + 27)
+    dts = [k["dt"] for k in desc["knots"] if k["kind"] != "impulse"]
+    assert np.isclose(sum(dts), 0.45 + 29 * 0.01 + 0.25 + 0.30)
+
+
 def test_touchdown_on_the_ground_and_plan_ends_at_rest(solved, talos):
     """Penalty formulation (thesis weight 1e8): the soles touch down within a millimetre of the
     ground at the planned placement; the last knot is a standing state, recomputed here from

@@ -30,14 +30,19 @@ from wbto.robots import is_available, load_robot
 pytestmark = pytest.mark.skipif(not available(), reason="wbto._native is not built")
 
 TRAJECTORY_RTOL = 1e-7  # see the module docstring: measured worst 3.3e-8
-# the thesis's formulation of the dynamic walk and the balancing: on wbto's defaults (5 ms knots
-# around the touchdowns, the yaw rows, the CoP hard) three constrained iterations of both
-# backends measured 2026-12-25 a cost difference of 1e-4 (Talos walk_dynamic) and 3e-7 (RH5
-# balance_one_leg) relative, with different QP iteration counts (4554 vs 2981): the QPs of those
-# knots are ill-conditioned enough for round-off to change the interior-point path (issue 28
-# note); the defaults of the other motions agree to the tolerances below
-EXPERIMENTS = ("walk_static", "walk_dynamic_thesis", "walk_dynamic_cop50", "balance_one_leg_thesis",
-               "squats", "jump_vertical", "jump_forward", "jump_obstacles")
+EXPERIMENTS = ("walk_static", "walk_dynamic", "walk_dynamic_cop50", "balance_one_leg", "squats",
+               "jump_vertical", "jump_forward", "jump_obstacles")
+# mode constrained solves the thesis's formulation of the dynamic walk, the balancing and the
+# obstacle jumps: on wbto's defaults (1-5 ms knots around the touchdowns, the yaw rows, the CoP
+# hard) three constrained iterations of both backends measured 2026-12-25 a cost difference of
+# 1e-4 (Talos walk_dynamic), 3e-7 (RH5 balance_one_leg) and 1.2e-8 (Talos jump_obstacles)
+# relative, with different QP iteration counts (4554 vs 2981; 14345 vs 14797): the QPs of
+# those knots are ill-conditioned enough for round-off to change the interior-point path (issue
+# 28 note); the defaults of the other motions agree to the tolerances below, and every default
+# in mode penalty
+CONSTRAINED_VARIANT = {"walk_dynamic": "walk_dynamic_thesis",
+                       "balance_one_leg": "balance_one_leg_thesis",
+                       "jump_obstacles": "jump_obstacles_thesis"}
 
 
 def robots():
@@ -159,6 +164,8 @@ def solved(robot_name, experiment, mode, backend):
 @pytest.mark.parametrize("mode", ("penalty", "constrained"))
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_solves_agree(robot_name, experiment, mode):
+    if mode == "constrained":
+        experiment = CONSTRAINED_VARIANT.get(experiment, experiment)
     ref = solved(robot_name, experiment, mode, "python")
     out = solved(robot_name, experiment, mode, "native")
     assert out.status == ref.status

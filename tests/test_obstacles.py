@@ -23,12 +23,13 @@ def obstacles(talos):
 
 def test_three_jumps_as_segments(obstacles):
     """Three segments of 45 ground + 45 flight (h = 0.25 m) + touchdown + 25 recovery + 30
-    standing knots, phases prefixed per jump, each segment with its own terminal entry whose
-    target is 0.60 m farther."""
+    standing knots of 10 ms (the default splits the 3 knots before each take-off and after each
+    touchdown into 10: 27 more each), phases prefixed per jump, each segment with its own
+    terminal entry whose target is 0.60 m farther."""
     segs = obstacles["segments"]
     assert [s["name"] for s in segs] == ["jump1", "jump2", "jump3"]
-    assert [s["first_knot"] for s in segs] == [0, 146, 292]
-    assert all(s["knots"] == 146 for s in segs) and len(obstacles["knots"]) == 438
+    assert [s["first_knot"] for s in segs] == [0, 200, 400]
+    assert all(s["knots"] == 146 + 2 * 27 for s in segs) and len(obstacles["knots"]) == 600
     flights = [p for p in obstacles["phases"] if not p["contacts"]]
     assert [p["name"] for p in flights] == ["jump1_flight", "jump2_flight", "jump3_flight"]
     assert all(p["knots"] == round(2 * np.sqrt(2 * 0.25 / 9.81) / 0.01) == 45 for p in flights)
@@ -93,12 +94,12 @@ def test_segment_description_slices(obstacles):
     seg = obstacles["segments"][1]
     x0 = np.arange(len(obstacles["x0"]), dtype=float)
     sub = segment_description(obstacles, seg, x0)
-    assert sub["knots"] == obstacles["knots"][146:292]
+    assert sub["knots"] == obstacles["knots"][200:400]
     assert sub["x0"] == list(x0) and sub["terminal"] == seg["terminal"]
-    assert [p["first_knot"] for p in sub["phases"]] == [0, 45, 90, 91, 116]
+    assert [p["first_knot"] for p in sub["phases"]] == [0, 72, 117, 118, 170]
     assert [p["name"] for p in sub["phases"]][0] == "jump2_ground"
     n_contact = sum(k["kind"] == "contact" for k in sub["knots"])
-    assert len(sub["initial_guess"]["us"]) == n_contact == 145
+    assert len(sub["initial_guess"]["us"]) == n_contact == 199
     assert "segments" not in sub
 
 

@@ -78,6 +78,30 @@ def test_dry_run_chapter_targets():
     assert result.returncode == 0, " ".join(targets) + "\n" + result.stdout + result.stderr
 
 
+def test_formulation_pairs_of_the_configs():
+    """table_formulations takes the (executable, thesis) pairs among the experiments
+    (formulation_pairs, common.smk): the CI profile pairs jump_vertical with
+    jump_vertical_thesis and leaves jump_forward out; a thesis variant whose executable
+    experiment is not built makes no pair, and then chapter 6 does not request the table."""
+    table = "thesis/generated/chapter6/formulations_table.tex"
+    result = snakemake(table, "-n", "--forceall", "--cores", "1", "--nolock",
+                       "--configfile", "configs/ci/config.yaml")
+    assert result.returncode == 0, result.stdout + result.stderr
+    job = result.stdout.split("rule table_formulations:")[1].split("\n\n")[0]
+    inputs = [p.strip() for p in job.split("input:")[1].split("\n")[0].split(",")]
+    for experiment in ("jump_vertical", "jump_vertical_thesis"):
+        assert f"data/solutions/talos/{experiment}/penalty.json" in inputs
+        assert f"data/validation/talos/{experiment}/penalty/pd.json" in inputs
+        assert f"data/pushes/talos/{experiment}/penalty/wbc.json" in inputs
+    assert not [p for p in inputs if "jump_forward" in p]
+    result = snakemake("chapter6", "-n", "--forceall", "--cores", "1", "--nolock",
+                       "--configfile", "configs/ci/config.yaml",
+                       "--config", "experiments=[jump_forward,jump_vertical_thesis]")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "rule table_validation:" in result.stdout
+    assert "formulations_table" not in result.stdout
+
+
 def test_lint():
     result = snakemake("--lint", "--nolock")
     assert result.returncode == 0, result.stdout + result.stderr
@@ -113,7 +137,7 @@ def test_default_configs_are_valid():
     result = validate_all(ROOT / "configs" / "config.yaml")
     defaults = {"walk_static", "walk_dynamic", "walk_dynamic_cop50", "balance_one_leg", "squats",
                 "jump_vertical", "jump_forward", "jump_obstacles"}
-    variants = {f"{e}_thesis" for e in defaults - {"jump_obstacles"}}
+    variants = {f"{e}_thesis" for e in defaults}
     assert set(result["experiments"]) == defaults | variants
     for name in variants:  # the thesis's formulation, derived from the default config
         assert result["experiments"][name]["formulation"] == "thesis"

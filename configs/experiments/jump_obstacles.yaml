@@ -16,7 +16,16 @@
 # - the joint position limits are applied too (the thesis: torques only): without them the plans
 #   leave the joint range (Talos torso_2_joint 0.35 rad below its lower limit through each
 #   take-off and flight, RH5 LLKnee 0.59 rad past straight in the third take-off), which MuJoCo
-#   enforces, and both sequences fell with every controller (docs/validation.md).
+#   enforces, and both sequences fell with every controller (docs/validation.md);
+# - plans a flat rigid sole can execute (docs/jumps.md "The obstacle sequence"): the changes of
+#   jump_vertical.yaml (1 ms knots around each touchdown and take-off, the yaw-moment bounds),
+#   the touchdown placement with the sole's orientation, and the Baumgarte position gain 5000,
+#   reached by a continuation of the penalty solve (400, 1000, 2500: from the initial guess a
+#   high gain diverges). The formulation of the thesis (with the wbto changes above it) is the
+#   variant `jump_obstacles_thesis` (configs/experiments/jump_obstacles_thesis.yaml). Measured:
+#   Talos's executable sequence falls with `wbc` (2.8 s) where the thesis's stays upright; the
+#   1 ms knots before the take-offs are what the QP cannot follow (docs/jumps.md).
+formulation: executable
 id: jump_obstacles
 chapter: 5
 motion: jump
@@ -36,18 +45,31 @@ phases:              # in order; `contacts`: feet in contact; `impulse`: touchdo
   - {name: touchdown, impulse: true, contacts: [left, right]}
   - {name: recovery, duration: 0.25, contacts: [left, right], tasks: [com, feet, joint_posture]}
   - {name: standing, duration: 0.30, contacts: [left, right], tasks: [com, feet, joint_posture, rest]}
-baumgarte: {alpha: 0.0, beta: 100.0}   # thesis (grid search): position gain 0, velocity gain 100
+baumgarte:                             # wbto: position gain 5000 (thesis, grid search: 0, 100)
+  alpha: 5000.0
+  beta: 100.0
+  continuation: [400.0, 1000.0, 2500.0]  # wbto: the penalty solve's gains before alpha
+contact_refinement: {knots: 3, split: 10}  # wbto: the 3 knots after each touchdown and before
+                                       # each take-off as 10 knots of 1 ms each (docs/jumps.md)
+touchdown_orientation: true            # wbto: the touchdown placement term weighs the sole's
+                                       # orientation too (thesis: translation only)
 restitution: 0.0
 applied_limits: [torque, joint_position]   # thesis: torques only; wbto adds the joint range (above)
-stability: [cop, friction]             # penalised in mode `penalty`, hard in mode `constrained`
+stability: [cop, friction, yaw]        # penalised in mode `penalty`, hard in mode `constrained`;
+                                       # wbto: the yaw moment of the sole (thesis: cop, friction)
 terminal_leg_speed: 0.025                # wbto: (rad/s) support legs' joint speeds at the last knot
                                        # (band row; the task check's final rest: 0.05)
 cop_fraction: 0.9                      # wbto: CoP rectangle = 90 % of the sole (thesis 1.0), the wbc cop_margin
 min_normal_force: 0.0                  # (N) unilaterality f_z >= this
 weights:                               # Crocoddyl weights: w * 0.5 |W r|^2 (thesis values)
   friction_penalty: 1.0e+2             # friction pyramid, 4 facets (mu of the robot config)
-  joint_limit_penalty: 1.0e+6          # wbto: quadratic barrier on the joint position range
+  joint_limit_penalty: 1.0e+6          # wbto: quadratic barrier on the joint velocity range
+                                       # that the sweep adds (and the position range of
+                                       # jump_obstacles_thesis)
+  joint_position_penalty: 1.0e+9       # wbto: quadratic barrier on the joint position range
+                                       # (1e6: Talos's torso 13 mrad beyond it in the flights)
   cop_penalty: 1.0e+3                  # CoP rectangle
+  yaw_penalty: 1.0e+3                  # wbto: yaw-moment bounds of the sole
   posture: 1.0e+1                      # state regularisation towards the nominal state
   torque: 1.0e-1                       # control regularisation
   foot_tracking: 1.0e+6                # swing feet in flight, piecewise-linear reference

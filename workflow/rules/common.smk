@@ -18,6 +18,31 @@ MODES_EXPERIMENTS = [e for e in EXPERIMENTS if CFG["experiments"][e]["motion"] i
 COP_MODES_EXPERIMENTS = [e for e in EXPERIMENTS if e == "jump_forward"]
 
 
+def formulation_pairs():
+    """The (executable, thesis) pairs of experiment ids among EXPERIMENTS: each experiment with
+    ``formulation: thesis`` and the experiment it is the thesis's formulation of, its
+    ``extends`` target, or (without ``extends``) its id without ``_thesis``, when that one is
+    built too and is not itself of the thesis's formulation. Ordered as EXPERIMENTS orders the
+    executable ids (chapter 6, table_formulations)."""
+    pairs = []
+    for thesis in EXPERIMENTS:
+        cfg = CFG["experiments"][thesis]
+        if cfg.get("formulation") != "thesis":
+            continue
+        base = cfg.get("extends")
+        if base is None and thesis.endswith("_thesis"):
+            base = thesis[: -len("_thesis")]
+        if (base in EXPERIMENTS and base != thesis
+                and CFG["experiments"][base].get("formulation", "executable") != "thesis"):
+            pairs.append((base, thesis))
+    return sorted(pairs, key=lambda pair: EXPERIMENTS.index(pair[0]))
+
+
+FORMULATION_PAIRS = formulation_pairs()
+# the experiments of the pairs (executable, thesis, in the order of the pairs; each once)
+FORMULATION_EXPERIMENTS = list(dict.fromkeys(e for pair in FORMULATION_PAIRS for e in pair))
+
+
 # Library code each stage runs: a change re-runs that stage (and what depends on it), while a
 # change in plotting or table code re-runs only figures and tables. Each group of source files
 # is one small "code stamp" file (code_stamp), and a rule takes the stamps of its groups as
@@ -333,6 +358,8 @@ def chapter_targets(chapter):
         targets.append("thesis/generated/chapter6/validation_table.tex")
         targets.append("thesis/generated/chapter6/difficulty_table.tex")
         targets.append("thesis/generated/chapter6/executability_table.tex")
+        if FORMULATION_PAIRS:  # both formulations of a motion built (config `experiments`)
+            targets.append("thesis/generated/chapter6/formulations_table.tex")
         if PUSH_CONTROLLERS:  # the push study (config push_study) and its figure
             targets.append("figures/chapter6/pushes.pdf")
         targets.append("thesis/generated/chapter6/macros.tex")

@@ -111,6 +111,52 @@ rule table_validation:
         "../scripts/tables/validation_table.py"
 
 
+rule table_formulations:
+    """Chapter 6: the thesis's and the executable formulation of each motion side by side
+    (FORMULATION_PAIRS, common.smk): flat-foot executability of the plan, upright or the fall
+    time, joint RMSE, base drift and largest survived push in the hold, per controller. A chapter
+    target only when a pair is built; without one the table says so."""
+    input:
+        solutions=expand(
+            "data/solutions/{robot}/{experiment}/{solver}.json",
+            robot=ROBOTS,
+            experiment=FORMULATION_EXPERIMENTS,
+            solver=VALIDATION_SOLVER,
+        ),
+        validations=expand(
+            "data/validation/{robot}/{experiment}/{solver}/{controller}.json",
+            robot=ROBOTS,
+            experiment=FORMULATION_EXPERIMENTS,
+            solver=VALIDATION_SOLVER,
+            controller=CONTROLLERS,
+        ),
+        pushes=expand(
+            "data/pushes/{robot}/{experiment}/{solver}/{controller}.json",
+            robot=ROBOTS,
+            experiment=FORMULATION_EXPERIMENTS,
+            solver=VALIDATION_SOLVER,
+            controller=PUSH_CONTROLLERS,
+        ),
+        code=["workflow/scripts/tables/formulations_table.py", CODE_ANALYSIS],
+    output:
+        tex="thesis/generated/chapter6/formulations_table.tex",
+        csv="thesis/generated/chapter6/formulations_table.csv",
+    params:
+        robots=ROBOTS,
+        pairs=[list(pair) for pair in FORMULATION_PAIRS],
+        solver=VALIDATION_SOLVER,
+        controllers=CONTROLLERS,
+        push_controllers=PUSH_CONTROLLERS,
+    conda:
+        "../envs/wbto.yaml"
+    log:
+        "logs/tables/chapter6/formulations_table.log",
+    benchmark:
+        "logs/benchmarks/tables/chapter6/formulations_table.tsv"
+    script:
+        "../scripts/tables/formulations_table.py"
+
+
 rule table_executability:
     """Chapter 6: can flat rigid soles execute each plan (sink, slip, CoP, yaw, joint range)?"""
     input:
@@ -158,6 +204,8 @@ rule macros_chapter6:
         csv="thesis/generated/chapter6/macros.csv",
     params:
         controllers=CONTROLLERS,
+        # the (executable, thesis) pairs (common.smk): upright runs per formulation
+        pairs=[list(pair) for pair in FORMULATION_PAIRS],
     conda:
         "../envs/wbto.yaml"
     log:

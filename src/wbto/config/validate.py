@@ -650,6 +650,11 @@ def _check_experiment(exp: dict, file) -> None:
             if abs(steps - round(steps)) > 1e-6 or round(steps) < (2 if key == "squat" else 1):
                 _fail(file, f"squat.timing.{key}", seconds, f"must be a positive multiple of "
                       f"dt = {exp['dt']} (s; the squat phase at least 2 knots)")
+    steps = exp["baumgarte"].get("continuation")
+    if steps is not None and (any(b <= a for a, b in zip(steps, steps[1:]))
+                              or steps[-1] >= exp["baumgarte"]["alpha"]):
+        _fail(file, "baumgarte.continuation", steps, f"position gains in increasing order, "
+              f"each below baumgarte.alpha = {exp['baumgarte']['alpha']:g}")
     _check_weights(exp, file)
     for block in ("posture_weights", "touchdown_weights", "terminal_weights"):
         for pattern in (exp.get(block) or {}).get("joint_overrides", {}):

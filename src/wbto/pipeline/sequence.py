@@ -81,7 +81,11 @@ class SequenceResult:
     def __init__(self, names, results, first_knots=None):
         self.segments = [{"name": name, "status": r.status, "iterations": r.iterations,
                           "cost": r.cost, "stop": r.stop, "max_gap": r.max_gap,
-                          "message": r.message} for name, r in zip(names, results)]
+                          "message": r.message,
+                          # the gains solved first (wbto.pipeline.solve.penalty_solve)
+                          **({"baumgarte_continuation": r.continuation}
+                             if getattr(r, "continuation", None) else {})}
+                         for name, r in zip(names, results)]
         failed = [r for r in results if r.status != "converged"]
         self.status = failed[0].status if failed else "converged"
         self.xs = list(results[0].xs) + [x for r in results[1:] for x in list(r.xs)[1:]]

@@ -54,6 +54,33 @@ def box_fddp(problem, settings: SolverSettings):
     raise ValueError(f"backend: '{settings.backend}' is not available (allowed: {list(BACKENDS)})")
 
 
+def penalty_solve(desc: dict, robot, problem, settings: SolverSettings, xs, us):
+    """Box-FDDP of ``problem`` (the penalty problem of ``desc``) from (xs, us). With
+    ``baumgarte.continuation`` in the description (position gains below ``alpha``, increasing)
+    it first solves the problem at each of those gains, each from the plan of the one before,
+    and then ``problem`` from the last plan: a high position gain from the initial guess
+    diverges (docs/jumps.md). The result carries ``continuation`` (per gain: ``alpha``,
+    ``status``, ``iterations``) and the time of those solves in ``timings['continuation']``;
+    its ``iterations`` are those of the last solve."""
+    steps, spent = [], 0.0
+    for alpha in desc["baumgarte"].get("continuation", ()):
+        stepped = dict(desc, baumgarte=dict(desc["baumgarte"], alpha=float(alpha)))
+        step = box_fddp(build_problem(stepped, robot, roles=("cost", "penalty")),
+                        settings).solve(xs, us)
+        steps.append({"alpha": float(alpha), "status": step.status,
+                      "iterations": int(step.iterations)})
+        spent += float(step.timings.get("total", 0.0))
+        print(f"[solve] Baumgarte continuation: alpha {alpha:g} {step.status} after "
+              f"{step.iterations} iterations", file=sys.stderr, flush=True)
+        if all(np.all(np.isfinite(x)) for x in step.xs):  # else the next from the same start
+            xs, us = list(step.xs), list(step.us)
+    result = box_fddp(problem, settings).solve(xs, us)
+    if steps:
+        result.continuation = steps
+        result.timings = dict(result.timings, continuation=spent)
+    return result
+
+
 def load_warm_start(npz_path, json_path, desc: dict) -> dict:
     """A saved penalty solution of the same problem as warm start: {xs, us, meta}."""
     meta = load_json(json_path)
@@ -163,7 +190,7 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
     xs, us = initial_guess(desc, penalised, start)
     if mode == "penalty":
         settings = SolverSettings.from_config(solver_cfg)
-        return robot, penalised, box_fddp(penalised, settings).solve(xs, us)
+        return robot, penalised, penalty_solve(desc, robot, penalised, settings, xs, us)
     problem = build_problem(desc, robot, roles=("cost",), constraint_roles=("penalty",))
     if solver_cfg.get("warm_start", "penalty") == "none":
         # cold start from the penalty config's initial guess; a saved penalty solution is not
@@ -187,17 +214,22 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
     else:
         # a new penalty solve from the initial guess: of this problem's own formulation, or of
         # the cold start's (cold_start: the sweep's limits penalised, limits_penalised)
-        start_problem, head = penalised, {"from": "penalty", "solver": "penalty"}
+        start_desc, start_problem = desc, penalised
+        head = {"from": "penalty", "solver": "penalty"}
         if warm_start is not None:
             weight = float(warm_start["limit_weight"])
-            start_problem = build_problem(limits_penalised(desc, weight), robot,
-                                          roles=("cost", "penalty"))
+            start_desc = limits_penalised(desc, weight)
+            start_problem = build_problem(start_desc, robot, roles=("cost", "penalty"))
             head = {"from": "cold", "solver": "penalty", "limit_weight": weight}
         penalty_cfg = dict(penalty_cfg, verbose=solver_cfg.get("verbose", True))
-        warm = box_fddp(start_problem, SolverSettings.from_config(penalty_cfg)).solve(xs, us)
+        warm = penalty_solve(start_desc, robot, start_problem,
+                             SolverSettings.from_config(penalty_cfg), xs, us)
         xs0, us0 = warm.xs, warm.us
         info = {**head, "status": warm.status, "iterations": warm.iterations,
-                "solve_time_s": warm.timings["total"], "from_file": False}
+                "solve_time_s": warm.timings["total"] + warm.timings.get("continuation", 0.0),
+                "from_file": False}
+        if getattr(warm, "continuation", None):
+            info["baumgarte_continuation"] = warm.continuation
     algorithm = solver_cfg.get("algorithm", "sqp")
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm: '{algorithm}' is not available (allowed: "
@@ -254,13 +286,16 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
     if "cop" in violation:
         violation["cop_distance"] = stab["cop_distance"]
     iters = max(result.iterations, 1)
-    timing = {k: 1e3 * v / iters for k, v in result.timings.items() if k != "total"}
+    timing = {k: 1e3 * v / iters for k, v in result.timings.items()
+              if k not in ("total", "continuation")}
     timing["total"] = 1e3 * result.timings.get("total", 0.0) / iters
     meta = {
         "status": result.status, "iterations": result.iterations, "cost": result.cost,
         "stop_criterion": {"text": result.message, "value": result.stop,
                            "tolerance": float(solver_cfg["stop_tolerance"])},
-        "solve_time_s": result.timings.get("total", 0.0),
+        # (with the solves of a Baumgarte continuation, penalty_solve)
+        "solve_time_s": result.timings.get("total", 0.0) + result.timings.get("continuation",
+                                                                              0.0),
         "time_per_iteration_ms": timing,
         "max_violation": violation, "limit_excess": excess,
         "max_dynamics_gap": result.max_gap,
@@ -287,6 +322,8 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         meta["sweep"] = desc["sweep"]
     if getattr(result, "segments", None):  # a sequence (wbto.pipeline.sequence)
         meta["sequence"] = result.segments
+    if getattr(result, "continuation", None):  # the gains solved first (penalty_solve)
+        meta["baumgarte_continuation"] = result.continuation
     if desc.get("scene"):  # obstacles: the simulator and the checks put them in the scene
         meta["scene"] = desc["scene"]
         if desc["scene"].get("boxes"):  # feet and shanks against the boxes, from the plan

@@ -154,12 +154,14 @@ def refined_steps(exp: dict, n: int, after_touchdown: bool, before_takeoff: bool
     ``contact_refinement: {knots: K, split: P}`` (wbto) the first ``K`` knots of a phase that
     follows a touchdown impulse (``after_touchdown``) and the last ``K`` of one before the
     contacts change, a foot leaving the ground or landing (``before_takeoff``), are each split
-    into ``P`` knots; otherwise every knot is whole, ``[(i, 0, i / n, 1)]``."""
+    into ``P`` knots (before the change the last ``take_off_knots``, default ``K``); otherwise
+    every knot is whole, ``[(i, 0, i / n, 1)]``."""
     refine = exp.get("contact_refinement") or {}
     K, P = int(refine.get("knots", 0)), int(refine.get("split", 1))
+    T = int(refine.get("take_off_knots", K))
     steps = []
     for i in range(n):
-        parts = P if (after_touchdown and i < K) or (before_takeoff and i >= n - K) else 1
+        parts = P if (after_touchdown and i < K) or (before_takeoff and i >= n - T) else 1
         steps += [(i, sub, (i + sub / parts) / n, parts) for sub in range(parts)]
     return steps
 
@@ -288,6 +290,10 @@ def dynamics_settings(robot: Robot, exp: dict) -> dict:
     return {"torque_bounds": {"lower": (-robot.torque_limits).tolist(),
                               "upper": robot.torque_limits.tolist()},
             "baumgarte": {"alpha": float(exp["baumgarte"]["alpha"]),
-                          "beta": float(exp["baumgarte"]["beta"])},
+                          "beta": float(exp["baumgarte"]["beta"]),
+                          # wbto: the gains the penalty solve steps through first (solve stage)
+                          **({"continuation": [float(a) for a in
+                                               exp["baumgarte"]["continuation"]]}
+                             if exp["baumgarte"].get("continuation") else {})},
             "restitution": float(exp.get("restitution", 0.0))}
 

@@ -85,6 +85,9 @@ def problem_values(desc: dict) -> dict:
     out["refinesplit"] = str(refine.get("split", 1))
     out["refinems"] = f"{1e3 * desc['dt'] / refine.get('split', 1):g}"
     out["baumgartealpha"] = f"{exp['baumgarte']['alpha']:g}"
+    # the gains the penalty solve steps through first (baumgarte.continuation), e.g. "400, 1000"
+    out["baumgartecontinuation"] = ", ".join(f"{a:g}" for a in
+                                             exp["baumgarte"].get("continuation") or []) or "none"
     for name, n in knots.items():
         out[f"{name}knots"] = str(n)
         out[f"{name}s"] = f"{n * desc['dt']:.2f}"

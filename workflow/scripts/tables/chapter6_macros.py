@@ -8,6 +8,10 @@ Printed by ``\\wbto{robot}{experiment}{solver}{key}`` (thesis.tex) with these sl
 - ``\\wbto{all}{all}{<controller>}{key}``: per controller over every run: runs, upright runs,
   median joint RMSE over the plan, median final base drift of the upright runs, median largest
   survived push during the hold;
+- ``\\wbto{all}{<formulation>}{<controller>}{key}`` (``thesis``, ``executable``): per controller
+  over the runs of the motions built in both formulations (``params.pairs``, the (executable,
+  thesis) pairs of the formulations table): runs and upright runs of each formulation;
+  ``\\wbto{all}{formulations}{settings}{pairs}``: the number of those pairs;
 - ``\\wbto{<robot>}{<experiment>}{<controller>}{key}``: per run: upright (yes / fell at t s),
   joint RMSE, drift, largest survived push per situation.
 Reads the validation and push-study JSONs only.
@@ -70,10 +74,21 @@ def controller_values(runs: list) -> dict:
             "pushruns": str(len(pushes))}
 
 
+FORMULATIONS = ("thesis", "executable")
+
+
+def formulation_values(runs: list) -> dict:
+    """Runs and upright runs among the validations ``runs`` of one formulation and controller."""
+    return {"runs": str(len(runs)), "upright": str(sum(bool(m.get("upright")) for m in runs))}
+
+
 def main(smk) -> None:
     pushes = {Path(p).parts[-4:]: load_json(p) for p in smk.input.get("pushes", [])}
     lines, cells = [], []
     by_controller = {name: [] for name in smk.params.controllers}
+    pairs = [tuple(pair) for pair in (getattr(smk.params, "pairs", None) or [])]
+    formulation_of = {e: f for pair in pairs for e, f in zip(pair, ("executable", "thesis"))}
+    by_formulation = {(f, c): [] for f in FORMULATIONS for c in smk.params.controllers}
     settings = {"rate": [], "hold": [], "height": [], "tilt": []}
     for path in smk.input.validations:
         p = Path(path)
@@ -81,6 +96,8 @@ def main(smk) -> None:
         meta = load_json(p)
         push = pushes.get(p.parts[-4:-1] + (f"{controller}.json",))
         by_controller.setdefault(controller, []).append((meta, push))
+        if experiment in formulation_of:
+            by_formulation.setdefault((formulation_of[experiment], controller), []).append(meta)
         latex.define(lines, cells, robot, experiment, controller, run_values(meta, push))
         fall = meta.get("fall_thresholds") or {}
         settings["rate"].append(round(1e-3 / meta["sim_dt"], 6) if meta.get("sim_dt") else None)
@@ -91,6 +108,9 @@ def main(smk) -> None:
                                 else None)
     for controller, runs in by_controller.items():
         latex.define(lines, cells, "all", "all", controller, controller_values(runs))
+    for (formulation, controller), runs in by_formulation.items():
+        latex.define(lines, cells, "all", formulation, controller, formulation_values(runs))
+    latex.define(lines, cells, "all", "formulations", "settings", {"pairs": str(len(pairs))})
     latex.define(lines, cells, "all", "simulation", "settings", {
         "ratekhz": distinct(settings["rate"]), "holds": distinct(settings["hold"]),
         "fallheightpercent": distinct(settings["height"]),

@@ -14,7 +14,7 @@ from wbto.analysis.io import load_json, log_of, logged
 
 COLUMNS = ["robot", "experiment", "formulation", "mode", "sink (mm)", "slip (mm)", "turn (deg)",
            "CoP margin (mm)", "yaw (N m)", "joint margin (rad)", "executable"]
-FORMATS = {"experiment": lambda name: f"\\texttt{{{latex.escape(name)}}}",
+FORMATS = {"experiment": lambda name: f"\\texttt{{{name}}}",  # (name escaped by latex_table)
            **{c: latex.sig for c in COLUMNS[4:10]}}
 SHORT = {"normal_force": "$f_z$", "friction": "friction", "cop": "CoP", "yaw_moment": "yaw",
          "sole_sink": "sink", "sole_lift": "lift", "sole_slip": "slip",
