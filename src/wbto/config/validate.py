@@ -894,7 +894,35 @@ def check_robot_model(cfg: dict, file):
             _fail(file, "nominal.srdf_configuration", wanted,
                   f"not a configuration of {srdf.name} (it has: "
                   f"{', '.join(configurations) or 'none'})")
+    _check_inertias(cfg, file, urdf, model)
     return model
+
+
+def _check_inertias(cfg: dict, file, urdf: Path, model) -> None:
+    """The link inertias that MuJoCo refuses, after the config's ``model_fixes``
+    (:func:`wbto.robots.fixes.inertia_defects`; the messages of ``wbto robot check``, which
+    also builds the MuJoCo models). Pinocchio and the URDF text only: fast. Once per file
+    version and config."""
+    from wbto.robots import fixes
+    from wbto.robots.loader import free_joint_sets, mended_urdf
+
+    stamp = _file_stamp(urdf) + ("inertias", json.dumps(cfg.get("model_fixes"), sort_keys=True),
+                                 json.dumps(cfg["reductions"], sort_keys=True))
+    if stamp not in _MODELS:
+        text, _ = mended_urdf(cfg, urdf, model)
+        try:
+            defects = fixes.inertia_defects(urdf.read_text() if text is None else text,
+                                            free_joint_sets(model, cfg))
+        except (ValueError, SyntaxError) as exc:  # ElementTree's ParseError is a SyntaxError
+            _MODELS[stamp] = [("urdf", f"the link inertias of {urdf.name} cannot be read: "
+                                       f"{exc}")]
+        else:
+            _MODELS[stamp] = fixes.defect_problems(defects, cfg.get("name", "robot"))
+    problems = _MODELS[stamp]
+    if problems:
+        key, message = problems[0]
+        raise ConfigError(file, [f"{k}: {m}" for k, m in problems], key=key, value=None,
+                          allowed=message)
 
 
 def _check_origin(name: str, spec: dict, sweeps: dict, experiments: dict, file) -> None:

@@ -28,6 +28,8 @@ def describe(robot_cfg: dict, exp_cfg: dict) -> dict:
                       # the standing-posture solve), base placement first
                       "q_nominal": [float(x) for x in robot.q_nominal]},
             "experiment_config": exp_cfg}
+    if "model_fixes" in robot_cfg:  # what the config's model_fixes mended ([] when nothing)
+        head["robot"]["model_fixes"] = [dict(record) for record in robot.model_fixes]
     return {**head, **desc}
 
 

@@ -1,13 +1,16 @@
 """What a robot config resolves to, and whether it can stand: ``wbto robot check CONFIG``.
 
 :func:`check_robot` loads the config as the pipeline does (sole frames, limits, rotor inertia,
-nominal posture, every reduction) and returns a :class:`RobotReport`: the sole frames and their
-height and tilt above the ground in the nominal posture, the mass, the joints of each
-reduction, the joint limits, and the nominal centre of mass against the support polygon (the
-convex hull of both sole rectangles). Its ``problems`` name the config key of each refusal:
-soles not flat on the ground (height or tilt above the tolerances of ``robot_check`` in
-configs/config.yaml) or the CoM outside the support polygon. :func:`format_report` is the text
-the command line prints.
+link inertias mended by ``model_fixes``, nominal posture, every reduction), builds the MuJoCo
+model of every reduction (meshes off) and returns a :class:`RobotReport`: the sole frames and
+their height and tilt above the ground in the nominal posture, the mass, what ``model_fixes``
+mended, the joints of each reduction, the joint limits, and the nominal centre of mass against
+the support polygon (the convex hull of both sole rectangles). Its ``problems`` name the config
+key of each refusal: soles not flat on the ground (height or tilt above the tolerances of
+``robot_check`` in configs/config.yaml), the CoM outside the support polygon, link inertias
+that MuJoCo refuses (every such link at once, :func:`wbto.robots.fixes.inertia_defects`, and
+what MuJoCo's compiler says: the ``model_fixes`` key that mends it), or a mimic joint pair that
+a reduction keeps free. :func:`format_report` is the text the command line prints.
 """
 from __future__ import annotations
 
@@ -17,8 +20,10 @@ import numpy as np
 import pinocchio as pin
 
 from ..analysis.zmp import convex_hull
-from .loader import (collision_rectangles, configured_model, load_robot, one_dof_joints,
-                     reduction_joints, sole_frame_placement)
+from . import fixes
+from .loader import (collision_rectangles, configured_model, free_joint_sets, load_robot,
+                     mended_urdf, one_dof_joints, reduction_joints, sole_frame_placement,
+                     urdf_text)
 
 
 @dataclass
@@ -35,6 +40,8 @@ class RobotReport:
     com_margin_m: float  # signed distance of the CoM to the polygon's edge (> 0: inside)
     collision_soles: dict = field(default_factory=dict)  # side -> rectangle of the collisions
     problems: list = field(default_factory=list)  # [(config key, message)]
+    #: what model_fixes mended: [{"link", "fix", "before", "after"}] (wbto.robots.fixes)
+    model_fixes: list = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -124,13 +131,49 @@ def check_robot(robot_cfg: dict, tolerances: dict) -> RobotReport:
             "armature": float(model.armature[j.idx_v]),
             "nominal": float(q[j.idx_q]),
             "overridden": joint in overridden}
-    for reduction in robot_cfg["reductions"]:  # every reduction builds
-        load_robot(robot_cfg, reduction)
+    problems += model_problems(robot_cfg, model, urdf)
     return RobotReport(
         name=name, urdf=str(urdf), mass=float(sum(i.mass for i in model.inertias)),
         nominal_source=source, soles=soles, reductions=reductions, limits=limits,
         com=com.tolist(), support_polygon=polygon.tolist(), com_margin_m=margin,
-        collision_soles=collision_rectangles(robot_cfg, urdf, model), problems=problems)
+        collision_soles=collision_rectangles(robot_cfg, urdf, model), problems=problems,
+        model_fixes=mended_urdf(robot_cfg, urdf)[1])
+
+
+def model_problems(robot_cfg: dict, model: pin.Model, urdf) -> list:
+    """[(config key, message)] of the links whose inertias MuJoCo refuses, after
+    ``model_fixes``: every such link of the URDF (:func:`wbto.robots.fixes.inertia_defects`,
+    one message per ``model_fixes`` key), then what MuJoCo's compiler says of the model of each
+    reduction (meshes off) that the first part does not already name (a link and the key that
+    mends it, parsed from its message; other refusals under the key ``urdf``; a mimic pair kept
+    free under ``reductions.<name>``). ``model``: the full model (:func:`configured_model`);
+    every reduction is loaded."""
+    from ..simulation.mjcf import MimicJointError, build_model
+
+    name = robot_cfg["name"]
+    defects = fixes.inertia_defects(urdf_text(robot_cfg, urdf),
+                                    free_joint_sets(model, robot_cfg))
+    problems = fixes.defect_problems(defects, name)
+    named = {(d["link"], d["fix"]) for d in defects}
+    for reduction in robot_cfg["reductions"]:  # every reduction builds, in MuJoCo too
+        robot = load_robot(robot_cfg, reduction)
+        try:
+            build_model(robot, {"meshes": False})
+        except MimicJointError as error:
+            problems.append((f"reductions.{reduction}", f"{name}: {error}"))
+        except ValueError as error:
+            link, mends = fixes.mujoco_refusal(str(error))
+            if link is not None and any((link, fix) in named for fix in mends):
+                continue
+            first = str(error).strip().splitlines()[0].removeprefix("Error: ")
+            first = first.split("; use 'balanceinertia'")[0]  # (model_fixes.inertia instead)
+            where = f" (link {link})" if link else ""
+            todo = (f"; set {' and '.join(fixes.FIX_VALUES[f] for f in mends)}" if mends
+                    else "")
+            problems.append((fixes.FIX_KEYS[mends[0]] if mends else "urdf",
+                             f"{name}: MuJoCo refuses the model of reduction '{reduction}': "
+                             f"{first}{where}{todo}"))
+    return problems
 
 
 def format_report(report: RobotReport) -> str:
@@ -155,6 +198,14 @@ def format_report(report: RobotReport) -> str:
     lines.append(f"  CoM ({c[0]:+.4f}, {c[1]:+.4f}, {c[2]:.4f}) m, "
                  f"{'inside' if report.com_margin_m > 0 else 'OUTSIDE'} the support polygon "
                  f"(margin {report.com_margin_m:.4f} m)")
+    if report.model_fixes:
+        lines.append("  model_fixes (link inertias mended in the URDF text, for Pinocchio and "
+                     "MuJoCo alike):")
+        for rec in report.model_fixes:
+            unit = "kg" if rec["fix"] == "min_mass" else "kg m^2 (principal moments)"
+            lines.append(f"    {rec['link']} {rec['fix']}: "
+                         f"[{', '.join(f'{v:.4g}' for v in rec['before'])}] -> "
+                         f"[{', '.join(f'{v:.4g}' for v in rec['after'])}] {unit}")
     lines.append("  reductions (joints kept free):")
     for reduction, joints in report.reductions.items():
         lines.append(f"    {reduction}: {len(joints)} joints: {', '.join(joints)}")
@@ -169,5 +220,6 @@ def format_report(report: RobotReport) -> str:
     for key, message in report.problems:
         lines.append(f"  REFUSED ({key}): {message}")
     if report.ok:
-        lines.append("  ok: both soles flat on the ground, CoM over the support polygon")
+        lines.append("  ok: both soles flat on the ground, CoM over the support polygon, "
+                     "MuJoCo builds every reduction")
     return "\n".join(lines)

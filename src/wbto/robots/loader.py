@@ -8,13 +8,18 @@ a placement, :func:`add_sole_frames`), applies the config's joint-limit override
 computes the nominal configuration (SRDF, joint angles, or a standing posture solved by inverse
 kinematics: :func:`wbto.robots.posture.standing_posture`), locks every joint that the reduction
 (names, regular expressions, globs: :func:`reduction_joints`) does not keep free at its nominal
-value, and returns an immutable :class:`Robot`.
+value, and returns an immutable :class:`Robot`. With the config's ``model_fixes`` the URDF's
+link inertias are mended first (:mod:`wbto.robots.fixes`, :func:`mended_urdf`): the Pinocchio
+model is built from the mended text, which the Robot keeps (``urdf_text``) for the MuJoCo
+builder.
 """
 from __future__ import annotations
 
+import copy
 import difflib
 import fnmatch
 import importlib.metadata
+import json
 import os
 import re
 from dataclasses import dataclass, field
@@ -22,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
+from . import fixes
 
 PROJECT_ROOT = Path(__file__).resolve().parents[3]
 
@@ -59,6 +66,11 @@ class Robot:
     feet: dict = field(default_factory=dict)  # "left"/"right" -> Foot
     friction_coefficient: float = 0.7
     joint_groups: dict = field(default_factory=dict)  # label -> regex of joint names (config)
+    #: the URDF text that the model was built from when the config's model_fixes mended it
+    #: (None: the file ``urdf_path`` as it is); the MuJoCo builder parses the same text
+    urdf_text: str | None = None
+    #: what model_fixes mended: [{"link", "fix", "before", "after"}] (wbto.robots.fixes)
+    model_fixes: tuple = ()
 
     @property
     def nu(self) -> int:
@@ -241,9 +253,59 @@ def _collision_points(urdf: Path, link: str) -> list:
     return out
 
 
+def free_joint_sets(model: pin.Model, robot_cfg: dict) -> dict:
+    """{reduction: set of the joints it keeps free} (:func:`reduction_joints`)."""
+    return {r: set(reduction_joints(model, robot_cfg, r)) for r in robot_cfg["reductions"]}
+
+
+_MENDED: dict = {}
+
+
+def mended_urdf(robot_cfg: dict, urdf: Path, model: pin.Model | None = None) -> tuple:
+    """(mended URDF text or None, records) of the config's ``model_fixes`` applied to ``urdf``
+    (:func:`wbto.robots.fixes.mend_urdf_text`): None and [] without ``model_fixes`` or when
+    nothing needs mending. ``model``: the unmended free-flyer model of ``urdf`` when the caller
+    has it (the reductions' joints are read from it). Cached per file version and config."""
+    spec = robot_cfg.get("model_fixes")
+    if not spec:
+        return None, []
+    urdf = Path(urdf)
+    stat = urdf.stat()
+    key = (str(urdf.resolve()), stat.st_mtime_ns, stat.st_size,
+           json.dumps(spec, sort_keys=True), json.dumps(robot_cfg["reductions"], sort_keys=True))
+    if key not in _MENDED:
+        if model is None:
+            model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+        text = urdf.read_text()
+        mended, records = fixes.mend_urdf_text(text, spec, free_joint_sets(model, robot_cfg))
+        _MENDED[key] = (mended if records else None, records)
+    text, records = _MENDED[key]
+    return text, copy.deepcopy(records)
+
+
+def model_fix_records(robot_cfg: dict) -> list:
+    """What the config's ``model_fixes`` mend in its URDF: ``[{"link", "fix", "before",
+    "after"}]`` (``fix``: min_mass, before/after [mass] kg; min_inertia or balance, the principal
+    moments kg m^2, before sorted ascending, after in the same axes); [] without
+    ``model_fixes`` or when nothing needs it."""
+    return mended_urdf(robot_cfg, robot_root(robot_cfg) / robot_cfg["urdf"])[1]
+
+
+def urdf_text(robot_cfg: dict, urdf: Path) -> str:
+    """The URDF text that the models of ``robot_cfg`` are built from: mended by
+    ``model_fixes`` (:func:`mended_urdf`), else the file's."""
+    text, _ = mended_urdf(robot_cfg, urdf)
+    return text if text is not None else Path(urdf).read_text()
+
+
 def urdf_model(urdf: Path, robot_cfg: dict) -> pin.Model:
-    """The free-flyer model of ``urdf`` with the config's sole frames added."""
+    """The free-flyer model of ``urdf`` with the config's sole frames added, its link inertias
+    mended by the config's ``model_fixes`` (:func:`mended_urdf`)."""
     model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    if robot_cfg.get("model_fixes"):
+        text, _ = mended_urdf(robot_cfg, urdf, model)
+        if text is not None:
+            model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
     _rename_clashing_fixed_joint_frames(model)
     add_sole_frames(model, robot_cfg)
     return model
@@ -334,8 +396,8 @@ def resolve_sole(robot_cfg: dict, urdf: Path | None = None,
 
 
 def full_model(robot_cfg: dict) -> tuple:
-    """(full free-flyer model with the configured sole frames, urdf path, mesh root) of the
-    config's URDF."""
+    """(full free-flyer model with the configured sole frames and the inertias that
+    ``model_fixes`` mends, urdf path, mesh root) of the config's URDF."""
     root = robot_root(robot_cfg)
     urdf = root / robot_cfg["urdf"]
     return urdf_model(urdf, robot_cfg), urdf, _mesh_root(root, robot_cfg["source"])
@@ -571,6 +633,7 @@ def load_robot(robot_cfg: dict, reduction: str) -> Robot:
     _copy_rotor_parameters(model, reduced)
     q_nominal = np.concatenate([q_full[:7], [q_full[model.joints[model.getJointId(n)].idx_q]
                                              for n in reduced.names[2:]]])
+    text, records = mended_urdf(robot_cfg, urdf)
     feet = {}
     for side, spec in robot_cfg["feet"].items():
         if not reduced.existFrame(spec["frame"]):
@@ -582,4 +645,5 @@ def load_robot(robot_cfg: dict, reduction: str) -> Robot:
         mesh_root=mesh_root, q_nominal=q_nominal, locked_joints=locked,
         actuated_joints=tuple(reduced.names[2:]), feet=feet,
         friction_coefficient=float(robot_cfg["friction_coefficient"]),
-        joint_groups=dict(robot_cfg.get("joint_groups") or {}))
+        joint_groups=dict(robot_cfg.get("joint_groups") or {}), urdf_text=text,
+        model_fixes=tuple(records))

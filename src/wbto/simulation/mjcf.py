@@ -2,11 +2,16 @@
 
 The URDF text is parsed by MuJoCo's URDF importer with a ``<mujoco><compiler .../></mujoco>``
 extension (static bodies are not fused, inertias are taken from the URDF only, mesh paths are
-absolute). Then, on the :class:`mujoco.MjSpec`:
+absolute). The text is the robot's ``urdf_text`` when the robot config's ``model_fixes`` mended
+its link inertias (the text the Pinocchio model was built from: both have the same inertias),
+else the URDF file. Then, on the :class:`mujoco.MjSpec`:
 
 * a free joint is added to the root body (the Pinocchio free-flyer);
 * every joint that the reduction locks is removed and its locked angle is baked into the child
   body's placement, so that MuJoCo's kinematic tree equals the reduced Pinocchio model;
+* the joint equalities that the importer makes of URDF ``<mimic>`` elements are removed when
+  the reduction locks either joint (the Pinocchio model loads mimic joints as joints of their
+  own); a mimic pair that the reduction keeps free is refused (:class:`MimicJointError`);
 * joint damping / dry friction of the URDF are zeroed (the planner does not model them) and the
   armature is set from ``robot.model.armature``;
 * all URDF geoms become visual only (no collisions); each foot gets a thin sole box (length x
@@ -119,16 +124,19 @@ def _mesh_is_loadable(path: Path) -> bool:
     return len(np.unique(vertices, axis=0)) >= 4
 
 
-def prepare_urdf_text(urdf_path: Path, mesh_root: Path, meshes: bool = True) -> tuple:
+def prepare_urdf_text(urdf_path: Path, mesh_root: Path, meshes: bool = True,
+                      text: str | None = None) -> tuple:
     """(URDF text ready for MuJoCo, tuple of dropped mesh files).
 
-    Mesh URIs (``package://`` against ``mesh_root``, relative against the URDF folder) become
-    absolute paths; unloadable meshes (unsupported format, missing, fewer than 4 vertices) are
-    removed together with their ``<visual>``/``<collision>`` element. With ``meshes=False`` every
-    visual and collision element is removed (fastest; the dynamics only need the inertias).
+    ``text``: the URDF text to prepare (a mended one, see ``Robot.urdf_text``); default the
+    file ``urdf_path``, against whose folder relative mesh paths resolve either way. Mesh URIs
+    (``package://`` against ``mesh_root``, relative against the URDF folder) become absolute
+    paths; unloadable meshes (unsupported format, missing, fewer than 4 vertices) are removed
+    together with their ``<visual>``/``<collision>`` element. With ``meshes=False`` every visual
+    and collision element is removed (fastest; the dynamics only need the inertias).
     """
     urdf_path = Path(urdf_path)
-    text = urdf_path.read_text()
+    text = urdf_path.read_text() if text is None else text
     dropped = []
 
     def keep_element(match: re.Match) -> str:
@@ -183,6 +191,33 @@ def _lock_joint(spec: mujoco.MjSpec, name: str, angle: float) -> None:
     body.pos = np.asarray(body.pos, float) + r_body.reshape(3, 3) @ (p - r_rot.reshape(3, 3) @ p)
     body.quat = _quat_mul(q_body, q_rot)
     spec.delete(joint)
+
+
+class MimicJointError(ValueError):
+    """A URDF ``<mimic>`` pair that the reduction keeps free (``joint`` mimics ``mimicked``):
+    MuJoCo would tie them, the planner's model moves them independently."""
+
+    def __init__(self, joint: str, mimicked: str, reduction: str):
+        super().__init__(f"joint '{joint}' mimics joint '{mimicked}' in the URDF and reduction "
+                         f"'{reduction}' keeps both free: the planner's model (Pinocchio) moves "
+                         f"them independently, MuJoCo would tie them; lock one of them "
+                         f"(reductions.{reduction})")
+        self.joint, self.mimicked, self.reduction = joint, mimicked, reduction
+
+
+def _drop_mimic_equalities(spec: mujoco.MjSpec, reduction: str) -> None:
+    """Remove the joint equalities (URDF ``<mimic>``) of which a joint is locked or absent;
+    raise :class:`MimicJointError` for one whose joints are both kept."""
+    joints = {j.name for j in spec.joints}
+    for eq in list(spec.equalities):
+        if eq.type != mujoco.mjtEq.mjEQ_JOINT:
+            continue
+        names = [n for n in (eq.name1, eq.name2) if n]
+        if all(n in joints for n in names):
+            if len(names) == 2:
+                raise MimicJointError(names[0], names[1], reduction)
+            continue
+        spec.delete(eq)
 
 
 def _sole_placement(robot, body_names: set, frame_name: str) -> tuple:
@@ -311,7 +346,8 @@ def build_model(robot, sim_cfg: dict | None = None, boxes=()) -> MujocoRobot:
     """
     cfg = dict(sim_cfg or {})
     contact = dict(cfg.get("contact", {}))
-    text, dropped = prepare_urdf_text(robot.urdf_path, robot.mesh_root, cfg.get("meshes", True))
+    text, dropped = prepare_urdf_text(robot.urdf_path, robot.mesh_root, cfg.get("meshes", True),
+                                      getattr(robot, "urdf_text", None))
     if dropped:
         print(f"[wbto.simulation] {robot.name}: dropped {len(dropped)} unloadable meshes "
               f"(visual only)", file=sys.stderr)
@@ -327,6 +363,7 @@ def build_model(robot, sim_cfg: dict | None = None, boxes=()) -> MujocoRobot:
     # joints: lock, zero URDF damping/friction, armature, limits
     for name, angle in robot.locked_joints.items():
         _lock_joint(spec, name, angle)
+    _drop_mimic_equalities(spec, robot.reduction)
     model = robot.model
     if np.any(np.asarray(model.armature[:6]) != 0.0):
         raise ValueError("free-flyer armature must be zero (MuJoCo free joint is world-aligned)")

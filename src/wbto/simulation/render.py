@@ -158,7 +158,8 @@ def _collision_geoms(robot, model: mujoco.MjModel) -> list:
     :func:`build_model` renders every URDF shape (all in group 1); MuJoCo's URDF importer puts
     visual shapes in group 1 and collision shapes in group 0, so the URDF text is parsed again
     (no compile) and the geoms are matched by (link name, position among the link's geoms)."""
-    text, _ = prepare_urdf_text(robot.urdf_path, robot.mesh_root, True)
+    text, _ = prepare_urdf_text(robot.urdf_path, robot.mesh_root, True,
+                                getattr(robot, "urdf_text", None))
     groups = {body.name: [int(geom.group) for geom in body.geoms]
               for body in mujoco.MjSpec.from_string(text).bodies}
     hidden = []
