@@ -157,3 +157,28 @@ def test_solve_check_simulate_end_to_end(tmp_path, capsys):
     assert "simulate talos [" in err and "(100%)" not in err.splitlines()[0]
     q = np.load(out / "penalty_validation" / "wbc.npz")["q_sim"]
     assert q.shape[0] > 1000  # the 1 kHz simulation of the motion and its hold
+
+
+@pytest.mark.parametrize("argv, target", [
+    (["solve", "jump_vertical", "--robot", "g1", "--solver", "penalty"],
+     "data/solutions/g1/jump_vertical/penalty.json"),
+    (["simulate", "jump_vertical", "--robot", "g1", "--controller", "wbc"],
+     "data/validation/g1/jump_vertical/penalty/wbc.json")])
+def test_a_robot_outside_the_build_list_is_built_alone(monkeypatch, argv, target):
+    """`wbto solve/simulate --robot NAME` for a robot of configs/robots that config.yaml's
+    `robots` does not name (G1): the workflow is asked for that robot alone (--config
+    robots=[g1], after the targets), and that command line is a valid plan (dry run)."""
+    seen = []
+    monkeypatch.setattr(workflow, "run", lambda cmd, root, stage, verbose=False:
+                        seen.append(cmd) or 0)
+    assert main(["-C", str(ROOT), *argv]) == 0
+    (cmd,) = seen
+    assert cmd[-2:] == ["--config", "robots=[g1]"] and cmd.index(target) < cmd.index("--config")
+    result = subprocess.run(cmd + ["--dry-run", "--nolock"], cwd=ROOT, capture_output=True,
+                            text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert target in result.stdout
+    # a robot of the list is asked for as before
+    seen.clear()
+    assert main(["-C", str(ROOT), argv[0], argv[1], "--robot", "talos", *argv[4:]]) == 0
+    assert "--config" not in seen[0]

@@ -20,8 +20,8 @@ from wbto.cli import main
 from wbto.config.validate import ConfigError, check, check_robot_model, load_config, read_yaml
 from wbto.robots import load_robot
 from wbto.robots.check import check_robot, format_report
-from wbto.robots.loader import (SoleError, collision_rectangles, full_model, match_joints,
-                                 nominal_configuration, resolve_sole, robot_root)
+from wbto.robots.loader import (SoleError, collision_rectangles, configured_model, full_model,
+                                 match_joints, nominal_configuration, resolve_sole, robot_root)
 from wbto.robots.posture import PostureError
 from wbto.simulation import StateMap, build_model
 
@@ -202,12 +202,14 @@ def test_standing_posture_is_deterministic():
     assert a.tobytes() == b.tobytes()
 
 
-def test_standing_and_srdf_configuration_exclude_each_other():
+def test_standing_names_joints_of_the_robot():
+    """A standing block beside an SRDF configuration is allowed (solved from it,
+    test_standing_solved_from_the_srdf_configuration); one whose joints are another robot's
+    names the key."""
     cfg = robot_cfg("talos")
     cfg["nominal"]["standing"] = robot_cfg("g1")["nominal"]["standing"]
-    with pytest.raises(ConfigError) as err:
-        check(cfg, "robot", "talos.yaml")
-    assert "nominal" in str(err.value)
+    with pytest.raises(ValueError, match="nominal.standing.joints"):
+        configured_model(check(cfg, "robot", "talos.yaml"))
 
 
 # ---------------------------------------------------------------- reductions by pattern
@@ -293,6 +295,10 @@ def test_robot_check_cli(tmp_path, capsys):
     assert main(["-C", str(ROOT), "robot", "check", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "nominal.joints" in err and "not flat on the ground" in err
+    # an unknown robot names the positional argument, not an option
+    assert main(["-C", str(ROOT), "robot", "check", "nosuchrobot"]) == 2
+    err = capsys.readouterr().err
+    assert "CONFIG = 'nosuchrobot'" in err and "--robot" not in err and "talos" in err
 
 
 # ---------------------------------------------------------------- no robot in the library
@@ -548,3 +554,44 @@ def test_validate_all_refuses_a_group_a_robot_lacks(tmp_path):
         validate_all(configs / "config.yaml", root=tmp_path)
     assert "posture_weights.group_overrides.torso" in str(err.value)
     assert "robot 'talos' has joint_groups ['left leg', 'right leg']" in str(err.value)
+
+
+# ---------------------------------------------------------------- nominal posture on an SRDF
+
+def _talos_nominal(**nominal):
+    cfg = read_yaml(ROOT / "configs" / "robots" / "talos.yaml")
+    cfg["nominal"] = dict(cfg["nominal"], **nominal)
+    return check(cfg, "robot", "talos.yaml")
+
+
+def _joint(model, q, name):
+    return float(q[model.joints[model.getJointId(name)].idx_q])
+
+
+def test_nominal_joints_and_base_rpy_apply_on_top_of_the_srdf_configuration():
+    """nominal.joints and base_rpy beside srdf_configuration change the posture (they were
+    accepted and ignored); the other joints keep the SRDF's angles."""
+    model, _, _, _, q_srdf = configured_model(_talos_nominal())
+    model, _, _, _, q = configured_model(_talos_nominal(joints={"arm_left_1_joint": 0.3},
+                                                        base_rpy=[0.0, 0.0, 0.5]))
+    assert _joint(model, q_srdf, "arm_left_1_joint") != pytest.approx(0.3)
+    assert _joint(model, q, "arm_left_1_joint") == pytest.approx(0.3)
+    others = [n for n in model.names[2:] if n != "arm_left_1_joint"]
+    assert all(_joint(model, q, n) == _joint(model, q_srdf, n) for n in others)
+    yaw = pin.rpy.matrixToRpy(pin.Quaternion(q[3:7]).toRotationMatrix())[2]
+    assert yaw == pytest.approx(0.5) and q[2] == pytest.approx(q_srdf[2])
+
+
+def test_standing_solved_from_the_srdf_configuration():
+    """nominal.standing beside srdf_configuration (refused by the schema before): the legs are
+    solved from the SRDF's posture, here with the base 5 cm lower, and the soles lie flat."""
+    _, _, _, _, q_srdf = configured_model(_talos_nominal())
+    standing = {"joints": {"regex": ["leg_(left|right)_[1-6]_joint"]},
+                "base_height": float(q_srdf[2]) - 0.05, "tolerance": 1e-10, "max_iterations": 50}
+    cfg = _talos_nominal(standing=standing, align_feet_to_ground=False)
+    report = check_robot(cfg, tolerances())
+    assert report.ok, report.problems
+    assert report.nominal_source == "standing"
+    model, _, _, _, q = configured_model(cfg)
+    assert q[2] == pytest.approx(q_srdf[2] - 0.05)
+    assert _joint(model, q, "arm_left_1_joint") == _joint(model, q_srdf, "arm_left_1_joint")

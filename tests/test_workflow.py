@@ -251,3 +251,19 @@ def test_missing_and_malformed_files(tmp_path):
     path.write_text("- 1\n- 2\n")
     with pytest.raises(ConfigError, match="must be a mapping"):
         load_config(path, "experiment")
+
+
+def test_readme_g1_command_dry_runs():
+    """The README's command that builds G1 alone ("Bring your own robot") as written, dry-run:
+    its targets are jobs of the workflow (placed after ``--config`` they would be swallowed as
+    config values)."""
+    import shlex
+
+    text = (ROOT / "README.md").read_text()
+    block = text.split("build it alone with e.g.", 1)[1].split("```bash", 1)[1].split("```", 1)[0]
+    args = shlex.split(block.replace("\\\n", " "))
+    assert args[0] == ".venv/bin/snakemake"
+    result = snakemake(*args[1:], "-n", "--nolock")
+    assert result.returncode == 0, result.stdout + result.stderr
+    for target in [a for a in args if a.startswith("data/")]:
+        assert target in result.stdout

@@ -40,19 +40,30 @@ EPILOG = ("examples:\n"
           "documentation: README.md (Quick start, Per-chapter targets, On a cluster)")
 
 
-def _robot_config(root: Path, robot: str) -> Path:
-    """``--robot``: a robot name of ``configs/robots/`` or a path to a robot config."""
+def _robot_config(root: Path, robot: str, argument: str = "--robot") -> Path:
+    """A robot name of ``configs/robots/`` or a path to a robot config (the command line's
+    ``argument``, named in the error)."""
     path = Path(robot)
     if path.suffix in (".yaml", ".yml"):
         if not path.is_file():
-            raise ValueError(f"--robot = '{robot}': no such file")
+            raise ValueError(f"{argument} = '{robot}': no such file")
         return path.resolve()
     candidate = root / "configs" / "robots" / f"{robot}.yaml"
     if not candidate.is_file():
         known = sorted(p.stem for p in (root / "configs" / "robots").glob("*.yaml"))
-        raise ValueError(f"--robot = '{robot}': not a robot of {root / 'configs' / 'robots'} "
+        raise ValueError(f"{argument} = '{robot}': not a robot of {root / 'configs' / 'robots'} "
                          f"(available: {', '.join(known)}; or give a path to a robot .yaml)")
     return candidate
+
+
+def _robot_selection(root: Path, robot: str) -> tuple:
+    """The ``--config`` entries that make the workflow build ``robot`` (a robot of
+    ``configs/robots/``) when the project's ``robots`` list does not name it: the build then
+    has that robot alone, as `snakemake --config robots='[NAME]'` would."""
+    from wbto.config.validate import read_yaml
+
+    robots = [str(r) for r in read_yaml(root / "configs" / "config.yaml").get("robots") or []]
+    return () if robot in robots else (f"robots=[{robot}]",)
 
 
 def _default_robot(root: Path) -> str:
@@ -102,7 +113,8 @@ def cmd_solve(args, root: Path) -> int:
     modes = _modes(args.solver)
     if args.out is None and own and robot_cfg.parent == root / "configs" / "robots":
         targets = [f"data/solutions/{robot_name}/{exp_id}/{m}.json" for m in modes]
-        cmd = workflow.command(targets, cores=args.cores)
+        cmd = workflow.command(targets, cores=args.cores,
+                               config=_robot_selection(root, robot_name))
         return workflow.run(cmd, root, "solve", verbose=args.verbose)
     out = Path(args.out or Path("runs") / robot_name / exp_id)
     results = stages.solve(root, robot_cfg, config, modes, out, verbose=args.verbose)
@@ -138,7 +150,7 @@ def cmd_simulate(args, root: Path) -> int:
     robot = args.robot or _default_robot(root)
     _robot_config(root, robot)
     target = f"data/validation/{robot}/{exp_id}/{args.solver}/{args.controller}.json"
-    cmd = workflow.command([target], cores=args.cores)
+    cmd = workflow.command([target], cores=args.cores, config=_robot_selection(root, robot))
     return workflow.run(cmd, root, "simulate", verbose=args.verbose)
 
 
@@ -189,7 +201,7 @@ def cmd_robot_check(args, root: Path) -> int:
     from wbto.config.validate import ConfigError, load_config, read_yaml
     from wbto.robots.check import check_robot, format_report
 
-    path = _robot_config(root, args.config)
+    path = _robot_config(root, args.config, "CONFIG")
     project_path = Path(args.project) if args.project else root / "configs" / "config.yaml"
     tolerances = (read_yaml(project_path) or {}).get("robot_check")
     if tolerances is None:

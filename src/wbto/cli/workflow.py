@@ -50,8 +50,10 @@ def snakemake_executable() -> str:
 
 
 def command(targets, cores: int = 2, dry_run: bool = False, profile: str | None = None,
-            extra=()) -> list:
-    """The Snakemake command line of ``wbto build``."""
+            extra=(), config=()) -> list:
+    """The Snakemake command line of ``wbto build``. ``config``: ``key=value`` entries of
+    Snakemake's ``--config``, placed after the targets (before them ``--config`` would take the
+    targets as entries)."""
     cmd = [snakemake_executable(), "--rerun-incomplete", "--cores", str(int(cores))]
     if profile == "slurm":
         cmd += ["--workflow-profile", str(SLURM_PROFILE)]
@@ -59,7 +61,8 @@ def command(targets, cores: int = 2, dry_run: bool = False, profile: str | None 
         cmd += ["--workflow-profile", str(profile)]
     if dry_run:  # the job table and the reasons, not every job
         cmd += ["--quiet", "rules", "--dry-run"]
-    return cmd + list(extra) + list(targets)
+    cmd = cmd + list(extra) + list(targets)
+    return cmd + ["--config", *config] if config else cmd
 
 
 # the first line of a Snakemake error report: "Error in rule solve:", "MissingRuleException:",

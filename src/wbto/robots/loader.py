@@ -586,10 +586,11 @@ def _copy_rotor_parameters(full: pin.Model, reduced: pin.Model) -> None:
 
 
 def nominal_configuration(model: pin.Model, robot_cfg: dict, root: Path) -> np.ndarray:
-    """(nq,) nominal configuration of the full model: the SRDF's ``srdf_configuration``, or
-    ``base_position`` and ``joints``; with ``standing`` the legs are then solved for flat soles
-    on the ground (:func:`wbto.robots.posture.standing_posture`); ``align_feet_to_ground``
-    shifts the base so that the mean sole height is 0."""
+    """(nq,) nominal configuration of the full model: the SRDF's ``srdf_configuration`` (else
+    the neutral one), with ``base_position``, ``base_rpy`` (roll, pitch, yaw of the base in the
+    world, rad) and ``joints`` set on top of it; with ``standing`` the legs are then solved for
+    flat soles on the ground from there (:func:`wbto.robots.posture.standing_posture`);
+    ``align_feet_to_ground`` shifts the base so that the mean sole height is 0."""
     nominal = robot_cfg["nominal"]
     if "srdf_configuration" in nominal:
         pin.loadReferenceConfigurations(model, str(root / robot_cfg["srdf"]), False)
@@ -600,11 +601,15 @@ def nominal_configuration(model: pin.Model, robot_cfg: dict, root: Path) -> np.n
         q = np.array(model.referenceConfigurations[key])
     else:
         q = pin.neutral(model)
-        q[:3] = nominal.get("base_position", [0.0, 0.0, 0.0])
-        for name, value in nominal.get("joints", {}).items():
-            if not model.existJointName(name):
-                raise ValueError(f"nominal.joints: '{name}' is not a joint of {robot_cfg['name']}")
-            q[model.joints[model.getJointId(name)].idx_q] = value
+        q[:3] = 0.0
+    if "base_position" in nominal:
+        q[:3] = nominal["base_position"]
+    if "base_rpy" in nominal:
+        q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(*map(float, nominal["base_rpy"]))).coeffs()
+    for name, value in nominal.get("joints", {}).items():
+        if not model.existJointName(name):
+            raise ValueError(f"nominal.joints: '{name}' is not a joint of {robot_cfg['name']}")
+        q[model.joints[model.getJointId(name)].idx_q] = value
     if "standing" in nominal:
         from .posture import standing_posture
         q = standing_posture(model, robot_cfg, q)
