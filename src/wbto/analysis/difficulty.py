@@ -26,6 +26,31 @@ def survived_push(study: dict | None, at: str) -> tuple:
     return (0.0 if case == "falls_unpushed" else result.get("largest_survived")), case
 
 
+#: the mark of a push that the robot survived at the largest push tried (a lower bound)
+AT_LEAST = ">="
+
+
+def push_cell(study: dict | None, at: str, digits: int = 2) -> str | None:
+    """The largest survived push of ``at`` as the chapter-6 tables write it: '0' (falls without
+    a push), '>=1' (:data:`AT_LEAST`: survives the largest push tried), else the fraction with
+    ``digits`` decimals; None when not studied or not applicable."""
+    from .latex import num
+
+    value, case = survived_push(study, at)
+    if value is None:
+        return None
+    if case == "falls_unpushed":
+        return "0"
+    return (AT_LEAST if case == "survives_upper" else "") + num(value, digits)
+
+
+def plan_rmse(validation: dict):
+    """The joint RMSE over the planned motion of a validation JSON (its ``joint_rmse.plan``,
+    older files: ``overall`` or a number)."""
+    rmse = validation.get("joint_rmse")
+    return rmse.get("plan", rmse.get("overall")) if isinstance(rmse, dict) else rmse
+
+
 def flight_phases(desc: dict) -> list:
     """Phases of the description without contacts (not impulses)."""
     return [p for p in desc["phases"] if not p["contacts"] and not p.get("impulse")]

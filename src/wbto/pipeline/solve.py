@@ -81,6 +81,11 @@ def penalty_solve(desc: dict, robot, problem, settings: SolverSettings, xs, us):
     return result
 
 
+def solve_seconds(result) -> float:
+    """The wall time of a solve, with that of its Baumgarte continuation (:func:`penalty_solve`)."""
+    return float(result.timings.get("total", 0.0) + result.timings.get("continuation", 0.0))
+
+
 def load_warm_start(npz_path, json_path, desc: dict) -> dict:
     """A saved penalty solution of the same problem as warm start: {xs, us, meta}."""
     meta = load_json(json_path)
@@ -226,7 +231,7 @@ def solve_description(desc: dict, solver_cfg: dict, penalty_cfg: dict | None = N
                              SolverSettings.from_config(penalty_cfg), xs, us)
         xs0, us0 = warm.xs, warm.us
         info = {**head, "status": warm.status, "iterations": warm.iterations,
-                "solve_time_s": warm.timings["total"] + warm.timings.get("continuation", 0.0),
+                "solve_time_s": solve_seconds(warm),
                 "from_file": False}
         if getattr(warm, "continuation", None):
             info["baumgarte_continuation"] = warm.continuation
@@ -293,9 +298,7 @@ def results(desc, solver_cfg, robot, problem, result) -> tuple:
         "status": result.status, "iterations": result.iterations, "cost": result.cost,
         "stop_criterion": {"text": result.message, "value": result.stop,
                            "tolerance": float(solver_cfg["stop_tolerance"])},
-        # (with the solves of a Baumgarte continuation, penalty_solve)
-        "solve_time_s": result.timings.get("total", 0.0) + result.timings.get("continuation",
-                                                                              0.0),
+        "solve_time_s": solve_seconds(result),
         "time_per_iteration_ms": timing,
         "max_violation": violation, "limit_excess": excess,
         "max_dynamics_gap": result.max_gap,

@@ -20,17 +20,12 @@ from pathlib import Path
 from statistics import median
 
 from wbto.analysis import latex, sidecar
-from wbto.analysis.difficulty import survived_push
+from wbto.analysis.difficulty import plan_rmse, survived_push
 from wbto.analysis.io import load_json, log_of, logged
 
 
 def fixed(value, digits) -> str:
     return "--" if value is None else f"{value:.{digits}f}"
-
-
-def plan_rmse(meta):
-    rmse = meta.get("joint_rmse")
-    return rmse.get("plan", rmse.get("overall")) if isinstance(rmse, dict) else rmse
 
 
 def distinct(values) -> str:

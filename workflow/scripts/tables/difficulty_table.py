@@ -8,7 +8,7 @@ motions with steps during a double support, as fractions of the weight). No run 
 import pandas as pd
 
 from wbto.analysis import latex, tables
-from wbto.analysis.difficulty import motion_difficulty, survived_push
+from wbto.analysis.difficulty import AT_LEAST, motion_difficulty, push_cell
 from wbto.analysis.io import load_json, load_npz, log_of, logged
 
 FEET, COM, STEPS, FLIGHT = "feet", "CoM (m)", "steps", "flight"
@@ -18,18 +18,6 @@ MOTION = [("", "robot"), ("", "motion"), (FEET, "min"), (FEET, "max"), (COM, "tr
 CONTROLLERS = "per controller"
 FORMATS = {(COM, "travel"): "{:.2f}", (COM, "range"): "{:.2f}", ("", "swing (m)"): "{:.2f}",
            ("", "peak force (BW)"): "{:.1f}", (FLIGHT, "time (s)"): "{:.2f}"}
-#: the mark of a push that the robot survived at the largest push tried (a lower bound)
-AT_LEAST = ">="
-PUSH_DIGITS = 2
-
-
-def push_text(study: dict, at: str) -> str:
-    value, case = survived_push(study, at)
-    if value is None:
-        return ""
-    if case == "falls_unpushed":
-        return "0"
-    return (AT_LEAST if case == "survives_upper" else "") + latex.num(value, PUSH_DIGITS)
 
 
 def result_text(validation: dict, study: dict | None) -> str:
@@ -40,7 +28,7 @@ def result_text(validation: dict, study: dict | None) -> str:
         return "falls" if fallen is None else f"falls {float(fallen):.1f} s"
     if study is None:
         return "up"
-    pushes = [push_text(study, "hold"), push_text(study, "double_support")]
+    pushes = [push_cell(study, "hold"), push_cell(study, "double_support")]
     return "up (" + " / ".join(p for p in pushes if p) + ")"
 
 

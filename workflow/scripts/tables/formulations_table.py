@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from wbto.analysis import latex, tables
-from wbto.analysis.difficulty import survived_push
+from wbto.analysis.difficulty import AT_LEAST, plan_rmse, push_cell
 from wbto.analysis.io import load_json, log_of, logged
 
 #: the two formulations, in the order of the column groups (a pair is (executable, thesis))
@@ -24,27 +24,6 @@ FLAT, UPRIGHT, RMSE, DRIFT, PUSH = ("flat feet", "upright / fell (s)", "RMSE (ra
 CELLS = [FLAT, UPRIGHT, RMSE, DRIFT, PUSH]
 KEYS = [("", "robot"), ("", "motion"), ("", "controller")]
 COLUMNS = pd.MultiIndex.from_tuples(KEYS + [(f, c) for f in FORMULATIONS for c in CELLS])
-#: the mark of a push that the robot survived at the largest push tried (as difficulty_table)
-AT_LEAST = ">="
-PUSH_DIGITS = 2
-
-
-def plan_rmse(meta: dict):
-    rmse = meta.get("joint_rmse")
-    if isinstance(rmse, dict):
-        return rmse.get("plan", rmse.get("overall"))
-    return rmse
-
-
-def push_text(study: dict | None, at: str = "hold") -> str | None:
-    """The largest survived push of ``at`` as difficulty_table writes it ('0': falls without
-    a push, '>=1': survives the largest push tried); None when not studied."""
-    value, case = survived_push(study, at)
-    if value is None:
-        return None
-    if case == "falls_unpushed":
-        return "0"
-    return (AT_LEAST if case == "survives_upper" else "") + latex.num(value, PUSH_DIGITS)
 
 
 def outcome(validation: dict):
@@ -61,7 +40,7 @@ def formulation_cells(solution: dict, validation: dict, study: dict | None) -> l
     flat = None if report is None else bool(report.get("executable"))
     drift = validation.get("final_base_drift_m")
     drift_mm = 1e3 * float(drift) if validation.get("upright") and drift is not None else None
-    return [flat, outcome(validation), plan_rmse(validation), drift_mm, push_text(study)]
+    return [flat, outcome(validation), plan_rmse(validation), drift_mm, push_cell(study, "hold")]
 
 
 def index(paths, depth: int) -> dict:

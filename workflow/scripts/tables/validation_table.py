@@ -8,19 +8,13 @@ the hold. No run times (they would make the table differ between builds).
 from pathlib import Path
 
 from wbto.analysis import latex, tables
+from wbto.analysis.difficulty import plan_rmse
 from wbto.analysis.io import load_json, log_of, logged
 
 COLUMNS = ["robot", "experiment", "controller", "upright", "fell at (s)", "joint RMSE (rad)",
            "base drift (m)"]
 FORMATS = {"upright": latex.yes_no, "fell at (s)": "{:.2f}", "joint RMSE (rad)": latex.num,
            "base drift (m)": latex.num}
-
-
-def plan_rmse(meta):
-    rmse = meta.get("joint_rmse")
-    if isinstance(rmse, dict):
-        return rmse.get("plan", rmse.get("overall"))
-    return rmse
 
 
 def seconds(values) -> str:
